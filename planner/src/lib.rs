@@ -1,0 +1,2 @@
+//! momagraph-planner: grounding, relevance analysis, heuristics, search
+//! engines and independent plan validation, on the PDDL layer's AST.

@@ -1,0 +1,4 @@
+//! One module per command-line verb; each exposes `XxxArgs` and `run(args) -> u8`.
+
+pub mod demo;
+pub mod output;

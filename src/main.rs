@@ -1,0 +1,41 @@
+//! The `momagraph` command line: thin glue over the workspace crates.
+//!
+//! Exit codes (see DESIGN.md): 0 success, 1 bad input or invalid plan,
+//! 2 usage error, 3 task proven unsolvable, 4 limit reached.
+
+mod cli;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Embodied task planning with state-aware unified scene graphs.
+#[derive(Debug, Parser)]
+#[command(name = "momagraph", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The verbs of the command line. Each lives in its own module under `cli/`.
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run the main job on the built-in example graphs.
+    Demo(cli::demo::DemoArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            // Printing help or a usage error to a closed pipe is not an error.
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let code = match cli.command {
+        Command::Demo(args) => cli::demo::run(args),
+    };
+    ExitCode::from(code)
+}
