@@ -1,0 +1,127 @@
+//! Test support: the benchmark folder and the pinned peer planners of
+//! `scripts/peers.sh` (Fast Downward from PyPI `up-fast-downward`).
+//!
+//! A test that needs a peer calls [`fast_downward`]: when the venv is missing
+//! it returns `None` after printing a `skipped: ...` line, unless
+//! `MOMAGRAPH_REQUIRE_PEERS=1` (as `.ci/run` sets), where it panics.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The shared PDDL benchmarks: `$MOMAGRAPH_BENCHMARKS` or `../shared/benchmarks`
+/// beside the repository.
+pub fn benchmarks() -> PathBuf {
+    let dir = match std::env::var_os("MOMAGRAPH_BENCHMARKS") {
+        Some(d) => PathBuf::from(d),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/benchmarks"),
+    };
+    assert!(
+        dir.join("README.md").is_file(),
+        "benchmark folder not found at {} (set MOMAGRAPH_BENCHMARKS)",
+        dir.display()
+    );
+    dir
+}
+
+/// The Fast Downward driver of the peer venv, if installed.
+pub fn fast_downward(test: &str) -> Option<FastDownward> {
+    let venv = match std::env::var_os("MOMAGRAPH_VENV") {
+        Some(v) => PathBuf::from(v),
+        None => PathBuf::from(std::env::var_os("HOME").unwrap_or_default())
+            .join(".cache/momagraph-venv"),
+    };
+    let python = venv.join("bin/python");
+    let driver =
+        venv.join("lib/python3.11/site-packages/up_fast_downward/downward/fast-downward.py");
+    if python.is_file() && driver.is_file() {
+        return Some(FastDownward { python, driver });
+    }
+    let why = format!(
+        "Fast Downward not found at {} (run scripts/peers.sh)",
+        driver.display()
+    );
+    if std::env::var("MOMAGRAPH_REQUIRE_PEERS").is_ok_and(|v| v == "1") {
+        panic!("{test}: MOMAGRAPH_REQUIRE_PEERS=1 but {why}");
+    }
+    eprintln!("skipped: {test}: {why}");
+    None
+}
+
+/// How to run the Fast Downward driver.
+pub struct FastDownward {
+    python: PathBuf,
+    driver: PathBuf,
+}
+
+/// What one Fast Downward run produced.
+#[derive(Debug)]
+pub struct FdRun {
+    /// The `sas_plan` text, when a plan was found.
+    pub plan: Option<String>,
+    /// `Plan cost: N` from the search output.
+    pub cost: Option<f64>,
+    /// `Expanded N state(s).` (the last one printed).
+    pub expansions: Option<u64>,
+    /// The driver's exit code.
+    pub exit_code: Option<i32>,
+    /// stdout and stderr, for failure messages.
+    pub output: String,
+}
+
+static SCRATCH: AtomicUsize = AtomicUsize::new(0);
+
+impl FastDownward {
+    /// Runs the driver on `domain`/`problem` with `options` (e.g.
+    /// `["--alias", "lama-first"]` or `["--search", "astar(lmcut())"]`) in a
+    /// fresh scratch folder, with an overall time limit.
+    pub fn run(&self, domain: &Path, problem: &Path, options: &[&str], limit_s: u32) -> FdRun {
+        let n = SCRATCH.fetch_add(1, Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("momagraph-fd-{}-{n}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let limit = format!("{limit_s}s");
+        let mut args: Vec<&str> = vec!["--overall-time-limit", &limit, "--plan-file", "sas_plan"];
+        // The driver wants component options (--alias) before the files and
+        // --search after them.
+        let (alias, search): (Vec<&str>, Vec<&str>) = match options.first() {
+            Some(&"--alias") => (options.to_vec(), Vec::new()),
+            _ => (Vec::new(), options.to_vec()),
+        };
+        args.extend(alias);
+        let out = Command::new(&self.python)
+            .arg(&self.driver)
+            .args(&args)
+            .arg(domain)
+            .arg(problem)
+            .args(&search)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let output = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let plan = std::fs::read_to_string(dir.join("sas_plan")).ok();
+        let _ = std::fs::remove_dir_all(&dir);
+        let cost = last_number_after(&output, "Plan cost: ");
+        let expansions = last_number_after(&output, "Expanded ").map(|x| x as u64);
+        FdRun {
+            plan,
+            cost,
+            expansions,
+            exit_code: out.status.code(),
+            output,
+        }
+    }
+}
+
+fn last_number_after(text: &str, marker: &str) -> Option<f64> {
+    text.lines()
+        .filter_map(|l| l.split_once(marker).map(|(_, rest)| rest))
+        .filter_map(|rest| rest.split_whitespace().next()?.parse::<f64>().ok())
+        .last()
+}
