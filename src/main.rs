@@ -22,6 +22,10 @@ struct Cli {
 enum Command {
     /// Run the main job on the built-in example graphs.
     Demo(cli::demo::DemoArgs),
+    /// Validate task scene graph files; every problem with its JSON path.
+    Validate(cli::validate::ValidateArgs),
+    /// Show a task scene graph as a table, or print it in canonical form.
+    Graph(cli::graph::GraphArgs),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +40,8 @@ fn main() -> ExitCode {
     };
     let code = match cli.command {
         Command::Demo(args) => cli::demo::run(args),
+        Command::Validate(args) => cli::validate::run(args),
+        Command::Graph(args) => cli::graph::run(args),
     };
     ExitCode::from(code)
 }

@@ -1,4 +1,6 @@
 //! One module per command-line verb; each exposes `XxxArgs` and `run(args) -> u8`.
 
 pub mod demo;
+pub mod graph;
 pub mod output;
+pub mod validate;
