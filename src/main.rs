@@ -22,6 +22,8 @@ struct Cli {
 enum Command {
     /// Run the main job on the built-in example graphs.
     Demo(cli::demo::DemoArgs),
+    /// Check PDDL files (parse, static checks, round trip) or print them canonically.
+    Pddl(cli::pddl::PddlArgs),
     /// Validate task scene graph files; every problem with its JSON path.
     Validate(cli::validate::ValidateArgs),
     /// Show a task scene graph as a table, or print it in canonical form.
@@ -40,6 +42,7 @@ fn main() -> ExitCode {
     };
     let code = match cli.command {
         Command::Demo(args) => cli::demo::run(args),
+        Command::Pddl(args) => cli::pddl::run(args),
         Command::Validate(args) => cli::validate::run(args),
         Command::Graph(args) => cli::graph::run(args),
     };

@@ -3,4 +3,5 @@
 pub mod demo;
 pub mod graph;
 pub mod output;
+pub mod pddl;
 pub mod validate;

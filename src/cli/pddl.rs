@@ -1,0 +1,320 @@
+//! `momagraph pddl check|fmt`: the PDDL language layer on the command line.
+//!
+//! `check` parses each file (domain or problem, detected), runs the static
+//! checks (a problem against its domain), prints the canonical form, parses
+//! it again and compares. Per-file results go to stdout, rendered
+//! diagnostics (with a source snippet) to stderr. Exit 0 when every file
+//! passes (warnings allowed), 1 otherwise.
+
+use std::borrow::Cow;
+use std::path::{Path, PathBuf};
+
+use clap::{Args, Subcommand};
+use momagraph_compiler::pddl::{
+    Diagnostic, Domain, ParseError, PddlFile, Problem, check_domain, check_problem, parse_bytes,
+    parse_domain, parse_problem,
+};
+
+use super::output::print_stdout;
+
+/// Arguments of `momagraph pddl`.
+#[derive(Debug, Args)]
+pub struct PddlArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: PddlCommand,
+}
+
+/// The `pddl` sub-verbs.
+#[derive(Debug, Subcommand)]
+pub enum PddlCommand {
+    /// Parse, statically check, print and re-parse PDDL domain/problem files.
+    ///
+    /// A problem is checked against `--domain`, else against a domain in the
+    /// FILE list with the matching name, else against the domain file next to
+    /// it (`domain.pddl`, `<stem>-domain.pddl`, `<3 chars>-domain.pddl`,
+    /// `domain_<name>`, `domain-<name>`, as Fast Downward pairs them).
+    Check {
+        /// The PDDL files to check.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// The domain to check problems against.
+        #[arg(long, value_name = "D.pddl")]
+        domain: Option<PathBuf>,
+        /// Do not print warnings.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Print a PDDL file in canonical form to stdout.
+    Fmt {
+        /// The PDDL file.
+        file: PathBuf,
+    },
+}
+
+/// Runs `momagraph pddl ...` and returns the exit code.
+pub fn run(args: PddlArgs) -> u8 {
+    match args.command {
+        PddlCommand::Check {
+            files,
+            domain,
+            quiet,
+        } => check(&files, domain.as_deref(), quiet),
+        PddlCommand::Fmt { file } => fmt(&file),
+    }
+}
+
+/// A file read and parsed (or the reason it could not be).
+struct Loaded {
+    path: PathBuf,
+    src: String,
+    parsed: Result<PddlFile, ParseError>,
+}
+
+fn load(path: &Path) -> Result<Loaded, String> {
+    let bytes =
+        std::fs::read(path).map_err(|e| format!("error: cannot read {}: {e}", path.display()))?;
+    let parsed = parse_bytes(&bytes);
+    let src = String::from_utf8_lossy(&bytes).into_owned();
+    Ok(Loaded {
+        path: path.to_path_buf(),
+        src,
+        parsed,
+    })
+}
+
+fn show(path: &Path) -> String {
+    path.display().to_string()
+}
+
+/// Candidate domain files next to a problem, in Fast Downward's order.
+fn sibling_domains(problem: &Path) -> Vec<PathBuf> {
+    let dir = problem.parent().unwrap_or(Path::new("."));
+    let name = problem
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let stem = problem
+        .file_stem()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let first3: String = name.chars().take(3).collect();
+    vec![
+        dir.join("domain.pddl"),
+        dir.join(format!("{stem}-domain.pddl")),
+        dir.join(format!("{first3}-domain.pddl")),
+        dir.join(format!("domain_{name}")),
+        dir.join(format!("domain-{name}")),
+    ]
+}
+
+/// Prints diagnostics to stderr; returns (errors, warnings).
+fn report(diags: &[Diagnostic], src: &str, path: &Path, quiet: bool) -> (usize, usize) {
+    let mut errors = 0;
+    let mut warnings = 0;
+    for d in diags {
+        if d.is_error() {
+            errors += 1;
+        } else {
+            warnings += 1;
+            if quiet {
+                continue;
+            }
+        }
+        eprint!("{}", d.render(src, &show(path)));
+    }
+    (errors, warnings)
+}
+
+/// Print, re-parse, compare. Returns an error message when the round trip fails.
+fn round_trip(file: &PddlFile) -> Result<(), String> {
+    let printed = file.to_string();
+    let same = match file {
+        PddlFile::Domain(d) => parse_domain(&printed).map(|again| &again == d),
+        PddlFile::Problem(p) => parse_problem(&printed).map(|again| &again == p),
+    };
+    match same {
+        Ok(true) => Ok(()),
+        Ok(false) => Err("printing and re-parsing gives a different AST (printer bug)".into()),
+        Err(e) => Err(format!(
+            "the printed form does not parse again (printer bug):\n{}",
+            e.render(&printed, "<printed>")
+        )),
+    }
+}
+
+fn check(files: &[PathBuf], domain_arg: Option<&Path>, quiet: bool) -> u8 {
+    let mut loaded = Vec::new();
+    let mut failed = 0usize;
+    let mut out = String::new();
+    for f in files {
+        match load(f) {
+            Ok(l) => loaded.push(l),
+            Err(msg) => {
+                eprintln!("{msg}");
+                out.push_str(&format!("{}: FAILED (cannot read)\n", show(f)));
+                failed += 1;
+            }
+        }
+    }
+    let explicit: Option<(PathBuf, Domain)> = match domain_arg {
+        None => None,
+        Some(p) => match load(p) {
+            Err(msg) => {
+                eprintln!("{msg}");
+                return 1;
+            }
+            Ok(l) => match l.parsed {
+                Ok(PddlFile::Domain(d)) => Some((l.path, d)),
+                Ok(PddlFile::Problem(_)) => {
+                    eprintln!("error: --domain {} is a problem, not a domain", show(p));
+                    return 1;
+                }
+                Err(e) => {
+                    eprint!("{}", e.render(&l.src, &show(p)));
+                    eprintln!("error: --domain {} does not parse", show(p));
+                    return 1;
+                }
+            },
+        },
+    };
+    let listed: Vec<(&Path, &Domain)> = loaded
+        .iter()
+        .filter_map(|l| match &l.parsed {
+            Ok(PddlFile::Domain(d)) => Some((l.path.as_path(), d)),
+            _ => None,
+        })
+        .collect();
+    for l in &loaded {
+        let path = l.path.as_path();
+        let file = match &l.parsed {
+            Ok(f) => f,
+            Err(e) => {
+                eprint!("{}", e.render(&l.src, &show(path)));
+                out.push_str(&format!(
+                    "{}: FAILED (parse error at {}:{})\n",
+                    show(path),
+                    e.line(),
+                    e.column()
+                ));
+                failed += 1;
+                continue;
+            }
+        };
+        let (what, diags) = match file {
+            PddlFile::Domain(d) => (format!("domain `{}`", d.name), check_domain(d)),
+            PddlFile::Problem(p) => match find_domain(p, path, explicit.as_ref(), &listed) {
+                Ok((dpath, d)) => (
+                    format!("problem `{}` with {}", p.name, show(&dpath)),
+                    check_problem(p, &d),
+                ),
+                Err(msg) => {
+                    eprintln!("error: {}: {msg}", show(path));
+                    out.push_str(&format!("{}: FAILED (no domain)\n", show(path)));
+                    failed += 1;
+                    continue;
+                }
+            },
+        };
+        let (errors, warnings) = report(&diags, &l.src, path, quiet);
+        let rt = round_trip(file);
+        if let Err(msg) = &rt {
+            eprintln!("error: {}: {msg}", show(path));
+        }
+        if errors == 0 && rt.is_ok() {
+            out.push_str(&format!(
+                "{}: ok ({what}, {warnings} warning{})\n",
+                show(path),
+                if warnings == 1 { "" } else { "s" }
+            ));
+        } else {
+            failed += 1;
+            out.push_str(&format!(
+                "{}: FAILED ({what}, {errors} error{}, {warnings} warning{}{})\n",
+                show(path),
+                if errors == 1 { "" } else { "s" },
+                if warnings == 1 { "" } else { "s" },
+                if rt.is_err() {
+                    ", round trip failed"
+                } else {
+                    ""
+                }
+            ));
+        }
+    }
+    out.push_str(&format!(
+        "{} file{} checked: {} ok, {failed} failed\n",
+        files.len(),
+        if files.len() == 1 { "" } else { "s" },
+        files.len() - failed
+    ));
+    if let Err(e) = print_stdout(&out) {
+        eprintln!("error: cannot write to stdout: {e}");
+        return 1;
+    }
+    u8::from(failed > 0)
+}
+
+/// The domain a problem is checked against (see [`PddlCommand::Check`]).
+fn find_domain<'d>(
+    p: &Problem,
+    path: &Path,
+    explicit: Option<&'d (PathBuf, Domain)>,
+    listed: &[(&'d Path, &'d Domain)],
+) -> Result<(PathBuf, Cow<'d, Domain>), String> {
+    if let Some((dp, d)) = explicit {
+        return Ok((dp.clone(), Cow::Borrowed(d)));
+    }
+    let siblings = sibling_domains(path);
+    let matching: Vec<&(&Path, &Domain)> =
+        listed.iter().filter(|(_, d)| d.name == p.domain).collect();
+    if let Some((dp, d)) = matching
+        .iter()
+        .find(|(dp, _)| siblings.iter().any(|s| s == dp))
+        .or(matching.first())
+    {
+        return Ok((dp.to_path_buf(), Cow::Borrowed(*d)));
+    }
+    for s in siblings {
+        if !s.is_file() {
+            continue;
+        }
+        let l = load(&s)?;
+        return match l.parsed {
+            Ok(PddlFile::Domain(d)) => Ok((s, Cow::Owned(d))),
+            Ok(PddlFile::Problem(_)) => Err(format!("{} is not a domain", show(&s))),
+            Err(e) => Err(format!(
+                "its domain {} does not parse:\n{}",
+                show(&s),
+                e.render(&l.src, &show(&s))
+            )),
+        };
+    }
+    Err(format!(
+        "no domain `{}` among the files and no domain.pddl next to it: pass --domain D.pddl",
+        p.domain
+    ))
+}
+
+fn fmt(path: &Path) -> u8 {
+    let l = match load(path) {
+        Ok(l) => l,
+        Err(msg) => {
+            eprintln!("{msg}");
+            return 1;
+        }
+    };
+    match l.parsed {
+        Ok(f) => match print_stdout(&f.to_string()) {
+            Ok(()) => 0,
+            Err(e) => {
+                eprintln!("error: cannot write to stdout: {e}");
+                1
+            }
+        },
+        Err(e) => {
+            eprint!("{}", e.render(&l.src, &show(path)));
+            1
+        }
+    }
+}
