@@ -240,7 +240,7 @@ impl<'a> Validator<'a> {
                 if let Ok((_, bad)) = interp_state(&single)
                     && let Some((_, e)) = bad.into_iter().next()
                 {
-                    self.err(path, "invalid-value", format!("{k} {e}"));
+                    self.err(path, "invalid-value", e);
                 }
             } else if let Some(s) = near_field(k, STATE_KEYS) {
                 self.warn(
