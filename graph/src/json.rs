@@ -1248,7 +1248,12 @@ pub fn node_to_value(n: &Node) -> Value {
 pub fn edge_to_value(ed: &Edge) -> Value {
     let mut out = Map::new();
     let e = &ed.extra;
-    out.insert("relation_id".into(), word(&ed.relation_id));
+    // A relation_id that did not parse stays raw (the typed one was derived).
+    let rid = e
+        .get("relation_id")
+        .cloned()
+        .unwrap_or_else(|| word(&ed.relation_id));
+    out.insert("relation_id".into(), rid);
     match (e.get("functional_relationship"), ed.functional) {
         (_, Some(f)) => out.insert("functional_relationship".into(), word(f.as_str())),
         (Some(raw), None) => out.insert("functional_relationship".into(), raw.clone()),

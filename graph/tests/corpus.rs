@@ -119,7 +119,8 @@ fn example_files() -> Vec<PathBuf> {
     let dir = root().join("examples/graphs");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .map(|rd| {
-            rd.map(|e| e.unwrap().path())
+            rd.filter_map(Result::ok)
+                .map(|e| e.path())
                 .filter(|p| p.extension().is_some_and(|x| x == "json"))
                 .collect()
         })
