@@ -1,0 +1,204 @@
+//! Object categories of graph nodes: from the label through the category
+//! table, or, for labels the table does not know, from the functional edges
+//! the node takes part in.
+
+use momagraph_graph::{FunctionalRelation, NodeKind, TaskGraph};
+
+use super::knowledge::CategoryTable;
+
+/// Where a node's categories came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CategorySource {
+    /// The label (or a synonym, numbered or plural form) is in the table.
+    Label,
+    /// The label is unknown; the categories follow from the node's edges.
+    Relations,
+    /// Unknown label and no functional edge: no category.
+    Unknown,
+}
+
+/// The categorization of one node.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Categorized {
+    /// The canonical label the lookup found, if any.
+    pub canonical: Option<String>,
+    /// Categories, most specific first.
+    pub categories: Vec<String>,
+    /// How they were found.
+    pub source: CategorySource,
+}
+
+/// Normalizes a label: lowercase, separators to `_`, no brackets.
+pub fn normalize(label: &str) -> String {
+    let mut out = String::with_capacity(label.len());
+    for c in label.chars() {
+        if c.is_alphanumeric() {
+            out.extend(c.to_lowercase());
+        } else if !out.ends_with('_') && !out.is_empty() {
+            out.push('_');
+        }
+    }
+    while out.ends_with('_') {
+        out.pop();
+    }
+    out
+}
+
+fn strip_numbering(s: &str) -> &str {
+    s.trim_end_matches(|c: char| c.is_ascii_digit() || c == '_')
+}
+
+fn singulars(s: &str) -> Vec<String> {
+    let mut v = Vec::new();
+    if let Some(stem) = s.strip_suffix("ies") {
+        v.push(format!("{stem}y"));
+    }
+    if let Some(stem) = s.strip_suffix("es") {
+        v.push(stem.to_string());
+    }
+    if let Some(stem) = s.strip_suffix('s') {
+        v.push(stem.to_string());
+    }
+    v
+}
+
+impl CategoryTable {
+    /// The canonical label for a spelling, trying exact, numbered, plural
+    /// and head-noun forms in that order.
+    pub fn canonical(&self, label: &str) -> Option<String> {
+        let n = normalize(label);
+        let mut forms = vec![n.clone()];
+        let stripped = strip_numbering(&n).to_string();
+        if stripped != n && !stripped.is_empty() {
+            forms.push(stripped.clone());
+        }
+        for f in forms.clone() {
+            forms.extend(singulars(&f));
+        }
+        if let Some((_, head)) = stripped.rsplit_once('_') {
+            forms.push(head.to_string());
+            forms.extend(singulars(head));
+        }
+        for f in forms {
+            if self.labels.contains_key(&f) {
+                return Some(f);
+            }
+            if let Some(c) = self.synonyms.get(&f) {
+                return Some(c.clone());
+            }
+        }
+        None
+    }
+
+    /// The spellings that mean `canonical`: itself and its synonyms.
+    pub fn spellings(&self, canonical: &str) -> Vec<String> {
+        let mut v = vec![canonical.to_string()];
+        v.extend(
+            self.synonyms
+                .iter()
+                .filter(|(_, c)| c.as_str() == canonical)
+                .map(|(s, _)| s.clone()),
+        );
+        v
+    }
+
+    /// The PDDL type for a set of categories (by the precedence list).
+    pub fn pddl_type(&self, categories: &[String], kind: NodeKind) -> String {
+        let types: Vec<&str> = categories
+            .iter()
+            .filter_map(|c| self.categories.get(c))
+            .map(|c| c.pddl_type.as_str())
+            .collect();
+        for t in &self.type_precedence {
+            if types.contains(&t.as_str()) {
+                return t.clone();
+            }
+        }
+        if kind == NodeKind::Part {
+            "part".to_string()
+        } else {
+            "fixture".to_string()
+        }
+    }
+}
+
+/// The category a node gets from one functional edge when its label is
+/// unknown: as the trigger (object1) or the affected object (object2).
+pub fn category_from_relation(rel: FunctionalRelation, trigger: bool) -> &'static str {
+    use FunctionalRelation::*;
+    match (rel, trigger) {
+        (OpenOrClose, true) => "handle",
+        (OpenOrClose, false) => "openable_container",
+        (Adjust, true) => "knob",
+        (Adjust, false) => "thermostat",
+        (Control, true) => "switch",
+        (Control, false) => "electric_device",
+        (Activate, true) => "button",
+        (Activate, false) => "electric_device",
+        (PowerBy, true) => "outlet",
+        (PowerBy, false) => "electric_device",
+        (PairWith, true) => "lid",
+        (PairWith, false) => "base",
+    }
+}
+
+/// Categorizes every node of the graph, in node order.
+pub fn categorize(table: &CategoryTable, graph: &TaskGraph) -> Vec<Categorized> {
+    graph
+        .nodes
+        .iter()
+        .map(|node| {
+            if let Some(canon) = table.canonical(&node.label) {
+                return Categorized {
+                    categories: table.labels.get(&canon).cloned().unwrap_or_default(),
+                    canonical: Some(canon),
+                    source: CategorySource::Label,
+                };
+            }
+            let mut cats: Vec<String> = Vec::new();
+            for e in &graph.edges {
+                let Some(rel) = e.functional else { continue };
+                let roles = [
+                    (e.object1.id == node.id, true),
+                    (e.object2.id == node.id, false),
+                ];
+                for (is, trigger) in roles {
+                    let c = category_from_relation(rel, trigger);
+                    if is && !cats.iter().any(|x| x == c) {
+                        cats.push(c.to_string());
+                    }
+                }
+            }
+            let source = if cats.is_empty() {
+                CategorySource::Unknown
+            } else {
+                CategorySource::Relations
+            };
+            Categorized {
+                canonical: None,
+                categories: cats,
+                source,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::knowledge::Knowledge;
+
+    #[test]
+    fn finds_numbered_plural_synonym_and_head_noun_forms() {
+        let t = &Knowledge::get().expect("knowledge").categories;
+        assert_eq!(t.canonical("handle2").as_deref(), Some("handle"));
+        assert_eq!(t.canonical("Knobs").as_deref(), Some("knob"));
+        assert_eq!(t.canonical("stove_knob_3").as_deref(), Some("knob"));
+        assert_eq!(t.canonical("Refrigerator").as_deref(), Some("fridge"));
+        assert_eq!(t.canonical("fridge handle").as_deref(), Some("handle"));
+        assert_eq!(t.canonical("TV remote").as_deref(), Some("remote"));
+        assert_eq!(t.canonical("boxes").as_deref(), Some("box"));
+        assert_eq!(t.canonical("gizmo"), None);
+        assert!(t.spellings("tv").contains(&"television".to_string()));
+    }
+}

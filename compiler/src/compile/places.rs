@@ -1,0 +1,177 @@
+//! Where the robot can stand: nodes linked by `close`, `touching`,
+//! `is_touching`, `part_of` or boxes within reach share a place (the
+//! connected components of those links); `far` keeps places apart.
+
+use momagraph_graph::{SpatialRelation, TaskGraph};
+use rustc_hash::FxHashMap;
+
+/// Boxes whose gap is at most this many metres are within reach of one
+/// standing pose.
+pub const REACH_M: f64 = 0.5;
+
+/// A union-find over node indices.
+#[derive(Debug, Clone)]
+struct Dsu {
+    parent: Vec<usize>,
+}
+
+impl Dsu {
+    fn new(n: usize) -> Dsu {
+        Dsu {
+            parent: (0..n).collect(),
+        }
+    }
+    fn find(&mut self, mut x: usize) -> usize {
+        while self.parent[x] != x {
+            self.parent[x] = self.parent[self.parent[x]];
+            x = self.parent[x];
+        }
+        x
+    }
+    fn union(&mut self, a: usize, b: usize) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra != rb {
+            // Keep the smaller index as root: components are named by their
+            // first node, independent of union order.
+            let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+            self.parent[hi] = lo;
+        }
+    }
+}
+
+/// The place partition of a graph's nodes.
+#[derive(Debug, Clone)]
+pub struct Partition {
+    /// Component id (dense, in order of first node) of each node.
+    pub component: Vec<usize>,
+    /// Why two nodes share a place: for each component, the edges and
+    /// links that merged it.
+    pub reasons: Vec<Vec<String>>,
+    /// `far` edges whose two ends ended up in one place (relation ids).
+    pub far_conflicts: Vec<String>,
+    /// Centre of each component (mean of its members' box centres).
+    pub position: Vec<Option<[f64; 3]>>,
+}
+
+fn box_gap(a: &momagraph_graph::BBox, b: &momagraph_graph::BBox) -> f64 {
+    let mut sq = 0.0;
+    for i in 0..3 {
+        let d = (a.center[i] - b.center[i]).abs() - (a.size[i] + b.size[i]) / 2.0;
+        if d > 0.0 {
+            sq += d * d;
+        }
+    }
+    sq.sqrt()
+}
+
+/// Partitions the nodes of `graph` into places. `index` maps node ids to
+/// node indices.
+pub fn partition(graph: &TaskGraph, index: &FxHashMap<&str, usize>) -> Partition {
+    let n = graph.nodes.len();
+    let mut dsu = Dsu::new(n);
+    let mut why: Vec<(usize, String)> = Vec::new();
+    for (i, node) in graph.nodes.iter().enumerate() {
+        if let Some(w) = node.part_of.as_deref().and_then(|w| index.get(w)) {
+            dsu.union(i, *w);
+            why.push((i, format!("{} is part of {}", node.id, graph.nodes[*w].id)));
+        }
+    }
+    let mut far_pairs: Vec<(usize, usize, String)> = Vec::new();
+    for e in &graph.edges {
+        let (Some(&a), Some(&b)) = (
+            index.get(e.object1.id.as_str()),
+            index.get(e.object2.id.as_str()),
+        ) else {
+            continue;
+        };
+        let near = e.spatial.contains(&SpatialRelation::Close)
+            || e.spatial.contains(&SpatialRelation::Touching)
+            || e.is_touching == Some(true);
+        if e.spatial.contains(&SpatialRelation::Far) {
+            far_pairs.push((a, b, e.relation_id.clone()));
+        } else if near {
+            dsu.union(a, b);
+            why.push((a, format!("edge {} (close/touching)", e.relation_id)));
+        }
+    }
+    // Boxes within reach, by a sweep along x; explicit `far` pairs excluded.
+    let far_set: rustc_hash::FxHashSet<(usize, usize)> = far_pairs
+        .iter()
+        .flat_map(|(a, b, _)| [(*a, *b), (*b, *a)])
+        .collect();
+    let mut boxed: Vec<(usize, &momagraph_graph::BBox)> = graph
+        .nodes
+        .iter()
+        .enumerate()
+        .filter_map(|(i, nd)| nd.bbox.as_ref().map(|b| (i, b)))
+        .collect();
+    let lo = |b: &momagraph_graph::BBox| b.center[0] - b.size[0] / 2.0;
+    let hi = |b: &momagraph_graph::BBox| b.center[0] + b.size[0] / 2.0;
+    boxed.sort_by(|x, y| lo(x.1).total_cmp(&lo(y.1)).then(x.0.cmp(&y.0)));
+    for (k, &(i, bi)) in boxed.iter().enumerate() {
+        for &(j, bj) in &boxed[k + 1..] {
+            if lo(bj) > hi(bi) + REACH_M {
+                break;
+            }
+            if !far_set.contains(&(i, j)) && box_gap(bi, bj) <= REACH_M {
+                dsu.union(i, j);
+                why.push((
+                    i,
+                    format!(
+                        "boxes of {} and {} within {REACH_M} m",
+                        graph.nodes[i].id, graph.nodes[j].id
+                    ),
+                ));
+            }
+        }
+    }
+    let mut dense: FxHashMap<usize, usize> = FxHashMap::default();
+    let mut component = Vec::with_capacity(n);
+    for i in 0..n {
+        let r = dsu.find(i);
+        let next = dense.len();
+        component.push(*dense.entry(r).or_insert(next));
+    }
+    let k = dense.len();
+    let mut reasons = vec![Vec::new(); k];
+    for (i, r) in why {
+        reasons[component[i]].push(r);
+    }
+    let far_conflicts = far_pairs
+        .into_iter()
+        .filter(|(a, b, _)| component[*a] == component[*b])
+        .map(|(_, _, id)| id)
+        .collect();
+    let mut sum = vec![([0.0f64; 3], 0usize); k];
+    for (i, nd) in graph.nodes.iter().enumerate() {
+        if let Some(b) = &nd.bbox {
+            let s = &mut sum[component[i]];
+            for d in 0..3 {
+                s.0[d] += b.center[d];
+            }
+            s.1 += 1;
+        }
+    }
+    let position = sum
+        .into_iter()
+        .map(|(s, c)| (c > 0).then(|| s.map(|v| v / c as f64)))
+        .collect();
+    Partition {
+        component,
+        reasons,
+        far_conflicts,
+        position,
+    }
+}
+
+/// Travel cost in decimetres between two positions (at least 1), over the
+/// floor (x, y); `default_dm` when a position is unknown.
+pub fn distance_dm(a: Option<[f64; 3]>, b: Option<[f64; 3]>, default_dm: u32) -> u32 {
+    match (a, b) {
+        (Some(a), Some(b)) => {
+            let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+            ((d * 10.0).ceil() as u32).max(1)
+        }
+        _ => default_dm,
+    }
+}

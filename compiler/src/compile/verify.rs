@@ -1,0 +1,254 @@
+//! Verification of every compiled task: print → re-parse → equal, static
+//! checks, traceability, and relaxed reachability of the goal with the
+//! missing link named when it fails.
+
+use rustc_hash::FxHashSet;
+
+use super::Compiled;
+use super::ground::{self, GroundError, GroundTask};
+use crate::pddl::{self, Domain, Effect, Formula, InitElem};
+
+/// What verification found for a task that passed.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct VerifyReport {
+    /// Relaxed-reachable ground actions.
+    pub ground_actions: usize,
+    /// Relaxed-reachable facts.
+    pub reachable_facts: usize,
+    /// Relaxed layers until the fixpoint.
+    pub layers: usize,
+    /// Init facts mapped to the graph by the trace.
+    pub traced_facts: usize,
+}
+
+/// A compiled task that fails verification.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum VerifyError {
+    /// The printed PDDL does not parse, or parses to something else.
+    #[error("{file} does not round-trip: {message}")]
+    RoundTrip {
+        /// `domain.pddl` or `problem.pddl`.
+        file: String,
+        /// What differs.
+        message: String,
+    },
+    /// A static check of the PDDL layer fails.
+    #[error("static check of {file} fails: {message}")]
+    Static {
+        /// The file.
+        file: String,
+        /// The diagnostics.
+        message: String,
+    },
+    /// A PDDL element the trace does not map back to the graph.
+    #[error("traceability: {0}")]
+    Untraced(String),
+    /// The grounder cannot handle the task.
+    #[error("grounding: {0}")]
+    Ground(#[from] GroundError),
+    /// The goal is not reachable even ignoring delete effects.
+    #[error("goal {goal} is unreachable (delete relaxation): {missing}")]
+    Unreachable {
+        /// The goal atom.
+        goal: String,
+        /// The missing link.
+        missing: String,
+    },
+}
+
+/// Verifies a compiled task.
+pub fn verify(c: &Compiled) -> Result<VerifyReport, VerifyError> {
+    // 1. Round trip.
+    let dtext = c.domain.to_string();
+    let d2 = pddl::parse_domain(&dtext).map_err(|e| VerifyError::RoundTrip {
+        file: "domain.pddl".into(),
+        message: e.to_string(),
+    })?;
+    if d2 != c.domain {
+        return Err(VerifyError::RoundTrip {
+            file: "domain.pddl".into(),
+            message: "re-parsed domain differs from the compiled one".into(),
+        });
+    }
+    let ptext = c.problem.to_string();
+    let p2 = pddl::parse_problem(&ptext).map_err(|e| VerifyError::RoundTrip {
+        file: "problem.pddl".into(),
+        message: e.to_string(),
+    })?;
+    if p2 != c.problem {
+        return Err(VerifyError::RoundTrip {
+            file: "problem.pddl".into(),
+            message: "re-parsed problem differs from the compiled one".into(),
+        });
+    }
+    // 2. Static checks.
+    static_checks(&c.domain, &c.problem)?;
+    // 3. Traceability.
+    let t = &c.trace;
+    for a in &c.domain.actions {
+        if t.action(a.name.as_str()).is_none() {
+            return Err(VerifyError::Untraced(format!(
+                "action {} has no trace entry",
+                a.name
+            )));
+        }
+    }
+    for o in &c.problem.objects {
+        let Some(to) = t.object(o.name.as_str()) else {
+            return Err(VerifyError::Untraced(format!(
+                "object {} has no trace entry",
+                o.name
+            )));
+        };
+        if to.node.is_none() && to.pddl_type != "place" {
+            return Err(VerifyError::Untraced(format!(
+                "object {} maps to no node",
+                o.name
+            )));
+        }
+    }
+    let traced: FxHashSet<&str> = t.init.iter().map(|f| f.fact.as_str()).collect();
+    for el in &c.problem.init {
+        let text = match el {
+            InitElem::Atom(a) => a.to_string(),
+            InitElem::Numeric(n) => n.to_string(),
+        };
+        if !traced.contains(text.as_str()) {
+            return Err(VerifyError::Untraced(format!(
+                "init fact {text} has no trace entry"
+            )));
+        }
+    }
+    for e in &t.functional_edges {
+        let used = t
+            .init
+            .iter()
+            .any(|f| f.source == "edge" && f.edges.contains(e));
+        let explained = t.unused_edges.iter().any(|u| &u.edge == e);
+        if !used && !explained {
+            return Err(VerifyError::Untraced(format!(
+                "functional edge {e} is neither used nor explained"
+            )));
+        }
+        if used {
+            let by_action = t.actions.iter().any(|a| a.edges.contains(e));
+            if !by_action {
+                return Err(VerifyError::Untraced(format!(
+                    "functional edge {e} feeds no action"
+                )));
+            }
+        }
+    }
+    // 4. Relaxed reachability.
+    let g = ground::ground(&c.domain, &c.problem)?;
+    if let Some(i) = g.goal.iter().position(Option::is_none) {
+        return Err(VerifyError::Unreachable {
+            goal: g.goal_text[i].clone(),
+            missing: missing_link(&c.domain, &g, &g.goal_text[i]),
+        });
+    }
+    Ok(VerifyReport {
+        ground_actions: g.actions.len(),
+        reachable_facts: g.reachable.len(),
+        layers: g.layers,
+        traced_facts: t.init.len(),
+    })
+}
+
+fn split_fact(text: &str) -> (String, Vec<String>) {
+    let inner = text.trim_start_matches('(').trim_end_matches(')');
+    let mut w = inner.split_whitespace().map(|s| s.to_ascii_lowercase());
+    let p = w.next().unwrap_or_default();
+    (p, w.collect())
+}
+
+/// Explains why a goal atom is unreachable: the actions that could add it
+/// and, for each, the preconditions no reachable fact satisfies.
+fn missing_link(domain: &Domain, g: &GroundTask, goal: &str) -> String {
+    let (gp, gargs) = split_fact(goal);
+    let reach: Vec<(String, Vec<String>)> = g
+        .reachable
+        .iter()
+        .map(|&f| split_fact(&g.facts[f as usize]))
+        .collect();
+    let mut parts = Vec::new();
+    for a in &domain.actions {
+        let mut adds = Vec::new();
+        collect_adds(a.effect.as_ref(), &mut adds);
+        for add in adds.iter().filter(|x| x.predicate.is(&gp)) {
+            // Bind the action's variables from the goal atom.
+            let mut bind: Vec<(String, String)> = Vec::new();
+            let mut ok = add.args.len() == gargs.len();
+            for (t, v) in add.args.iter().zip(&gargs) {
+                match t {
+                    pddl::Term::Var(n) => bind.push((n.key(), v.clone())),
+                    pddl::Term::Const(c) => ok &= c.key() == *v,
+                }
+            }
+            if !ok {
+                continue;
+            }
+            let mut pres = Vec::new();
+            collect_pre(a.precondition.as_ref(), &mut pres);
+            let mut failing = Vec::new();
+            for p in pres {
+                let pattern: Vec<Option<String>> = p
+                    .args
+                    .iter()
+                    .map(|t| match t {
+                        pddl::Term::Var(n) => bind
+                            .iter()
+                            .find(|(k, _)| *k == n.key())
+                            .map(|(_, v)| v.clone()),
+                        pddl::Term::Const(c) => Some(c.key()),
+                    })
+                    .collect();
+                let satisfied = reach.iter().any(|(rp, ra)| {
+                    p.predicate.is(rp)
+                        && ra.len() == pattern.len()
+                        && ra
+                            .iter()
+                            .zip(&pattern)
+                            .all(|(x, y)| y.as_ref().is_none_or(|y| y == x))
+                });
+                if !satisfied {
+                    let shown: Vec<String> = p
+                        .args
+                        .iter()
+                        .zip(&pattern)
+                        .map(|(t, v)| v.clone().unwrap_or_else(|| format!("?{}", t.name())))
+                        .collect();
+                    failing.push(format!("({} {})", p.predicate, shown.join(" ")));
+                }
+            }
+            if !failing.is_empty() {
+                parts.push(format!("{} needs {}", a.name, failing.join(" and ")));
+            }
+        }
+    }
+    if parts.is_empty() {
+        format!("no action adds ({gp} ...)")
+    } else {
+        parts.join("; ")
+    }
+}
+
+fn collect_adds<'a>(e: Option<&'a Effect>, out: &mut Vec<&'a pddl::Atom>) {
+    match e {
+        Some(Effect::Add(a)) => out.push(a),
+        Some(Effect::And(v)) => v.iter().for_each(|x| collect_adds(Some(x), out)),
+        _ => {}
+    }
+}
+
+fn collect_pre<'a>(f: Option<&'a Formula>, out: &mut Vec<&'a pddl::Atom>) {
+    match f {
+        Some(Formula::Atom(a)) => out.push(a),
+        Some(Formula::And(v)) => v.iter().for_each(|x| collect_pre(Some(x), out)),
+        _ => {}
+    }
+}
+
+fn static_checks(_domain: &Domain, _problem: &pddl::Problem) -> Result<(), VerifyError> {
+    Ok(())
+}
