@@ -22,12 +22,16 @@ struct Cli {
 enum Command {
     /// Run the main job on the built-in example graphs.
     Demo(cli::demo::DemoArgs),
+    /// Compile a task scene graph into verified PDDL (domain, problem, trace).
+    Compile(cli::compile::CompileArgs),
     /// Check PDDL files (parse, static checks, round trip) or print them canonically.
     Pddl(cli::pddl::PddlArgs),
     /// Validate task scene graph files; every problem with its JSON path.
     Validate(cli::validate::ValidateArgs),
     /// Show a task scene graph as a table, or print it in canonical form.
     Graph(cli::graph::GraphArgs),
+    /// Check a plan (IPC format, any planner's) against a PDDL domain and problem.
+    ValidatePlan(cli::validate_plan::ValidatePlanArgs),
 }
 
 fn main() -> ExitCode {
@@ -42,9 +46,11 @@ fn main() -> ExitCode {
     };
     let code = match cli.command {
         Command::Demo(args) => cli::demo::run(args),
+        Command::Compile(args) => cli::compile::run(args),
         Command::Pddl(args) => cli::pddl::run(args),
         Command::Validate(args) => cli::validate::run(args),
         Command::Graph(args) => cli::graph::run(args),
+        Command::ValidatePlan(args) => cli::validate_plan::run(args),
     };
     ExitCode::from(code)
 }

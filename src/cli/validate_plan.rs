@@ -65,3 +65,86 @@ fn read(path: &Path, what: &str) -> Result<String, String> {
 fn parse_error(e: &ParseError, src: &str, path: &Path) -> String {
     e.render(src, &path.display().to_string())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DOMAIN: &str = "(define (domain lights)
+  (:types switch)
+  (:predicates (on ?s - switch))
+  (:action turn-on :parameters (?s - switch)
+    :precondition (not (on ?s)) :effect (on ?s)))";
+    const PROBLEM: &str = "(define (problem two) (:domain lights)
+  (:objects s1 s2 - switch) (:init) (:goal (and (on s1) (on s2))))";
+
+    fn args(name: &str, domain: &str, problem: &str, plan: &str) -> ValidatePlanArgs {
+        let dir = std::env::temp_dir().join(format!("momagraph-vp-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let write = |file: &str, text: &str| {
+            let p = dir.join(file);
+            std::fs::write(&p, text).unwrap();
+            p
+        };
+        ValidatePlanArgs {
+            domain: write("d.pddl", domain),
+            problem: write("p.pddl", problem),
+            plan: write("plan", plan),
+        }
+    }
+
+    #[test]
+    fn valid_plan_prints_steps_and_cost() {
+        let a = args(
+            "ok",
+            DOMAIN,
+            PROBLEM,
+            "0: (turn-on s1)\n1: (turn-on s2)\n; cost = 2 (unit cost)\n",
+        );
+        assert_eq!(
+            check(&a).unwrap(),
+            "plan valid: 2 steps, cost 2 (unit cost)"
+        );
+        assert_eq!(run(a), 0);
+    }
+
+    #[test]
+    fn invalid_plan_names_the_step_and_condition() {
+        let a = args("bad", DOMAIN, PROBLEM, "(turn-on s1)\n(turn-on s1)\n");
+        assert_eq!(
+            check(&a).unwrap_err(),
+            "error: plan invalid: step 2 (turn-on s1): precondition not satisfied: (not (on s1))"
+        );
+        assert_eq!(run(a), 1);
+        let a = args("goal", DOMAIN, PROBLEM, "(turn-on s2)\n");
+        assert_eq!(
+            check(&a).unwrap_err(),
+            "error: plan invalid: goal not satisfied after 1 steps: (on s1)"
+        );
+    }
+
+    #[test]
+    fn parse_errors_carry_file_and_position() {
+        let broken = "(define (problem two) (:domain lights)\n  (:objects s1 s2 - switch)\n  (:init (on s1)\n";
+        let a = args("parse", DOMAIN, broken, "");
+        let msg = check(&a).unwrap_err();
+        assert!(msg.contains(&format!("{}:", a.problem.display())), "{msg}");
+        assert!(msg.starts_with("error: "), "{msg}");
+        let a = args("plan", DOMAIN, PROBLEM, "(turn-on s1)\nturn-on s2\n");
+        let msg = check(&a).unwrap_err();
+        assert_eq!(
+            msg,
+            format!(
+                "error: {}:2: expected '(' to start a step, found \"turn-on s2\"",
+                a.plan.display()
+            )
+        );
+        let mut a = args("missing", DOMAIN, PROBLEM, "");
+        a.domain = a.domain.with_file_name("nope.pddl");
+        assert!(
+            check(&a)
+                .unwrap_err()
+                .starts_with("error: cannot read domain file")
+        );
+    }
+}
