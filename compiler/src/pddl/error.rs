@@ -61,10 +61,24 @@ impl ParseError {
     /// empty when the error is at the top level.
     pub fn breadcrumb(&self) -> String {
         if self.context.is_empty() {
-            String::new()
-        } else {
-            format!("in {}", self.context.join(" > "))
+            return String::new();
         }
+        // Runs of the same frame (deep nesting) are shown once with a count.
+        let mut parts: Vec<String> = Vec::new();
+        let mut k = 0;
+        while k < self.context.len() {
+            let run = self.context[k..]
+                .iter()
+                .take_while(|f| **f == self.context[k])
+                .count();
+            if run > 2 {
+                parts.push(format!("{} (x{run})", self.context[k]));
+            } else {
+                parts.extend(self.context[k..k + run].iter().cloned());
+            }
+            k += run;
+        }
+        format!("in {}", parts.join(" > "))
     }
 
     /// Renders the error with a source snippet and a caret under the offending
@@ -119,14 +133,26 @@ pub(crate) fn render_snippet(
     );
     let line_text = src.split('\n').nth(line_no - 1).unwrap_or("");
     let line_text = line_text.strip_suffix('\r').unwrap_or(line_text);
-    let shown: String = line_text
+    let chars: Vec<char> = line_text
         .chars()
         .map(|c| if c == '\t' { ' ' } else { c })
         .map(|c| if c.is_control() { '\u{fffd}' } else { c })
         .collect();
+    let mut col = span.column.max(1) as usize - 1;
+    // Long lines are shown as a window around the column.
+    const WINDOW: usize = 60;
+    let from = col.saturating_sub(WINDOW);
+    let to = (col + WINDOW).min(chars.len());
+    let mut shown: String = chars[from.min(to)..to].iter().collect();
+    if from > 0 {
+        shown.insert_str(0, "...");
+        col = col - from + 3;
+    }
+    if to < chars.len() {
+        shown.push_str("...");
+    }
     let _ = writeln!(out, "{:gutter$} |", "");
     let _ = writeln!(out, "{line_no:>gutter$} | {shown}");
-    let col = span.column.max(1) as usize - 1;
     let len = if span.end > span.start {
         src.get(span.start..span.end)
             .map(|s| s.chars().take_while(|&c| c != '\n').count())

@@ -1,0 +1,4 @@
+; expect: 3:26 unknown requirement `:stripz`
+(define (domain blocks)
+  (:requirements :typing :stripz)
+  (:predicates (clear ?x)))

@@ -1,0 +1,6 @@
+; expect: 6:30 unsupported: numeric fluents beyond action costs (`decrease`)
+(define (domain trucks)
+  (:predicates (moved ?t))
+  (:functions (fuel ?t) - number)
+  (:action drive :parameters (?t)
+    :effect (and (moved ?t) (decrease (fuel ?t) 1))))

@@ -1,0 +1,5 @@
+; expect: 4:11 type `a` is its own supertype (cyclic type hierarchy)
+(define (domain cyc)
+  (:requirements :typing)
+  (:types a - b b - c c - a)
+  (:predicates (p ?x - a)))

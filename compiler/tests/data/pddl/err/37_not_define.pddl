@@ -1,0 +1,3 @@
+; expect: 2:2 expected `define`, found `domain`
+(domain blocks
+  (:predicates (on ?x ?y)))

@@ -1,0 +1,3 @@
+; expect: 2:10 expected `domain` or `problem`, found `domian`
+(define (domian blocks)
+  (:predicates (clear ?x)))
