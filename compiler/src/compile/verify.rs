@@ -249,6 +249,21 @@ fn collect_pre<'a>(f: Option<&'a Formula>, out: &mut Vec<&'a pddl::Atom>) {
     }
 }
 
-fn static_checks(_domain: &Domain, _problem: &pddl::Problem) -> Result<(), VerifyError> {
+/// The PDDL layer's static checks; warnings are allowed, errors are not.
+fn static_checks(domain: &Domain, problem: &pddl::Problem) -> Result<(), VerifyError> {
+    let d = pddl::check_domain(domain);
+    if pddl::has_errors(&d) {
+        return Err(VerifyError::Static {
+            file: "domain.pddl".into(),
+            message: d.iter().map(ToString::to_string).collect::<Vec<_>>().join("; "),
+        });
+    }
+    let p = pddl::check_problem(problem, domain);
+    if pddl::has_errors(&p) {
+        return Err(VerifyError::Static {
+            file: "problem.pddl".into(),
+            message: p.iter().map(ToString::to_string).collect::<Vec<_>>().join("; "),
+        });
+    }
     Ok(())
 }
