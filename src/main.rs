@@ -24,8 +24,6 @@ enum Command {
     Demo(cli::demo::DemoArgs),
     /// Compile a task scene graph into verified PDDL (domain, problem, trace).
     Compile(cli::compile::CompileArgs),
-    /// Compile a task scene graph into verified PDDL (domain, problem, trace).
-    Compile(cli::compile::CompileArgs),
     /// Check PDDL files (parse, static checks, round trip) or print them canonically.
     Pddl(cli::pddl::PddlArgs),
     /// Validate task scene graph files; every problem with its JSON path.
@@ -48,7 +46,6 @@ fn main() -> ExitCode {
     };
     let code = match cli.command {
         Command::Demo(args) => cli::demo::run(args),
-        Command::Compile(args) => cli::compile::run(args),
         Command::Compile(args) => cli::compile::run(args),
         Command::Pddl(args) => cli::pddl::run(args),
         Command::Validate(args) => cli::validate::run(args),

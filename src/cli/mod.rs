@@ -1,7 +1,6 @@
 //! One module per command-line verb; each exposes `XxxArgs` and `run(args) -> u8`.
 
 pub mod compile;
-pub mod compile;
 pub mod demo;
 pub mod graph;
 pub mod output;
