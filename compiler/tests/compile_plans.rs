@@ -1,0 +1,459 @@
+//! The paper's tasks give the expected plans; derived goals, errors and
+//! property tests over generated graphs whose goal is achievable.
+//!
+//! Plans come from an exact uniform-cost search over the ground task
+//! (`compile_common::optimal_plan`) and are checked by an independent
+//! replay on the lifted PDDL (`compile_common::replay`).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod compile_common;
+
+use std::path::PathBuf;
+
+use compile_common::{optimal_plan, replay, show};
+use momagraph_compiler::compile::{
+    CompileError, CompileOptions, GoalError, compile, compile_with, map_back,
+};
+use momagraph_graph::json::{load_graph, parse_graph};
+use momagraph_graph::*;
+
+fn example(name: &str) -> TaskGraph {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../examples/graphs")
+        .join(name);
+    load_graph(&p).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn plan_of(g: &TaskGraph) -> Vec<String> {
+    let c = compile(g).unwrap();
+    let found = optimal_plan(&c).expect("solvable");
+    let cost = replay(&c.domain, &c.problem, &found.steps).expect("replay reaches the goal");
+    assert_eq!(cost, found.cost, "replayed cost equals the search's cost");
+    show(&found.steps)
+}
+
+#[test]
+fn turn_on_the_tv_go_to_the_remote_pick_it_up_press_it_at_the_tv() {
+    let g = example("living_room_t1_turn_on_tv_remote.json");
+    assert_eq!(
+        plan_of(&g),
+        [
+            "(navigate start near-remote)",
+            "(pick-up remote near-remote)",
+            // The remote lies in front of the TV: it works from there.
+            "(remote-on remote tv near-remote)",
+        ]
+    );
+}
+
+#[test]
+fn power_on_the_toaster_go_to_the_outlet_insert_the_plug_then_switch_on() {
+    let g = example("kitchen_t2_power_on_toaster.json");
+    assert_eq!(
+        plan_of(&g),
+        [
+            "(navigate start near-outlet)",
+            "(plug-in toaster outlet near-outlet)",
+            "(switch-on toaster-lever toaster near-outlet)",
+        ]
+    );
+}
+
+#[test]
+fn open_the_fridge_go_to_the_fridge_pull_the_handle() {
+    let g = example("kitchen_t1_open_fridge_handle.json");
+    assert_eq!(
+        plan_of(&g),
+        [
+            "(navigate start near-fridge)",
+            "(pull-open fridge-handle fridge near-fridge)"
+        ]
+    );
+}
+
+#[test]
+fn the_tv_behind_a_power_strip_needs_the_strip_switched_on_before_plugging() {
+    let g = example("living_room_t3_watch_tv_power_strip.json");
+    // Cost-optimal with the boxes' distances: fetch the remote on the way
+    // (start → remote 17 dm, → strip 21 dm, → TV 9 dm), put it down to use
+    // the hand, and press it at the TV.
+    assert_eq!(
+        plan_of(&g),
+        [
+            "(navigate start near-remote)",
+            "(pick-up remote near-remote)",
+            "(navigate near-remote near-power-strip)",
+            "(put-down remote near-power-strip)",
+            "(switch-on strip-switch power-strip near-power-strip)",
+            "(plug-in tv power-strip near-power-strip)",
+            "(pick-up remote near-power-strip)",
+            "(navigate near-power-strip near-tv)",
+            "(remote-on remote tv near-tv)",
+        ]
+    );
+}
+
+#[test]
+fn fill_the_bathtub_closes_the_drain_and_opens_the_faucet() {
+    let g = example("bathroom_t2_fill_bathtub.json");
+    let plan = plan_of(&g);
+    assert!(
+        plan.iter()
+            .any(|s| s.starts_with("(close-drain drain-button drain")),
+        "{plan:?}"
+    );
+    assert!(
+        plan.iter()
+            .any(|s| s.starts_with("(turn-on-water faucet-handle faucet")),
+        "{plan:?}"
+    );
+}
+
+#[test]
+fn plan_steps_map_back_to_graph_nodes_and_q5_skills() {
+    let g = example("living_room_t2_air_conditioner_remote.json");
+    let c = compile(&g).unwrap();
+    let found = optimal_plan(&c).unwrap();
+    let mut skills = Vec::new();
+    for (a, args) in &found.steps {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let m = map_back(&c.trace, a, &args).unwrap();
+        skills.push(m.skill.clone());
+        if m.skill == "press" {
+            assert_eq!(m.target.as_deref(), Some("air_conditioner"));
+            assert_eq!(m.part.as_deref(), Some("ac_remote"));
+            assert!(m.edge.is_some(), "{m:?}");
+        }
+        if m.skill == "grasp" {
+            let pose = m.pose.expect("the remote's box");
+            assert!(
+                (pose.center[0] - g.node("ac_remote").unwrap().bbox.unwrap().center[0]).abs()
+                    < 1e-9
+            );
+        }
+    }
+    assert_eq!(skills, ["navigate", "grasp", "press", "press"]);
+    assert!(map_back(&c.trace, "fly", &[]).is_err());
+    assert!(map_back(&c.trace, "navigate", &["start"]).is_err());
+    assert!(map_back(&c.trace, "navigate", &["start", "moon"]).is_err());
+}
+
+#[test]
+fn hypothesis_edges_are_usable_and_marked_with_their_confidence() {
+    let g = example("kitchen_t4_light_burner_three_knobs.json");
+    let c = compile(&g).unwrap();
+    assert_eq!(c.trace.hypotheses.len(), 3);
+    assert_eq!(c.trace.hypotheses[0].confidence, Some(0.5));
+    assert_eq!(
+        c.trace.hypotheses[0].fact,
+        "(adjusts knob1 burner-front-left)"
+    );
+    let found = optimal_plan(&c).unwrap();
+    let last = found.steps.last().unwrap();
+    let args: Vec<&str> = last.1.iter().map(String::as_str).collect();
+    let m = map_back(&c.trace, &last.0, &args).unwrap();
+    assert!(m.hypothesis_confidence.is_some(), "{m:?}");
+}
+
+#[test]
+fn derived_goals_record_their_derivation() {
+    let c = compile(&example("bedroom_t2_reading_light.json")).unwrap();
+    assert_eq!(c.trace.goal.source, "derived");
+    assert_eq!(c.trace.goal.facts, ["(closed curtain)", "(on lamp)"]);
+    assert!(
+        c.trace.goal.derivation.contains("compound instruction"),
+        "{}",
+        c.trace.goal.derivation
+    );
+    let c = compile(&example("bathroom_t1_drain_bathtub.json")).unwrap();
+    assert_eq!(c.trace.goal.facts, ["(drain-open drain)"]);
+    let c = compile(&example("living_room_t1_turn_off_ceiling_light.json")).unwrap();
+    assert_eq!(c.trace.goal.facts, ["(off ceiling-light)"]);
+    assert!(c.trace.goal.derivation.contains("turn ... off"));
+}
+
+const TV: &str = r#"{"task_instruction": "Turn on the TV.",
+  "nodes": [{"id": "tv", "label": "tv"}, {"id": "remote", "label": "remote"}],
+  "edges": [{"relation_id": "e1", "functional_relationship": "control",
+             "object1": {"id": "remote", "label": "remote"}, "object2": {"id": "tv", "label": "tv"},
+             "spatial_relations": ["far"], "is_touching": false}]}"#;
+
+#[test]
+fn an_ungroundable_instruction_is_a_typed_error_naming_what_is_missing() {
+    let g = parse_graph(&TV.replace("Turn on the TV.", "Open the window.")).unwrap();
+    match compile(&g) {
+        Err(CompileError::Goal(GoalError::Ungroundable { missing, .. })) => {
+            assert!(missing.contains("no open_or_close edge"), "{missing}");
+        }
+        other => panic!("expected an ungroundable goal, got {other:?}"),
+    }
+    let mut g = parse_graph(TV).unwrap();
+    g.edges.clear();
+    let e = compile(&g).unwrap_err().to_string();
+    assert!(
+        e.contains(
+            "no node can be switched on: no control, activate or power_by edge ends at a device"
+        ),
+        "{e}"
+    );
+    let g = parse_graph(&TV.replace("Turn on the TV.", "Look around.")).unwrap();
+    assert!(matches!(
+        compile(&g),
+        Err(CompileError::Goal(GoalError::NoIntent { .. }))
+    ));
+}
+
+#[test]
+fn an_unreachable_explicit_goal_names_the_missing_link() {
+    // The TV is far from the remote, and the remote is not in front of it:
+    // the remote only works at the TV. Remove the TV from every place by
+    // asking for a goal no action can reach: water from a TV.
+    let mut g = parse_graph(TV).unwrap();
+    g.goal = Some(vec![GoalSpec {
+        node: "tv".into(),
+        state: NodeState {
+            water: Some(OnOff::On),
+            ..NodeState::default()
+        },
+    }]);
+    let e = compile(&g).unwrap_err().to_string();
+    assert!(e.contains("goal (water-on tv) is unreachable"), "{e}");
+    assert!(e.contains("no action adds (water-on"), "{e}");
+}
+
+#[test]
+fn an_edge_naming_an_unknown_node_is_refused_with_its_path() {
+    let mut g = parse_graph(TV).unwrap();
+    g.edges[0].object2.id = "ghost".into();
+    let e = compile(&g).unwrap_err();
+    assert!(matches!(e, CompileError::UnknownNode { .. }));
+    assert!(e.to_string().starts_with("edges[0].object2.id"), "{e}");
+}
+
+#[test]
+fn unit_cost_without_boxes_and_distances_with_them() {
+    let g = parse_graph(TV).unwrap();
+    let c = compile(&g).unwrap();
+    assert!(c.trace.unit_cost && c.problem.metric.is_none());
+    let c = compile_with(
+        &g,
+        &CompileOptions {
+            action_costs: Some(true),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(!c.trace.unit_cost && c.problem.metric.is_some());
+    let found = optimal_plan(&c).unwrap();
+    // Unknown positions: default 30 dm per navigation; two navigations
+    // (to the remote, then to the TV, where the remote works) and two
+    // manipulation steps at cost 1.
+    assert_eq!(found.cost, 62.0, "{:?}", show(&found.steps));
+}
+
+mod props {
+    //! Generated graphs whose goal is achievable by construction.
+    use super::*;
+    use proptest::prelude::*;
+
+    /// One task: a device with a trigger of some relation, maybe a power
+    /// chain, maybe distractor nodes; the goal follows from the relation.
+    #[derive(Debug, Clone)]
+    pub struct Spec {
+        pub kind: u8,
+        pub far: bool,
+        pub powered_by_outlet: bool,
+        pub extra_devices: u8,
+    }
+
+    pub fn spec() -> impl Strategy<Value = Spec> {
+        (0u8..5, any::<bool>(), any::<bool>(), 0u8..3).prop_map(
+            |(kind, far, powered_by_outlet, extra_devices)| Spec {
+                kind,
+                far,
+                powered_by_outlet,
+                extra_devices,
+            },
+        )
+    }
+
+    fn node(id: &str, label: &str, state: &str) -> String {
+        format!(r#"{{"id": "{id}", "label": "{label}", "state": {{{state}}}}}"#)
+    }
+
+    fn edge(id: &str, rel: &str, a: &str, b: &str, far: bool) -> String {
+        let sp = if far { r#"["far"]"# } else { r#"["close"]"# };
+        format!(
+            r#"{{"relation_id": "{id}", "functional_relationship": "{rel}", "object1": {{"id": "{a}", "label": "{a}"}}, "object2": {{"id": "{b}", "label": "{b}"}}, "spatial_relations": {sp}, "is_touching": false}}"#
+        )
+    }
+
+    /// The graph JSON for a spec, with node ids prefixed by `p`.
+    pub fn graph_json(s: &Spec, p: &str) -> String {
+        let mut nodes = Vec::new();
+        let mut edges = Vec::new();
+        let (instr, goal) = match s.kind {
+            0 => {
+                nodes.push(node(&format!("{p}lamp"), "lamp", r#""power": "off""#));
+                nodes.push(node(&format!("{p}switch"), "switch", ""));
+                edges.push(edge(
+                    "e1",
+                    "control",
+                    &format!("{p}switch"),
+                    &format!("{p}lamp"),
+                    s.far,
+                ));
+                (
+                    "Turn on the lamp.",
+                    format!(r#"[{{"node": "{p}lamp", "state": {{"power": "on"}}}}]"#),
+                )
+            }
+            1 => {
+                nodes.push(node(&format!("{p}tv"), "tv", r#""power": "off""#));
+                nodes.push(node(&format!("{p}remote"), "remote", ""));
+                edges.push(edge(
+                    "e1",
+                    "control",
+                    &format!("{p}remote"),
+                    &format!("{p}tv"),
+                    s.far,
+                ));
+                (
+                    "Turn on the TV.",
+                    format!(r#"[{{"node": "{p}tv", "state": {{"power": "on"}}}}]"#),
+                )
+            }
+            2 => {
+                nodes.push(node(&format!("{p}fridge"), "fridge", r#""door": "closed""#));
+                nodes.push(node(&format!("{p}handle"), "handle", ""));
+                edges.push(edge(
+                    "e1",
+                    "open_or_close",
+                    &format!("{p}handle"),
+                    &format!("{p}fridge"),
+                    s.far,
+                ));
+                (
+                    "Open the fridge.",
+                    format!(r#"[{{"node": "{p}fridge", "state": {{"door": "open"}}}}]"#),
+                )
+            }
+            3 => {
+                nodes.push(node(&format!("{p}burner"), "burner", r#""power": "off""#));
+                nodes.push(node(&format!("{p}knob"), "knob", ""));
+                edges.push(edge(
+                    "e1",
+                    "adjust",
+                    &format!("{p}knob"),
+                    &format!("{p}burner"),
+                    s.far,
+                ));
+                (
+                    "Light the burner.",
+                    format!(r#"[{{"node": "{p}burner", "state": {{"power": "on"}}}}]"#),
+                )
+            }
+            _ => {
+                nodes.push(node(&format!("{p}pot"), "pot", ""));
+                nodes.push(node(&format!("{p}lid"), "lid", ""));
+                edges.push(edge(
+                    "e1",
+                    "pair_with",
+                    &format!("{p}lid"),
+                    &format!("{p}pot"),
+                    s.far,
+                ));
+                (
+                    "Put the lid on the pot.",
+                    format!(r#"[{{"node": "{p}lid", "state": {{"paired": "{p}pot"}}}}]"#),
+                )
+            }
+        };
+        if s.powered_by_outlet && s.kind <= 1 {
+            let dev = if s.kind == 0 {
+                format!("{p}lamp")
+            } else {
+                format!("{p}tv")
+            };
+            nodes.push(node(&format!("{p}outlet"), "outlet", ""));
+            edges.push(edge("e2", "power_by", &format!("{p}outlet"), &dev, s.far));
+        }
+        for i in 0..s.extra_devices {
+            nodes.push(node(&format!("{p}fan{i}"), "fan", r#""power": "on""#));
+            nodes.push(node(&format!("{p}fan{i}button"), "button", ""));
+            edges.push(edge(
+                &format!("x{i}"),
+                "control",
+                &format!("{p}fan{i}button"),
+                &format!("{p}fan{i}"),
+                true,
+            ));
+        }
+        format!(
+            r#"{{"task_instruction": "{instr}", "nodes": [{}], "edges": [{}], "goal": {goal}}}"#,
+            nodes.join(", "),
+            edges.join(", ")
+        )
+    }
+
+    /// The plan with object names mapped back to graph ids (prefix removed).
+    fn shape(c: &momagraph_compiler::compile::Compiled, prefix: &str) -> Vec<String> {
+        let found = optimal_plan(c).expect("solvable by construction");
+        replay(&c.domain, &c.problem, &found.steps).expect("the replayed plan reaches the goal");
+        found
+            .steps
+            .iter()
+            .map(|(a, args)| {
+                let args: Vec<String> = args
+                    .iter()
+                    .map(|x| {
+                        let node = c
+                            .trace
+                            .node_of(x)
+                            .map(|n| n.trim_start_matches(prefix).to_string());
+                        // Places are named after nodes: strip the prefix too.
+                        node.unwrap_or_else(|| {
+                            if prefix.is_empty() {
+                                x.clone()
+                            } else {
+                                let p = momagraph_compiler::compile::names::sanitize(prefix);
+                                x.replace(&format!("{p}-"), "")
+                            }
+                        })
+                    })
+                    .collect();
+                format!("({a} {})", args.join(" "))
+            })
+            .collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+        #[test]
+        fn generated_tasks_are_deterministic_solvable_and_rename_invariant(s in spec()) {
+            let g = parse_graph(&graph_json(&s, "")).unwrap();
+            let c1 = compile(&g).unwrap();
+            let c2 = compile(&g).unwrap();
+            prop_assert_eq!(c1.domain_text(), c2.domain_text());
+            prop_assert_eq!(c1.problem_text(), c2.problem_text());
+            prop_assert_eq!(c1.trace.to_json(), c2.trace.to_json());
+            let base = shape(&c1, "");
+            prop_assert!(!base.is_empty());
+            // Renaming every node id does not change the plan's shape.
+            let renamed = parse_graph(&graph_json(&s, "Obj_")).unwrap();
+            let cr = compile(&renamed).unwrap();
+            prop_assert_eq!(&shape(&cr, "Obj_"), &base);
+            // An irrelevant node does not change the plan.
+            let mut extra = g.clone();
+            let mut n = g.nodes[0].clone();
+            n.id = "painting".into();
+            n.label = "painting".into();
+            n.state = NodeState::default();
+            extra.nodes.push(n);
+            let ce = compile(&extra).unwrap();
+            prop_assert_eq!(&shape(&ce, ""), &base);
+        }
+    }
+}
