@@ -1,8 +1,59 @@
 //! momagraph-planner: grounding, relevance analysis, heuristics, search
 //! engines and independent plan validation, on the PDDL layer's AST.
+//!
+//! # Architecture
+//!
+//! The pipeline runs left to right; each stage is one module.
+//!
+//! ```text
+//! AST ─normalize─▶ lifted schemas ─ground─▶ Task ─relevance─▶ Task ─search(+heuristic)─▶ ops ─▶ Plan
+//!                      ▲ focus: object subsets, widened until solved        validate (lifted, independent)
+//! ```
+//!
+//! - [`normalize`]: objects, typed domains (subtypes, `either`), static
+//!   predicates, formulas in NNF with variable slots.
+//! - [`ground`]: semi-naive relaxed-reachability grounding; statics folded;
+//!   disjunctions split into alternatives; conditional effects kept.
+//! - [`relevance`]: safe backward relevance over literals (proof in the
+//!   module doc).
+//! - [`focus`]: goal-related object subsets for satisficing search.
+//! - [`task`]: the ground task with [`task::FactId`]/[`task::OpId`] ids.
+//! - [`state`]: packed bitset states, the visited-state registry, the
+//!   successor generator (precondition index).
+//! - [`heuristic`]: the [`heuristic::Heuristic`] trait and goal count,
+//!   blind, h_max, h_add, h_FF (helpful actions), LM-cut.
+//! - [`search`]: A*, weighted A*, eager and lazy GBFS with preferred-operator
+//!   queues, enforced hill-climbing; limits.
+//! - [`registry`]: the one table of named configurations.
+//! - [`session`]: re-planning on a kept ground task.
+//! - [`validate`]: the independent lifted plan validator.
+//!
+//! **Architecture invariant:** the search and the heuristics see only the
+//! ground [`task::Task`], never the AST; the validator sees only the AST.
+//! **Architecture invariant:** the planner does no I/O.
 
+pub mod api;
+pub mod error;
+pub mod focus;
+pub mod ground;
+pub mod heuristic;
+pub mod normalize;
 pub mod plan;
+pub mod postprocess;
+pub mod registry;
+pub mod relevance;
+pub mod search;
+pub mod session;
+pub mod state;
+pub mod task;
 pub mod validate;
 
+pub use api::{Outcome, PreparedTask, Stats, ground_task, plan};
+pub use error::PlannerError;
+pub use ground::ground;
+pub use heuristic::Estimate;
 pub use plan::{Plan, PlanParseError, PlanStep};
+pub use registry::{SEARCHES, SearchConfig, default_search, find_search};
+pub use search::{LimitKind, Limits};
+pub use session::Session;
 pub use validate::{ValidPlan, ValidationError, Validator, validate_plan};

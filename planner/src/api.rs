@@ -1,0 +1,207 @@
+//! The public entry points: [`plan`] runs grounding, relevance pruning and
+//! one named search configuration under limits; [`ground_task`] exposes the
+//! lower-level pipeline.
+
+use std::time::{Duration, Instant};
+
+use momagraph_compiler::pddl::{Domain, Problem};
+
+use crate::error::PlannerError;
+use crate::focus::focus_levels;
+use crate::ground::{GroundOptions, GroundStats, ground_with};
+use crate::plan::Plan;
+use crate::registry::SearchConfig;
+use crate::relevance::{RelevanceStats, prune};
+use crate::search::{LimitKind, Limits, SearchResult, SearchStats, run_search};
+use crate::task::{OpId, Task};
+
+/// Statistics of one planner call.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Stats {
+    /// Search statistics (summed over focus levels).
+    pub search: SearchStats,
+    /// Grounding counts of the last grounded task.
+    pub ground: GroundStats,
+    /// Relevance pruning of the last grounded task.
+    pub relevance: RelevanceStats,
+    /// Focus levels tried (0 when focusing was not used).
+    pub focus_levels: usize,
+    /// Seconds spent grounding and pruning.
+    pub ground_time_s: f64,
+    /// Seconds spent searching.
+    pub search_time_s: f64,
+}
+
+/// How a planner call ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// A plan was found.
+    Solved {
+        /// The plan.
+        plan: Plan,
+        /// Its cost.
+        cost: f64,
+        /// Statistics.
+        stats: Stats,
+    },
+    /// The task is proven unsolvable.
+    Unsolvable {
+        /// Statistics.
+        stats: Stats,
+    },
+    /// A limit was reached before a plan was found.
+    LimitReached {
+        /// Which limit.
+        which: LimitKind,
+        /// Statistics so far.
+        stats: Stats,
+    },
+}
+
+impl Outcome {
+    /// The statistics of any outcome.
+    pub fn stats(&self) -> &Stats {
+        match self {
+            Outcome::Solved { stats, .. }
+            | Outcome::Unsolvable { stats }
+            | Outcome::LimitReached { stats, .. } => stats,
+        }
+    }
+}
+
+/// A ground task after relevance pruning, with its statistics.
+#[derive(Debug, Clone)]
+pub struct PreparedTask {
+    /// The pruned task.
+    pub task: Task,
+    /// Grounding counts.
+    pub ground: GroundStats,
+    /// Pruning counts.
+    pub relevance: RelevanceStats,
+    /// Whether some condition is universally quantified.
+    pub universal_conditions: bool,
+}
+
+/// Grounds (optionally over a subset of objects) and prunes a task.
+pub fn ground_task(
+    domain: &Domain,
+    problem: &Problem,
+    allowed_objects: Option<Vec<bool>>,
+) -> Result<PreparedTask, PlannerError> {
+    let g = ground_with(domain, problem, &GroundOptions { allowed_objects })?;
+    let (task, _, relevance) = prune(&g.task);
+    Ok(PreparedTask {
+        task,
+        ground: g.stats,
+        relevance,
+        universal_conditions: g.universal_conditions,
+    })
+}
+
+/// Plans for a PDDL task with one search configuration under limits.
+pub fn plan(
+    domain: &Domain,
+    problem: &Problem,
+    config: &SearchConfig,
+    limits: Limits,
+) -> Result<Outcome, PlannerError> {
+    let start = Instant::now();
+    let deadline = limits.time.map(|t| start + t);
+    let mut stats = Stats::default();
+    let mut levels: Vec<Option<Vec<bool>>> = Vec::new();
+    if config.focus {
+        levels.extend(focus_levels(domain, problem).into_iter().map(Some));
+    }
+    levels.push(None);
+    let mut i = 0;
+    while i < levels.len() {
+        let t0 = Instant::now();
+        let focused = levels[i].is_some();
+        let prepared = ground_task(domain, problem, levels[i].clone())?;
+        if focused && prepared.universal_conditions {
+            // Focusing is unsound with universal conditions: go straight to the full task.
+            i = levels.len() - 1;
+            continue;
+        }
+        stats.focus_levels += usize::from(focused);
+        stats.ground = prepared.ground.clone();
+        stats.relevance = prepared.relevance;
+        stats.ground_time_s += t0.elapsed().as_secs_f64();
+        if let Some(d) = deadline
+            && Instant::now() >= d
+        {
+            return Ok(Outcome::LimitReached {
+                which: LimitKind::Time,
+                stats,
+            });
+        }
+        let t1 = Instant::now();
+        let (result, s) = search_task(&prepared.task, config, deadline, limits.memory_bytes);
+        stats.search_time_s += t1.elapsed().as_secs_f64();
+        add_stats(&mut stats.search, &s);
+        match result {
+            SearchResult::Solved(ops) => {
+                let ops = if config.admissible {
+                    ops
+                } else {
+                    crate::postprocess::eliminate_actions(&prepared.task, &ops)
+                };
+                let cost = prepared.task.cost_of(&ops);
+                return Ok(Outcome::Solved {
+                    plan: prepared.task.plan_of(&ops),
+                    cost,
+                    stats,
+                });
+            }
+            SearchResult::Limit(which) => return Ok(Outcome::LimitReached { which, stats }),
+            SearchResult::Unsolvable if !focused => return Ok(Outcome::Unsolvable { stats }),
+            SearchResult::Unsolvable => i += 1,
+        }
+    }
+    Ok(Outcome::Unsolvable { stats })
+}
+
+/// Runs a configuration's search on a ground task.
+pub fn search_task(
+    task: &Task,
+    config: &SearchConfig,
+    deadline: Option<Instant>,
+    memory: Option<usize>,
+) -> (SearchResult, SearchStats) {
+    run_search(
+        task,
+        config.engine,
+        config.heuristic,
+        config.preferred,
+        deadline,
+        memory,
+    )
+}
+
+fn add_stats(a: &mut SearchStats, b: &SearchStats) {
+    a.expanded += b.expanded;
+    a.generated += b.generated;
+    a.evaluated += b.evaluated;
+    a.dead_ends += b.dead_ends;
+    a.states += b.states;
+    a.memory_bytes = a.memory_bytes.max(b.memory_bytes);
+    a.initial_h = b.initial_h;
+}
+
+/// The operators of a plan, looked up by their steps in a task.
+pub fn ops_of_plan(task: &Task, plan: &Plan) -> Option<Vec<OpId>> {
+    plan.steps
+        .iter()
+        .map(|s| {
+            task.ops
+                .iter()
+                .position(|o| o.step == *s)
+                .map(|i| OpId(i as u32))
+        })
+        .collect()
+}
+
+/// A time limit from seconds.
+pub fn seconds(s: f64) -> Duration {
+    Duration::from_secs_f64(s.max(0.0))
+}

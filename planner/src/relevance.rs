@@ -1,0 +1,196 @@
+//! Backward relevance analysis on the ground task.
+//!
+//! It computes a set `L` of relevant literals (fact, polarity): the goal's
+//! literals, the precondition literals of relevant operators and, for a
+//! conditional effect of a relevant operator that touches an atom of `L`,
+//! both polarities of its condition's atoms. An operator is relevant when
+//! one of its effects makes a literal of `L` true. Everything else goes.
+//!
+//! Why it is safe (never removes an operator some plan needs): take any
+//! plan and drop its irrelevant operators. By induction, every literal of
+//! `L` true in a state of the original run is true in the corresponding
+//! state of the shortened run: a dropped operator only makes `L`-literals
+//! false; a kept operator has its precondition in `L`, and its conditional
+//! effects that touch `L` see the same values of their condition atoms in
+//! both runs (both polarities are in `L`). The goal is in `L`, so the
+//! shortened plan is a plan, and it is no more expensive. Optimal cost and
+//! solvability are therefore unchanged. Facts with no literal in `L` are
+//! removed together with all effects on them.
+
+use crate::task::{CondEffect, Condition, FactId, Operator, Task};
+
+/// What relevance analysis removed.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RelevanceStats {
+    /// Facts before.
+    pub facts_before: usize,
+    /// Facts after.
+    pub facts_after: usize,
+    /// Operators before.
+    pub ops_before: usize,
+    /// Operators after.
+    pub ops_after: usize,
+}
+
+struct Marks {
+    pos: Vec<bool>,
+    neg: Vec<bool>,
+    queue: Vec<(u32, bool)>,
+}
+
+impl Marks {
+    fn mark(&mut self, f: FactId, positive: bool) {
+        let v = if positive {
+            &mut self.pos[f.index()]
+        } else {
+            &mut self.neg[f.index()]
+        };
+        if !*v {
+            *v = true;
+            self.queue.push((f.0, positive));
+        }
+    }
+    fn any(&self, f: FactId) -> bool {
+        self.pos[f.index()] || self.neg[f.index()]
+    }
+    fn mark_condition_both(&mut self, c: &Condition) {
+        for &f in c.pos.iter().chain(&c.neg) {
+            self.mark(f, true);
+            self.mark(f, false);
+        }
+    }
+}
+
+fn touches(c: &CondEffect, m: &Marks) -> bool {
+    c.add.iter().chain(&c.del).any(|&f| m.any(f))
+}
+
+/// Removes irrelevant operators and facts; returns the smaller task and a
+/// map from new fact ids to old ones.
+pub fn prune(task: &Task) -> (Task, Vec<FactId>, RelevanceStats) {
+    let nf = task.num_facts();
+    let mut adders: Vec<Vec<u32>> = vec![Vec::new(); nf];
+    let mut deleters: Vec<Vec<u32>> = vec![Vec::new(); nf];
+    let mut cond_touch: Vec<Vec<(u32, u32)>> = vec![Vec::new(); nf];
+    for (i, o) in task.ops.iter().enumerate() {
+        let i = i as u32;
+        for &a in &o.add {
+            adders[a.index()].push(i);
+        }
+        for &d in &o.del {
+            deleters[d.index()].push(i);
+        }
+        for (ci, c) in o.cond.iter().enumerate() {
+            for &a in &c.add {
+                adders[a.index()].push(i);
+            }
+            for &d in &c.del {
+                deleters[d.index()].push(i);
+            }
+            for &f in c.add.iter().chain(&c.del) {
+                cond_touch[f.index()].push((i, ci as u32));
+            }
+        }
+    }
+    let mut m = Marks {
+        pos: vec![false; nf],
+        neg: vec![false; nf],
+        queue: Vec::new(),
+    };
+    let mut relevant = vec![false; task.num_ops()];
+    for &g in &task.goal.pos {
+        m.mark(g, true);
+    }
+    for &g in &task.goal.neg {
+        m.mark(g, false);
+    }
+    while let Some((f, positive)) = m.queue.pop() {
+        let f = FactId(f);
+        let achievers = if positive {
+            &adders[f.index()]
+        } else {
+            &deleters[f.index()]
+        };
+        for &o in achievers {
+            if !relevant[o as usize] {
+                relevant[o as usize] = true;
+                let op = &task.ops[o as usize];
+                for &p in &op.pre.pos {
+                    m.mark(p, true);
+                }
+                for &p in &op.pre.neg {
+                    m.mark(p, false);
+                }
+                for c in &op.cond {
+                    if touches(c, &m) {
+                        m.mark_condition_both(&c.condition);
+                    }
+                }
+            }
+        }
+        for &(o, ci) in &cond_touch[f.index()] {
+            if relevant[o as usize] {
+                m.mark_condition_both(&task.ops[o as usize].cond[ci as usize].condition);
+            }
+        }
+    }
+    let mut new_id = vec![u32::MAX; nf];
+    let mut old_of = Vec::new();
+    for (f, id) in new_id.iter_mut().enumerate() {
+        if m.pos[f] || m.neg[f] {
+            *id = old_of.len() as u32;
+            old_of.push(FactId(f as u32));
+        }
+    }
+    let map = |v: &[FactId]| -> Vec<FactId> {
+        v.iter()
+            .filter(|f| new_id[f.index()] != u32::MAX)
+            .map(|f| FactId(new_id[f.index()]))
+            .collect()
+    };
+    let map_cond = |c: &Condition| Condition {
+        pos: map(&c.pos),
+        neg: map(&c.neg),
+    };
+    let ops: Vec<Operator> = task
+        .ops
+        .iter()
+        .zip(&relevant)
+        .filter(|(_, r)| **r)
+        .map(|(o, _)| Operator {
+            step: o.step.clone(),
+            pre: map_cond(&o.pre),
+            add: map(&o.add),
+            del: map(&o.del),
+            cond: o
+                .cond
+                .iter()
+                .map(|c| CondEffect {
+                    condition: map_cond(&c.condition),
+                    add: map(&c.add),
+                    del: map(&c.del),
+                })
+                .filter(|c| !c.add.is_empty() || !c.del.is_empty())
+                .collect(),
+            cost: o.cost,
+            artificial: o.artificial,
+        })
+        .collect();
+    let out = Task {
+        facts: old_of
+            .iter()
+            .map(|f| task.facts[f.index()].clone())
+            .collect(),
+        init: map(&task.init),
+        goal: map_cond(&task.goal),
+        unit_cost: task.unit_cost,
+        ops,
+    };
+    let stats = RelevanceStats {
+        facts_before: nf,
+        facts_after: out.num_facts(),
+        ops_before: task.num_ops(),
+        ops_after: out.num_ops(),
+    };
+    (out, old_of, stats)
+}

@@ -1,0 +1,96 @@
+//! Enforced hill-climbing (Hoffmann and Nebel 2001): from the current state,
+//! breadth-first search over helpful actions until a strictly better state
+//! is found, then commit to it. Getting stuck proves nothing: the caller
+//! falls back to a complete search.
+
+use std::collections::VecDeque;
+use std::time::Instant;
+
+use super::{SearchResult, SearchStats, Space};
+use crate::heuristic::{Estimate, Heuristic};
+use crate::state::{StateRegistry, apply, initial_state, words_for};
+use crate::task::{OpId, Task};
+
+/// Enforced hill-climbing; `Unsolvable` means "stuck" unless the initial
+/// state is a dead end.
+pub fn ehc_search(
+    task: &Task,
+    h: &mut dyn Heuristic,
+    deadline: Option<Instant>,
+    memory: Option<usize>,
+) -> (SearchResult, SearchStats) {
+    let mut sp = Space::new(task, deadline, memory);
+    sp.heuristic_bytes = h.bytes();
+    let mut cur = initial_state(task);
+    let mut pref = Vec::new();
+    let e0 = h.evaluate(task, &cur, &mut pref);
+    sp.stats.evaluated = 1;
+    sp.stats.initial_h = e0.value();
+    let Estimate::Value(mut cur_h) = e0 else {
+        return (SearchResult::Unsolvable, sp.stats);
+    };
+    let mut plan: Vec<OpId> = Vec::new();
+    let mut ops = Vec::new();
+    let mut succ = Vec::new();
+    let mut child_pref = Vec::new();
+    'climb: loop {
+        if sp.is_goal(&cur) {
+            sp.finish(0);
+            return (SearchResult::Solved(plan), sp.stats);
+        }
+        let mut reg = StateRegistry::new(words_for(task.num_facts()));
+        let mut back: Vec<(u32, u32)> = Vec::new();
+        let mut helpful: Vec<Vec<OpId>> = Vec::new();
+        reg.insert(&cur);
+        back.push((u32::MAX, 0));
+        helpful.push(std::mem::take(&mut pref));
+        let mut queue = VecDeque::from([0u32]);
+        while let Some(id) = queue.pop_front() {
+            if let Some(l) = sp.check(queue.len()) {
+                sp.finish(queue.len());
+                return (SearchResult::Limit(l), sp.stats);
+            }
+            let state = reg.get(crate::state::StateId(id)).to_vec();
+            sp.stats.expanded += 1;
+            let mut candidates = std::mem::take(&mut helpful[id as usize]);
+            if candidates.is_empty() {
+                sp.succ.applicable(task, &state, &mut ops);
+                candidates = ops.clone();
+            }
+            for &o in &candidates {
+                apply(task.op(o), &state, &mut succ);
+                sp.stats.generated += 1;
+                let (cid, new) = reg.insert(&succ);
+                if !new {
+                    continue;
+                }
+                back.push((id, o.0));
+                helpful.push(Vec::new());
+                sp.stats.evaluated += 1;
+                match h.evaluate(task, &succ, &mut child_pref) {
+                    Estimate::DeadEnd => sp.stats.dead_ends += 1,
+                    Estimate::Value(v) => {
+                        if v < cur_h || sp.is_goal(&succ) {
+                            let mut path = Vec::new();
+                            let mut c = cid.0;
+                            while back[c as usize].0 != u32::MAX {
+                                path.push(OpId(back[c as usize].1));
+                                c = back[c as usize].0;
+                            }
+                            path.reverse();
+                            plan.extend(path);
+                            cur = succ.clone();
+                            cur_h = v;
+                            pref = std::mem::take(&mut child_pref);
+                            continue 'climb;
+                        }
+                        helpful[cid.0 as usize] = std::mem::take(&mut child_pref);
+                        queue.push_back(cid.0);
+                    }
+                }
+            }
+        }
+        sp.finish(0);
+        return (SearchResult::Unsolvable, sp.stats);
+    }
+}

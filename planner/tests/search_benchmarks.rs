@@ -1,0 +1,152 @@
+//! Benchmark files through the whole pipeline: every plan the planner
+//! returns must pass the independent lifted validator and simulate on the
+//! ground task; optimal configurations reproduce known optimal costs
+//! (taken from Fast Downward `astar(lmcut())` runs on the same files).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use momagraph_compiler::pddl::{Domain, Problem, parse_domain, parse_problem};
+use momagraph_planner::api::ops_of_plan;
+use momagraph_planner::{Limits, Outcome, find_search, ground_task, plan, validate_plan};
+
+fn bench_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/benchmarks")
+}
+
+fn load(domain: &str, problem: &str) -> (Domain, Problem) {
+    let root = bench_root();
+    let d = std::fs::read_to_string(root.join(domain)).expect("domain file");
+    let p = std::fs::read_to_string(root.join(problem)).expect("problem file");
+    (
+        parse_domain(&d).expect("domain parses"),
+        parse_problem(&p).expect("problem parses"),
+    )
+}
+
+fn limits(secs: u64) -> Limits {
+    Limits {
+        time: Some(Duration::from_secs(secs)),
+        memory_bytes: Some(1 << 30),
+    }
+}
+
+/// Runs a configuration; on success checks the plan with the validator and
+/// by simulation on the (unfocused) ground task. Returns the cost if solved.
+fn solve_and_check(domain: &Domain, problem: &Problem, search: &str, secs: u64) -> Option<f64> {
+    let config = find_search(search).expect("registered");
+    let outcome = plan(domain, problem, config, limits(secs)).expect("plans");
+    match outcome {
+        Outcome::Solved { plan, cost, .. } => {
+            let valid = validate_plan(domain, problem, &plan)
+                .unwrap_or_else(|e| panic!("{search} on {}: invalid plan: {e}", problem.name));
+            assert!(
+                (valid.cost - cost).abs() < 1e-6 || problem.metric.is_none(),
+                "validator cost {} vs planner cost {cost}",
+                valid.cost
+            );
+            let task = ground_task(domain, problem, None).expect("grounds").task;
+            let ops = ops_of_plan(&task, &plan).expect("every step is a ground operator");
+            assert_eq!(
+                task.simulate(&ops),
+                Ok(()),
+                "plan simulates on the ground task"
+            );
+            Some(valid.cost)
+        }
+        Outcome::Unsolvable { .. } => panic!("{search} on {}: claims unsolvable", problem.name),
+        Outcome::LimitReached { .. } => None,
+    }
+}
+
+fn manifest(dir: &str) -> Vec<(String, String)> {
+    let text =
+        std::fs::read_to_string(bench_root().join(dir).join("manifest.csv")).expect("manifest");
+    text.lines()
+        .skip(1)
+        .filter_map(|l| {
+            let cols: Vec<&str> = l.split(',').collect();
+            Some((
+                format!("{dir}/{}", cols.get(2)?),
+                format!("{dir}/{}", cols.get(1)?),
+            ))
+        })
+        .collect()
+}
+
+#[test]
+fn ipc_first_problems_give_valid_plans() {
+    // The first problem of every IPC domain: parse, ground, plan, validate.
+    let mut seen = std::collections::BTreeSet::new();
+    let mut solved = 0;
+    let mut total = 0;
+    for (d, p) in manifest("ipc") {
+        let dom_dir = p.split('/').nth(1).unwrap_or("").to_string();
+        if !seen.insert(dom_dir.clone()) {
+            continue;
+        }
+        let (domain, problem) = load(&d, &p);
+        total += 1;
+        if solve_and_check(&domain, &problem, "lama", 4).is_some() {
+            solved += 1;
+        } else {
+            eprintln!("not solved within the test limit: {p}");
+        }
+    }
+    assert_eq!(total, 20);
+    assert!(
+        solved >= 17,
+        "lama solved only {solved}/{total} first IPC problems"
+    );
+}
+
+#[test]
+fn taskography_samples_give_valid_plans() {
+    for (d, p) in [
+        (
+            "taskography/v2/domain.pddl",
+            "taskography/v2/tiny10/AllensvilleTaskographyv2Rearrangement2.pddl",
+        ),
+        (
+            "taskography/v2/domain.pddl",
+            "taskography/v2/medium10/AdairsvilleTaskographyv2Rearrangement124.pddl",
+        ),
+        (
+            "taskography/v3/domain.pddl",
+            "taskography/v3/tiny10/AllensvilleTaskographyv3Rearrangement2.pddl",
+        ),
+    ] {
+        if !bench_root().join(p).exists() {
+            // The sample names are fixed; a missing one is a broken checkout.
+            panic!("missing benchmark file {p}");
+        }
+        let (domain, problem) = load(d, p);
+        assert!(
+            solve_and_check(&domain, &problem, "lama", 20).is_some(),
+            "lama did not solve {p}"
+        );
+    }
+}
+
+#[test]
+fn optimal_searches_reproduce_known_costs() {
+    // Costs from Fast Downward astar(lmcut()) on the same files.
+    for (dir, prob, cost) in [
+        ("gripper", "prob01.pddl", 11.0),
+        ("blocks", "probBLOCKS-4-0.pddl", 6.0),
+        ("logistics00", "probLOGISTICS-4-0.pddl", 20.0),
+        ("miconic", "s1-0.pddl", 4.0),
+    ] {
+        let (domain, problem) = load(
+            &format!("ipc/{dir}/domain.pddl"),
+            &format!("ipc/{dir}/{prob}"),
+        );
+        for search in ["astar-lmcut", "astar-blind"] {
+            let got = solve_and_check(&domain, &problem, search, 20)
+                .unwrap_or_else(|| panic!("{search} did not solve {dir}/{prob}"));
+            assert_eq!(got, cost, "{search} on {dir}/{prob}");
+        }
+    }
+}

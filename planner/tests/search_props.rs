@@ -1,0 +1,211 @@
+//! Property tests on generated small STRIPS tasks (with negative
+//! preconditions and action costs), written as PDDL ASTs so that the whole
+//! pipeline runs: A* with LM-cut (and with h_max) finds the same cost as
+//! blind uniform-cost search; relevance pruning changes neither solvability
+//! nor optimal cost; every plan of every configuration validates.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use momagraph_compiler::pddl::{
+    Action, Atom, Domain, Effect, Formula, FunctionTerm, InitElem, Metric, Name, NumExpr,
+    Optimization, PredicateDecl, Problem, Requirement,
+};
+use momagraph_planner::ground::ground;
+use momagraph_planner::relevance::prune;
+use momagraph_planner::search::{Engine, HeuristicKind, SearchResult, run_search};
+use momagraph_planner::{Limits, Outcome, find_search, plan, validate_plan};
+use proptest::prelude::*;
+
+#[derive(Debug, Clone)]
+struct GenOp {
+    pre: Vec<usize>,
+    neg: Vec<usize>,
+    add: Vec<usize>,
+    del: Vec<usize>,
+    cost: u8,
+}
+
+#[derive(Debug, Clone)]
+struct GenTask {
+    facts: usize,
+    ops: Vec<GenOp>,
+    init: Vec<usize>,
+    goal: Vec<usize>,
+    costs: bool,
+}
+
+fn atom(i: usize) -> Atom {
+    Atom {
+        predicate: Name::new(format!("f{i}")),
+        args: Vec::new(),
+    }
+}
+
+fn to_pddl(t: &GenTask) -> (Domain, Problem) {
+    let actions = t
+        .ops
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            let mut pre: Vec<Formula> = o.pre.iter().map(|&f| Formula::Atom(atom(f))).collect();
+            pre.extend(
+                o.neg
+                    .iter()
+                    .map(|&f| Formula::Not(Box::new(Formula::Atom(atom(f))))),
+            );
+            let mut eff: Vec<Effect> = o.add.iter().map(|&f| Effect::Add(atom(f))).collect();
+            eff.extend(o.del.iter().map(|&f| Effect::Del(atom(f))));
+            if t.costs {
+                eff.push(Effect::Increase(
+                    FunctionTerm {
+                        function: Name::new("total-cost"),
+                        args: Vec::new(),
+                    },
+                    NumExpr::Number(f64::from(o.cost)),
+                ));
+            }
+            Action {
+                name: Name::new(format!("op{i}")),
+                params: Vec::new(),
+                precondition: Some(Formula::And(pre)),
+                effect: Some(Effect::And(eff)),
+            }
+        })
+        .collect();
+    let domain = Domain {
+        name: Name::new("gen"),
+        requirements: vec![Requirement::Strips, Requirement::NegativePreconditions],
+        types: Vec::new(),
+        constants: Vec::new(),
+        predicates: (0..t.facts)
+            .map(|i| PredicateDecl {
+                name: Name::new(format!("f{i}")),
+                params: Vec::new(),
+            })
+            .collect(),
+        functions: if t.costs {
+            vec![momagraph_compiler::pddl::FunctionDecl {
+                name: Name::new("total-cost"),
+                params: Vec::new(),
+            }]
+        } else {
+            Vec::new()
+        },
+        actions,
+    };
+    let mut init: Vec<InitElem> = t.init.iter().map(|&f| InitElem::Atom(atom(f))).collect();
+    if t.costs {
+        init.push(InitElem::Numeric(momagraph_compiler::pddl::NumericFact {
+            function: FunctionTerm {
+                function: Name::new("total-cost"),
+                args: Vec::new(),
+            },
+            value: 0.0,
+        }));
+    }
+    let problem = Problem {
+        name: Name::new("p"),
+        domain: Name::new("gen"),
+        requirements: Vec::new(),
+        objects: Vec::new(),
+        init,
+        goal: Formula::And(t.goal.iter().map(|&f| Formula::Atom(atom(f))).collect()),
+        metric: t.costs.then(|| Metric {
+            optimization: Optimization::Minimize,
+            expr: NumExpr::Function(FunctionTerm {
+                function: Name::new("total-cost"),
+                args: Vec::new(),
+            }),
+        }),
+    };
+    (domain, problem)
+}
+
+fn subset(n: usize, max: usize) -> impl Strategy<Value = Vec<usize>> {
+    proptest::collection::btree_set(0..n, 0..=max).prop_map(|s| s.into_iter().collect())
+}
+
+fn gen_task() -> impl Strategy<Value = GenTask> {
+    (3usize..7, any::<bool>()).prop_flat_map(|(n, costs)| {
+        let op = (
+            subset(n, 2),
+            subset(n, 1),
+            subset(n, 2),
+            subset(n, 2),
+            1u8..4,
+        )
+            .prop_map(|(pre, neg, add, del, cost)| GenOp {
+                pre,
+                neg,
+                add,
+                del,
+                cost,
+            });
+        (
+            proptest::collection::vec(op, 2..9),
+            subset(n, 2),
+            proptest::collection::btree_set(0..n, 1..=3).prop_map(|s| s.into_iter().collect()),
+        )
+            .prop_map(move |(ops, init, goal)| GenTask {
+                facts: n,
+                ops,
+                init,
+                goal,
+                costs,
+            })
+    })
+}
+
+fn optimal_cost(search: &str, d: &Domain, p: &Problem) -> Option<f64> {
+    let config = find_search(search).expect("registered");
+    match plan(d, p, config, Limits::default()).expect("plans") {
+        Outcome::Solved { plan, cost, .. } => {
+            let v = validate_plan(d, p, &plan).expect("valid plan");
+            if p.metric.is_some() {
+                assert!((v.cost - cost).abs() < 1e-9);
+            }
+            Some(v.cost)
+        }
+        Outcome::Unsolvable { .. } => None,
+        Outcome::LimitReached { .. } => panic!("no limit was set"),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    #[test]
+    fn lmcut_and_hmax_match_blind_search(t in gen_task()) {
+        let (d, p) = to_pddl(&t);
+        let blind = optimal_cost("astar-blind", &d, &p);
+        prop_assert_eq!(optimal_cost("astar-lmcut", &d, &p), blind);
+        prop_assert_eq!(optimal_cost("astar-hmax", &d, &p), blind);
+        // Satisficing configurations agree on solvability and never beat the optimum.
+        for s in ["lama", "gbfs-ff", "ehc-ff", "wastar-ff", "lazy-ff"] {
+            let c = optimal_cost(s, &d, &p);
+            prop_assert_eq!(c.is_some(), blind.is_some(), "{}", s);
+            if let (Some(c), Some(b)) = (c, blind) {
+                prop_assert!(c >= b - 1e-9, "{} found {} below the optimum {}", s, c, b);
+            }
+        }
+    }
+
+    #[test]
+    fn relevance_pruning_keeps_solvability_and_optimal_cost(t in gen_task()) {
+        let (d, p) = to_pddl(&t);
+        let full = ground(&d, &p).expect("grounds").task;
+        let (pruned, _, stats) = prune(&full);
+        prop_assert!(stats.ops_after <= stats.ops_before);
+        let solve = |task: &momagraph_planner::task::Task| {
+            match run_search(task, Engine::Astar, HeuristicKind::Blind, false, None, None).0 {
+                SearchResult::Solved(ops) => {
+                    prop_assert_eq!(task.simulate(&ops), Ok(()));
+                    Ok(Some(task.cost_of(&ops)))
+                }
+                SearchResult::Unsolvable => Ok(None),
+                SearchResult::Limit(_) => panic!("no limit was set"),
+            }
+        };
+        prop_assert_eq!(solve(&full)?, solve(&pruned)?);
+    }
+}
