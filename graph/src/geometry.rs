@@ -25,6 +25,7 @@
 //! contradict.
 
 use nalgebra::Vector3;
+use rustc_hash::FxHashMap;
 
 use crate::model::{BBox, SpatialRelation, TaskGraph};
 use crate::validate::Diagnostic;
@@ -156,11 +157,14 @@ pub fn contradictions(
 /// contradict the boxes are errors (code `geometry-contradiction`).
 pub fn check_geometry(g: &TaskGraph, cfg: &GeometryConfig) -> Vec<Diagnostic> {
     let mut out = Vec::new();
+    let mut boxes: FxHashMap<&str, Option<&BBox>> = FxHashMap::default();
+    for n in &g.nodes {
+        boxes.entry(n.id.as_str()).or_insert(n.bbox.as_ref());
+    }
     for (i, e) in g.edges.iter().enumerate() {
-        let (Some(a), Some(b)) = (
-            g.node(&e.object1.id).and_then(|n| n.bbox.as_ref()),
-            g.node(&e.object2.id).and_then(|n| n.bbox.as_ref()),
-        ) else {
+        let (Some(Some(a)), Some(Some(b))) =
+            (boxes.get(e.object1.id.as_str()), boxes.get(e.object2.id.as_str()))
+        else {
             continue;
         };
         for (r, why) in contradictions(&e.spatial, e.is_touching, a, b, cfg) {

@@ -72,7 +72,7 @@ impl<'g> GraphView<'g> {
             .into_iter()
             .map(|i| &g.edges[i])
             .filter(|e| e.functional.is_some())
-            .filter_map(|e| g.node(&e.object1.id).map(|n| (n, e)))
+            .filter_map(|e| self.node(&e.object1.id).map(|n| (n, e)))
             .collect()
     }
 
@@ -83,7 +83,7 @@ impl<'g> GraphView<'g> {
             .into_iter()
             .map(|i| &g.edges[i])
             .filter(|e| e.functional.is_some())
-            .filter_map(|e| g.node(&e.object2.id).map(|n| (e, n)))
+            .filter_map(|e| self.node(&e.object2.id).map(|n| (e, n)))
             .collect()
     }
 
@@ -96,13 +96,14 @@ impl<'g> GraphView<'g> {
             .collect()
     }
 
+    /// The node with this id (the first, if ids repeat).
+    pub fn node(&self, id: &str) -> Option<&'g Node> {
+        self.node_index(id).map(|ix| &self.g.nodes[self.graph[ix]])
+    }
+
     /// The whole a part belongs to.
     pub fn whole_of(&self, id: &str) -> Option<&'g Node> {
-        self.g
-            .node(id)?
-            .part_of
-            .as_deref()
-            .and_then(|p| self.g.node(p))
+        self.node(id)?.part_of.as_deref().and_then(|p| self.node(p))
     }
 
     /// The edges with a functional relation.
