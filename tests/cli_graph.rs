@@ -1,6 +1,8 @@
 //! End-to-end tests of `momagraph validate`, `graph show|fmt` and `demo`:
 //! exit codes and output.
 
+#![allow(clippy::unwrap_used)] // helpers of a test binary: a failure should panic
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

@@ -162,9 +162,10 @@ pub fn check_geometry(g: &TaskGraph, cfg: &GeometryConfig) -> Vec<Diagnostic> {
         boxes.entry(n.id.as_str()).or_insert(n.bbox.as_ref());
     }
     for (i, e) in g.edges.iter().enumerate() {
-        let (Some(Some(a)), Some(Some(b))) =
-            (boxes.get(e.object1.id.as_str()), boxes.get(e.object2.id.as_str()))
-        else {
+        let (Some(Some(a)), Some(Some(b))) = (
+            boxes.get(e.object1.id.as_str()),
+            boxes.get(e.object2.id.as_str()),
+        ) else {
             continue;
         };
         for (r, why) in contradictions(&e.spatial, e.is_touching, a, b, cfg) {
