@@ -164,3 +164,23 @@ fn every_example_round_trips_through_the_canonical_form() {
         );
     }
 }
+
+#[test]
+fn readme_examples_are_valid() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let section = &readme[readme
+        .find("## Scene graph format")
+        .expect("README section")..];
+    let blocks: Vec<&str> = section
+        .split("```json\n")
+        .skip(1)
+        .filter_map(|b| b.split("```").next())
+        .collect();
+    assert_eq!(blocks.len(), 2, "both forms are shown");
+    for b in blocks {
+        let g = parse_graph(b).unwrap();
+        let mut d = validate(&g);
+        d.extend(check_geometry(&g, &GeometryConfig::default()));
+        assert!(d.is_empty(), "{d:?}");
+    }
+}
