@@ -294,7 +294,7 @@ pub fn build(
                 .as_deref()
                 .and_then(|w| index.get(w))
                 .copied()?;
-            (!portable(i) && portable(w)).then_some(w)
+            (!portable(i) && has_cat(w, "remote")).then_some(w)
         };
         let group = match rel {
             FunctionalRelation::Control | FunctionalRelation::Adjust => {
@@ -492,16 +492,21 @@ pub fn build(
         .unwrap_or_else(|| graph.nodes.iter().any(|n| n.bbox.is_some()));
 
     // Schemas.
-    let open_variant = if graph.action_type == Some(momagraph_graph::ActionType::Push) {
-        "push-open"
-    } else {
-        "pull-open"
-    };
-    let close_variant = if graph.action_type == Some(momagraph_graph::ActionType::Pull) {
-        "pull-close"
-    } else {
-        "push-close"
-    };
+    // The action type picks the skill for the direction the goal asks for:
+    // "push the door open", "pull the drawer shut".
+    let goal_has = |p: &str| goal_plan.atoms.iter().any(|a| a.predicate == p);
+    let open_variant =
+        if graph.action_type == Some(momagraph_graph::ActionType::Push) && goal_has("open") {
+            "push-open"
+        } else {
+            "pull-open"
+        };
+    let close_variant =
+        if graph.action_type == Some(momagraph_graph::ActionType::Pull) && goal_has("closed") {
+            "pull-close"
+        } else {
+            "push-close"
+        };
     let mut groups: IndexSet<Group> = IndexSet::new();
     for u in &uses {
         groups.insert(u.group);
@@ -1090,16 +1095,30 @@ pub fn build(
         .iter()
         .map(|t| Typed::new(*t, Type::object()))
         .collect();
-    type_decls.push(Typed::new("portable", Type::Named(Name::new("item"))));
-    type_decls.push(Typed::new("fixed", Type::Named(Name::new("item"))));
-    for sub in ["part", "appliance", "container", "fixture"] {
-        if types
+    let object_has = |t: &str| {
+        types
             .iter()
             .enumerate()
-            .any(|(i, t)| is_object[i] && t == sub)
-        {
-            type_decls.push(Typed::new(sub, Type::Named(Name::new("fixed"))));
-        }
+            .any(|(i, x)| is_object[i] && x == t)
+    };
+    let param_has = |t: &str| {
+        actions
+            .iter()
+            .flat_map(|a| a.params.iter())
+            .any(|p| matches!(&p.ty, Type::Named(n) if n.is(t)))
+    };
+    let subs: Vec<&str> = ["part", "appliance", "container", "fixture"]
+        .into_iter()
+        .filter(|t| object_has(t))
+        .collect();
+    if object_has("portable") || param_has("portable") {
+        type_decls.push(Typed::new("portable", Type::Named(Name::new("item"))));
+    }
+    if !subs.is_empty() || param_has("fixed") {
+        type_decls.push(Typed::new("fixed", Type::Named(Name::new("item"))));
+    }
+    for sub in subs {
+        type_decls.push(Typed::new(sub, Type::Named(Name::new("fixed"))));
     }
     let mut requirements = vec![Requirement::Strips, Requirement::Typing];
     let mut functions = Vec::new();
