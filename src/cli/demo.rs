@@ -14,8 +14,8 @@ use crate::cli::output::{print_error, print_stdout};
 /// Arguments of `momagraph demo`.
 #[derive(Debug, Args)]
 #[command(
-    long_about = "Run the main job on built-in example graphs: parse and validate each, \
-then print a summary (task, nodes, edges, functional relations, diagnostics). \
+    after_help = "Parses and validates each built-in example graph (embedded in the binary), \
+then prints a summary (task, nodes, edges, functional relations, diagnostics). \
 Exit status 0 when every built-in graph is valid."
 )]
 pub struct DemoArgs {}

@@ -13,7 +13,7 @@ use crate::cli::output::print_stdout;
 /// Arguments of `momagraph validate`.
 #[derive(Debug, Args)]
 #[command(
-    long_about = "Validate task scene graph files (annotation or model-output JSON form).\n\n\
+    after_help = "Accepts the annotation and the model-output JSON forms.\n\
 Every problem is listed, one a line, with the JSON path of the offending value \
 (e.g. `edges[2].object1.id`), its severity and a code. Exit status: 0 when every \
 file is valid (warnings allowed), 1 when any file is invalid or cannot be read."
