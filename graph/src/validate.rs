@@ -561,3 +561,73 @@ fn reinterpret(key: &str, v: &Value) -> Option<(&'static str, String)> {
         _ => None,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::json::parse_graph;
+
+    fn codes(text: &str) -> Vec<(String, &'static str)> {
+        validate(&parse_graph(text).unwrap())
+            .into_iter()
+            .map(|d| (d.path, d.code))
+            .collect()
+    }
+
+    #[test]
+    fn part_of_cycles_are_reported_once_each() {
+        let d = codes(
+            r#"{"task_instruction": "t", "nodes": [
+                {"id": "a", "label": "a", "part_of": "b"}, {"id": "b", "label": "b", "part_of": "c"},
+                {"id": "c", "label": "c", "part_of": "a"}, {"id": "d", "label": "d", "part_of": "d"},
+                {"id": "e", "label": "e", "part_of": "a"}], "edges": []}"#,
+        );
+        assert_eq!(
+            d,
+            vec![
+                ("nodes[0].part_of".to_string(), "part-of-cycle"),
+                ("nodes[3].part_of".into(), "part-of-cycle")
+            ]
+        );
+    }
+
+    #[test]
+    fn numbered_model_output_labels_are_not_mismatches() {
+        let d = codes(
+            r#"{"task_instruction": "t", "nodes": ["handle", "handle", "Fridge"],
+                "edges": [{"functional_relationship": "open_or_close", "object1": "handle2", "object2": "Fridge"}]}"#,
+        );
+        assert!(d.is_empty(), "{d:?}");
+    }
+
+    #[test]
+    fn trigger_groups_are_per_object_and_relation() {
+        // 0.7 + 0.6 would overflow, but the two hypotheses differ in relation.
+        let d = codes(
+            r#"{"task_instruction": "t", "nodes": ["a", "b", "c"], "edges": [
+                {"functional_relationship": "adjust", "object1": "a", "object2": "c", "hypothesis": true, "confidence": 0.7},
+                {"functional_relationship": "control", "object1": "b", "object2": "c", "hypothesis": true, "confidence": 0.6},
+                {"functional_relationship": "adjust", "object1": "b", "object2": "c", "hypothesis": true, "confidence": 0.3}]}"#,
+        );
+        assert!(d.is_empty(), "{d:?}");
+        let d = codes(
+            r#"{"task_instruction": "t", "nodes": ["a", "b", "c"], "edges": [
+                {"functional_relationship": "adjust", "object1": "a", "object2": "c", "hypothesis": true, "confidence": 0.7},
+                {"functional_relationship": "adjust", "object1": "b", "object2": "c", "hypothesis": true, "confidence": 0.31}]}"#,
+        );
+        assert_eq!(
+            d,
+            vec![("edges[0].confidence".to_string(), "hypothesis-overflow")]
+        );
+    }
+
+    #[test]
+    fn display_and_has_errors() {
+        let d = Diagnostic::warning("edges[1].confidence", "x", "m");
+        assert_eq!(d.to_string(), "warning: edges[1].confidence: m [x]");
+        assert!(!has_errors(std::slice::from_ref(&d)));
+        let e = Diagnostic::error("", "parse", "input is empty");
+        assert_eq!(e.to_string(), "error: input is empty [parse]");
+        assert!(has_errors(&[d, e]));
+    }
+}
