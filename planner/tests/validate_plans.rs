@@ -4,6 +4,8 @@
 //! must be rejected at the right step with the right condition, and live FD
 //! runs when the peer venv exists.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is the failure report
+
 mod peers;
 
 use std::path::Path;

@@ -5,7 +5,7 @@
 //! it returns `None` after printing a `skipped: ...` line, unless
 //! `MOMAGRAPH_REQUIRE_PEERS=1` (as `.ci/run` sets), where it panics.
 
-#![allow(dead_code)]
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -121,7 +121,7 @@ impl FastDownward {
 
 fn last_number_after(text: &str, marker: &str) -> Option<f64> {
     text.lines()
+        .rev()
         .filter_map(|l| l.split_once(marker).map(|(_, rest)| rest))
-        .filter_map(|rest| rest.split_whitespace().next()?.parse::<f64>().ok())
-        .last()
+        .find_map(|rest| rest.split_whitespace().next()?.parse::<f64>().ok())
 }
