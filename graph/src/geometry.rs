@@ -153,14 +153,37 @@ pub fn contradictions(
     out
 }
 
-/// Checks every edge whose two ends have boxes: stated relations that
-/// contradict the boxes are errors (code `geometry-contradiction`).
-pub fn check_geometry(g: &TaskGraph, cfg: &GeometryConfig) -> Vec<Diagnostic> {
-    let mut out = Vec::new();
+/// The relations the boxes imply for each edge whose two ends have boxes:
+/// (edge index, relations object1 REL object2), in edge order.
+pub fn derive_edge_relations(
+    g: &TaskGraph,
+    cfg: &GeometryConfig,
+) -> Vec<(usize, Vec<SpatialRelation>)> {
+    let boxes = boxes_by_id(g);
+    g.edges
+        .iter()
+        .enumerate()
+        .filter_map(|(i, e)| {
+            let a = boxes.get(e.object1.id.as_str()).copied().flatten()?;
+            let b = boxes.get(e.object2.id.as_str()).copied().flatten()?;
+            Some((i, derive_relations(a, b, cfg)))
+        })
+        .collect()
+}
+
+fn boxes_by_id(g: &TaskGraph) -> FxHashMap<&str, Option<&BBox>> {
     let mut boxes: FxHashMap<&str, Option<&BBox>> = FxHashMap::default();
     for n in &g.nodes {
         boxes.entry(n.id.as_str()).or_insert(n.bbox.as_ref());
     }
+    boxes
+}
+
+/// Checks every edge whose two ends have boxes: stated relations that
+/// contradict the boxes are errors (code `geometry-contradiction`).
+pub fn check_geometry(g: &TaskGraph, cfg: &GeometryConfig) -> Vec<Diagnostic> {
+    let mut out = Vec::new();
+    let boxes = boxes_by_id(g);
     for (i, e) in g.edges.iter().enumerate() {
         let (Some(Some(a)), Some(Some(b))) = (
             boxes.get(e.object1.id.as_str()),
@@ -227,6 +250,21 @@ mod tests {
         assert_eq!(derive_relations(&a, &mid, &cfg), vec![InFrontOf]);
         let far = bx([3.2, 0.0, 0.0], [0.2, 0.2, 0.2]);
         assert_eq!(derive_relations(&a, &far, &cfg), vec![InFrontOf, Far]);
+    }
+
+    #[test]
+    fn edge_relations_from_a_graph() {
+        let g = crate::json::parse_graph(
+            r#"{"task_instruction": "t", "nodes": [
+                {"id": "remote", "label": "remote", "bbox": {"center": [1, 0.5, 0.5], "size": [0.2, 0.1, 0.05]}},
+                {"id": "tv", "label": "tv", "bbox": {"center": [4, 0, 1], "size": [0.1, 1.2, 0.7]}},
+                {"id": "lamp", "label": "lamp"}],
+              "edges": [{"functional_relationship": "control", "object1": "remote", "object2": "tv"},
+                        {"functional_relationship": "control", "object1": "remote", "object2": "lamp"}]}"#,
+        )
+        .unwrap();
+        let d = derive_edge_relations(&g, &GeometryConfig::default());
+        assert_eq!(d, vec![(0, vec![LeftOf, InFrontOf, LowerThan, Far])]);
     }
 
     #[test]
