@@ -144,6 +144,7 @@ pub fn plan(
                 let ops = if config.admissible {
                     ops
                 } else {
+                    let ops = crate::postprocess::shortcut(&prepared.task, &ops, 2);
                     crate::postprocess::eliminate_actions(&prepared.task, &ops)
                 };
                 let cost = prepared.task.cost_of(&ops);

@@ -37,3 +37,63 @@ pub fn eliminate_actions(task: &Task, plan: &[OpId]) -> Vec<OpId> {
     }
     cur
 }
+
+/// Plan neighbourhood shortcuts: from every state of the plan's trajectory,
+/// a breadth-first search of at most `depth` steps looks for a later state
+/// of the same trajectory; a cheaper path to it replaces the steps between.
+/// Loops (a state visited twice) are cut the same way.
+pub fn shortcut(task: &Task, plan: &[OpId], depth: usize) -> Vec<OpId> {
+    use crate::state::{SuccessorGenerator, apply, initial_state};
+    use rustc_hash::FxHashMap;
+
+    let succ = SuccessorGenerator::new(task);
+    let mut cur = plan.to_vec();
+    let mut i = 0;
+    let mut ops = Vec::new();
+    let mut next = Vec::new();
+    'outer: while i < cur.len() {
+        // Trajectory and the last index of each state on it.
+        let mut traj = vec![initial_state(task)];
+        for &o in &cur {
+            let mut s = Vec::new();
+            apply(task.op(o), &traj[traj.len() - 1], &mut s);
+            traj.push(s);
+        }
+        let mut last: FxHashMap<&[u64], usize> = FxHashMap::default();
+        for (k, s) in traj.iter().enumerate() {
+            last.insert(s.as_slice(), k);
+        }
+        while i < cur.len() {
+            let prefix_cost = |j: usize| task.cost_of(&cur[i..j]);
+            if let Some(&j) = last.get(traj[i].as_slice())
+                && j > i
+            {
+                cur.drain(i..j);
+                continue 'outer;
+            }
+            let mut frontier: Vec<(Vec<u64>, Vec<OpId>)> = vec![(traj[i].clone(), Vec::new())];
+            for _ in 0..depth {
+                let mut layer = Vec::new();
+                for (s, path) in &frontier {
+                    succ.applicable(task, s, &mut ops);
+                    for &o in &ops {
+                        apply(task.op(o), s, &mut next);
+                        let mut p = path.clone();
+                        p.push(o);
+                        if let Some(&j) = last.get(next.as_slice())
+                            && j > i + p.len()
+                            && task.cost_of(&p) < prefix_cost(j)
+                        {
+                            cur.splice(i..j, p);
+                            continue 'outer;
+                        }
+                        layer.push((next.clone(), p));
+                    }
+                }
+                frontier = layer;
+            }
+            i += 1;
+        }
+    }
+    cur
+}

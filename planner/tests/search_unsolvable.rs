@@ -71,7 +71,10 @@ fn relaxed_unreachable_goal_is_unsolvable_at_once() {
     for c in SEARCHES {
         match outcome(c.name, &prob) {
             Outcome::Unsolvable { stats } => {
-                assert!(stats.search.expanded <= 1, "{}: {stats:?}", c.name)
+                // Relevance pruning leaves no operator: at most the initial
+                // state of each grounding (focused, then full) is expanded.
+                assert_eq!(stats.relevance.ops_after, 0, "{}", c.name);
+                assert!(stats.search.expanded <= 2, "{}: {stats:?}", c.name)
             }
             other => panic!("{}: {other:?}", c.name),
         }

@@ -1,0 +1,107 @@
+//! Re-planning sessions: the ground task is kept; new current states,
+//! changed facts and removed or re-added actions change the plans as they
+//! should, and every plan validates against the task with the new state.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use momagraph_compiler::pddl::{Atom, InitElem, Name, Problem, Term, parse_domain, parse_problem};
+use momagraph_planner::task::FactName;
+use momagraph_planner::{Limits, Outcome, PlanStep, Session, find_search, validate_plan};
+
+const DOMAIN: &str = "(define (domain rooms)
+  (:requirements :strips :typing)
+  (:types room)
+  (:predicates (at ?r - room) (door ?a - room ?b - room))
+  (:action move :parameters (?a - room ?b - room)
+    :precondition (and (at ?a) (door ?a ?b))
+    :effect (and (at ?b) (not (at ?a)))))";
+
+const PROBLEM: &str = "(define (problem line) (:domain rooms)
+  (:objects r1 r2 r3 r4 - room)
+  (:init (at r1) (door r1 r2) (door r2 r3) (door r3 r4) (door r1 r4) (door r4 r1))
+  (:goal (at r3)))";
+
+fn fact(p: &str, args: &[&str]) -> FactName {
+    FactName {
+        predicate: Name::new(p),
+        args: args.iter().map(|a| Name::new(*a)).collect(),
+    }
+}
+
+fn step(a: &str, args: &[&str]) -> PlanStep {
+    PlanStep {
+        action: Name::new(a),
+        args: args.iter().map(|a| Name::new(*a)).collect(),
+    }
+}
+
+/// The problem with its fluent init replaced by `at`, for validation.
+fn problem_at(base: &Problem, room: &str) -> Problem {
+    let mut p = base.clone();
+    p.init
+        .retain(|e| !matches!(e, InitElem::Atom(a) if a.predicate.is("at")));
+    p.init.push(InitElem::Atom(Atom {
+        predicate: Name::new("at"),
+        args: vec![Term::Const(Name::new(room))],
+    }));
+    p
+}
+
+fn solved_len(out: &Outcome) -> usize {
+    match out {
+        Outcome::Solved { plan, .. } => plan.steps.len(),
+        other => panic!("expected a plan, got {other:?}"),
+    }
+}
+
+#[test]
+fn replans_from_new_states_and_after_action_changes() {
+    let d = parse_domain(DOMAIN).unwrap();
+    let p = parse_problem(PROBLEM).unwrap();
+    let mut s = Session::new(&d, &p, find_search("astar-lmcut").unwrap()).unwrap();
+    let out = s.replan(Limits::default());
+    assert_eq!(solved_len(&out), 2); // r1 r2 r3
+    if let Outcome::Solved { plan, .. } = &out {
+        validate_plan(&d, &p, plan).unwrap();
+    }
+
+    // The robot was carried to r4: no way on from there but back to r1.
+    s.set_state(&[fact("at", &["r4"])]).unwrap();
+    let out = s.replan(Limits::default());
+    assert_eq!(solved_len(&out), 3);
+    if let Outcome::Solved { plan, .. } = &out {
+        validate_plan(&d, &problem_at(&p, "r4"), plan).unwrap();
+        assert_eq!(plan.steps[0], step("move", &["r4", "r1"]));
+    }
+
+    // The door r2 -> r3 is found locked: no plan at all.
+    s.set_state(&[fact("at", &["r1"])]).unwrap();
+    assert_eq!(s.remove_action(&step("move", &["r2", "r3"])).unwrap(), 1);
+    assert!(matches!(
+        s.replan(Limits::default()),
+        Outcome::Unsolvable { .. }
+    ));
+
+    // It opens again.
+    s.add_action(&step("move", &["r2", "r3"])).unwrap();
+    assert_eq!(solved_len(&s.replan(Limits::default())), 2);
+
+    // Setting a fact directly: the robot is at r2 as well as r1 (a belief
+    // update); from r2 one step suffices.
+    s.set_fact(&fact("at", &["r1"]), false).unwrap();
+    s.set_fact(&fact("at", &["r2"]), true).unwrap();
+    assert_eq!(solved_len(&s.replan(Limits::default())), 1);
+    assert!(s.last_latency.as_secs_f64() < 5.0);
+}
+
+#[test]
+fn unknown_actions_and_facts_are_errors() {
+    let d = parse_domain(DOMAIN).unwrap();
+    let p = parse_problem(PROBLEM).unwrap();
+    let mut s = Session::new(&d, &p, find_search("lama").unwrap()).unwrap();
+    assert!(s.remove_action(&step("fly", &["r1"])).is_err());
+    // A door that does not exist: move r3 r1 cannot be grounded.
+    assert!(s.add_action(&step("move", &["r3", "r1"])).is_err());
+    // A fact over an undeclared object.
+    assert!(s.set_state(&[fact("at", &["kitchen"])]).is_err());
+}
