@@ -47,6 +47,8 @@ pub struct GroundTask {
     pub reachable: FxHashSet<FactId>,
     /// Number of relaxed layers until the fixpoint.
     pub layers: usize,
+    /// Action instances applied by the fixpoint.
+    pub instantiations: usize,
 }
 
 /// The task uses something outside the supported fragment.
@@ -149,8 +151,20 @@ fn type_names(t: &Type) -> Vec<String> {
     }
 }
 
-/// Grounds the task by relaxed reachability from the initial state.
+/// Grounds the task by relaxed reachability from the initial state, with
+/// every reachable ground action.
 pub fn ground(domain: &Domain, problem: &Problem) -> Result<GroundTask, GroundError> {
+    ground_impl(domain, problem, true)
+}
+
+/// Relaxed reachability only: the reachable facts and the goal, without
+/// materializing ground actions (`actions` stays empty; `instantiations`
+/// counts the action instances the fixpoint applied).
+pub fn relaxed_reachability(domain: &Domain, problem: &Problem) -> Result<GroundTask, GroundError> {
+    ground_impl(domain, problem, false)
+}
+
+fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundTask, GroundError> {
     // Types: object → all its types (with ancestors).
     let mut parent: FxHashMap<String, Vec<String>> = FxHashMap::default();
     for t in &domain.types {
@@ -386,16 +400,17 @@ pub fn ground(domain: &Domain, problem: &Problem) -> Result<GroundTask, GroundEr
     let mut seen_actions: FxHashSet<(usize, Vec<u32>)> = FxHashSet::default();
     let mut actions: Vec<GroundAction> = Vec::new();
     let mut layers = 0usize;
+    let mut instantiations = 0usize;
     let mut first = true;
     loop {
         let delta_set: FxHashSet<FactId> = delta.iter().copied().collect();
         let mut bindings: Vec<(usize, Vec<u32>)> = Vec::new();
         for (si, s) in schemas.iter().enumerate() {
             let n = s.param_types.len();
-            let mut seeds: Vec<Vec<Option<u32>>> = Vec::new();
+            let mut seeds: Vec<(Option<usize>, Vec<Option<u32>>)> = Vec::new();
             if s.pre.is_empty() {
                 if first {
-                    seeds.push(vec![None; n]);
+                    seeds.push((None, vec![None; n]));
                 }
             } else {
                 for (pi, pat) in s.pre.iter().enumerate() {
@@ -405,17 +420,18 @@ pub fn ground(domain: &Domain, problem: &Problem) -> Result<GroundTask, GroundEr
                         }
                         let mut b = vec![None; n];
                         if unify(pat, &it.fact_list[f as usize].1, &mut b) {
-                            let _ = pi;
-                            seeds.push(b);
+                            seeds.push((Some(pi), b));
                         }
                     }
                 }
             }
-            for seed in seeds {
+            for (pi, mut seed) in seeds {
+                let mut remaining: Vec<usize> =
+                    (0..s.pre.len()).filter(|&i| Some(i) != pi).collect();
                 join(
                     s,
-                    0,
-                    seed,
+                    &mut remaining,
+                    &mut seed,
                     &it,
                     &by_pred,
                     &by_arg,
@@ -430,9 +446,28 @@ pub fn ground(domain: &Domain, problem: &Problem) -> Result<GroundTask, GroundEr
         first = false;
         let mut new_delta = Vec::new();
         for (si, full) in bindings {
+            if !keep {
+                instantiations += 1;
+                for p in &schemas[si].add {
+                    let args = p
+                        .args
+                        .iter()
+                        .map(|a| match a {
+                            Arg::Var(v) => full[*v],
+                            Arg::Obj(o) => *o,
+                        })
+                        .collect();
+                    let f = it.fact(p.pred, args);
+                    if reached.insert(f) {
+                        new_delta.push(f);
+                    }
+                }
+                continue;
+            }
             if !seen_actions.insert((si, full.clone())) {
                 continue;
             }
+            instantiations += 1;
             let s = &schemas[si];
             let inst = |pats: &[Pat], it: &mut Interner| -> Vec<FactId> {
                 pats.iter()
@@ -553,6 +588,7 @@ pub fn ground(domain: &Domain, problem: &Problem) -> Result<GroundTask, GroundEr
         actions,
         reachable: reached,
         layers,
+        instantiations,
     };
     Ok(task)
 }
@@ -572,45 +608,57 @@ fn unify(pat: &Pat, args: &[u32], b: &mut [Option<u32>]) -> bool {
     true
 }
 
-/// Extends a binding over the precondition atoms from `i` on.
+/// Extends a binding over the `remaining` precondition atoms, most
+/// selective atom first (the one with the fewest candidate facts given the
+/// variables bound so far).
 fn join(
     s: &Schema,
-    i: usize,
-    b: Vec<Option<u32>>,
+    remaining: &mut Vec<usize>,
+    b: &mut Vec<Option<u32>>,
     it: &Interner,
     by_pred: &FxHashMap<u32, Vec<FactId>>,
     by_arg: &FxHashMap<(u32, usize, u32), Vec<FactId>>,
     out: &mut dyn FnMut(&[Option<u32>]),
 ) {
-    if i == s.pre.len() {
-        out(&b);
+    if remaining.is_empty() {
+        out(b);
         return;
     }
-    let pat = &s.pre[i];
-    // The most selective bound argument.
-    let mut cands: Option<&Vec<FactId>> = None;
-    for (pos, a) in pat.args.iter().enumerate() {
-        let bound = match a {
-            Arg::Obj(o) => Some(*o),
-            Arg::Var(v) => b[*v],
-        };
-        if let Some(o) = bound {
-            let c = by_arg.get(&(pat.pred, pos, o));
-            match (c, cands) {
-                (None, _) => return,
-                (Some(c), Some(old)) if c.len() >= old.len() => {}
-                (Some(c), _) => cands = Some(c),
+    let empty: Vec<FactId> = Vec::new();
+    let mut best: Option<(usize, &Vec<FactId>)> = None;
+    for (k, &ai) in remaining.iter().enumerate() {
+        let pat = &s.pre[ai];
+        let mut cands: Option<&Vec<FactId>> = None;
+        for (pos, a) in pat.args.iter().enumerate() {
+            let bound = match a {
+                Arg::Obj(o) => Some(*o),
+                Arg::Var(v) => b[*v],
+            };
+            if let Some(o) = bound {
+                let c = by_arg.get(&(pat.pred, pos, o)).unwrap_or(&empty);
+                if cands.is_none_or(|old| c.len() < old.len()) {
+                    cands = Some(c);
+                }
             }
         }
-    }
-    let empty = Vec::new();
-    let cands = cands.or_else(|| by_pred.get(&pat.pred)).unwrap_or(&empty);
-    for &f in cands {
-        let mut nb = b.clone();
-        if unify(pat, &it.fact_list[f as usize].1, &mut nb) {
-            join(s, i + 1, nb, it, by_pred, by_arg, out);
+        let cands = cands.unwrap_or_else(|| by_pred.get(&pat.pred).unwrap_or(&empty));
+        if best.is_none_or(|(_, old)| cands.len() < old.len()) {
+            best = Some((k, cands));
         }
     }
+    let Some((k, cands)) = best else { return };
+    let ai = remaining.swap_remove(k);
+    let pat = &s.pre[ai];
+    for &f in cands {
+        let saved = b.clone();
+        if unify(pat, &it.fact_list[f as usize].1, b) {
+            join(s, remaining, b, it, by_pred, by_arg, out);
+        }
+        *b = saved;
+    }
+    remaining.push(ai);
+    let last = remaining.len() - 1;
+    remaining.swap(k, last);
 }
 
 /// Binds the remaining parameters over their types and checks types and

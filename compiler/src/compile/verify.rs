@@ -11,7 +11,8 @@ use crate::pddl::{self, Domain, Effect, Formula, InitElem};
 /// What verification found for a task that passed.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct VerifyReport {
-    /// Relaxed-reachable ground actions.
+    /// Action instances the relaxed fixpoint applied (an upper bound on the
+    /// relaxed-reachable ground actions).
     pub ground_actions: usize,
     /// Relaxed-reachable facts.
     pub reachable_facts: usize,
@@ -85,16 +86,26 @@ pub fn verify(c: &Compiled) -> Result<VerifyReport, VerifyError> {
     static_checks(&c.domain, &c.problem)?;
     // 3. Traceability.
     let t = &c.trace;
+    let actions: FxHashSet<String> = t
+        .actions
+        .iter()
+        .map(|a| a.name.to_ascii_lowercase())
+        .collect();
     for a in &c.domain.actions {
-        if t.action(a.name.as_str()).is_none() {
+        if !actions.contains(&a.name.key()) {
             return Err(VerifyError::Untraced(format!(
                 "action {} has no trace entry",
                 a.name
             )));
         }
     }
+    let objects: rustc_hash::FxHashMap<String, &super::trace::TraceObject> = t
+        .objects
+        .iter()
+        .map(|o| (o.name.to_ascii_lowercase(), o))
+        .collect();
     for o in &c.problem.objects {
-        let Some(to) = t.object(o.name.as_str()) else {
+        let Some(to) = objects.get(&o.name.key()) else {
             return Err(VerifyError::Untraced(format!(
                 "object {} has no trace entry",
                 o.name
@@ -119,28 +130,33 @@ pub fn verify(c: &Compiled) -> Result<VerifyReport, VerifyError> {
             )));
         }
     }
+    let edge_used: FxHashSet<&str> = t
+        .init
+        .iter()
+        .filter(|f| f.source == "edge")
+        .flat_map(|f| f.edges.iter().map(String::as_str))
+        .collect();
+    let edge_in_action: FxHashSet<&str> = t
+        .actions
+        .iter()
+        .flat_map(|a| a.edges.iter().map(String::as_str))
+        .collect();
+    let explained: FxHashSet<&str> = t.unused_edges.iter().map(|u| u.edge.as_str()).collect();
     for e in &t.functional_edges {
-        let used = t
-            .init
-            .iter()
-            .any(|f| f.source == "edge" && f.edges.contains(e));
-        let explained = t.unused_edges.iter().any(|u| &u.edge == e);
-        if !used && !explained {
+        let used = edge_used.contains(e.as_str());
+        if !used && !explained.contains(e.as_str()) {
             return Err(VerifyError::Untraced(format!(
                 "functional edge {e} is neither used nor explained"
             )));
         }
-        if used {
-            let by_action = t.actions.iter().any(|a| a.edges.contains(e));
-            if !by_action {
-                return Err(VerifyError::Untraced(format!(
-                    "functional edge {e} feeds no action"
-                )));
-            }
+        if used && !edge_in_action.contains(e.as_str()) {
+            return Err(VerifyError::Untraced(format!(
+                "functional edge {e} feeds no action"
+            )));
         }
     }
     // 4. Relaxed reachability.
-    let g = ground::ground(&c.domain, &c.problem)?;
+    let g = ground::relaxed_reachability(&c.domain, &c.problem)?;
     if let Some(i) = g.goal.iter().position(Option::is_none) {
         return Err(VerifyError::Unreachable {
             goal: g.goal_text[i].clone(),
@@ -148,7 +164,7 @@ pub fn verify(c: &Compiled) -> Result<VerifyReport, VerifyError> {
         });
     }
     Ok(VerifyReport {
-        ground_actions: g.actions.len(),
+        ground_actions: g.instantiations,
         reachable_facts: g.reachable.len(),
         layers: g.layers,
         traced_facts: t.init.len(),
@@ -255,14 +271,22 @@ fn static_checks(domain: &Domain, problem: &pddl::Problem) -> Result<(), VerifyE
     if pddl::has_errors(&d) {
         return Err(VerifyError::Static {
             file: "domain.pddl".into(),
-            message: d.iter().map(ToString::to_string).collect::<Vec<_>>().join("; "),
+            message: d
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join("; "),
         });
     }
     let p = pddl::check_problem(problem, domain);
     if pddl::has_errors(&p) {
         return Err(VerifyError::Static {
             file: "problem.pddl".into(),
-            message: p.iter().map(ToString::to_string).collect::<Vec<_>>().join("; "),
+            message: p
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join("; "),
         });
     }
     Ok(())
