@@ -32,6 +32,8 @@ enum Command {
     Graph(cli::graph::GraphArgs),
     /// Check a plan (IPC format, any planner's) against a PDDL domain and problem.
     ValidatePlan(cli::validate_plan::ValidatePlanArgs),
+    /// Plan for a PDDL task with a named search; every printed plan is validated first.
+    Plan(cli::plan::PlanArgs),
 }
 
 fn main() -> ExitCode {
@@ -51,6 +53,7 @@ fn main() -> ExitCode {
         Command::Validate(args) => cli::validate::run(args),
         Command::Graph(args) => cli::graph::run(args),
         Command::ValidatePlan(args) => cli::validate_plan::run(args),
+        Command::Plan(args) => cli::plan::run(args),
     };
     ExitCode::from(code)
 }

@@ -5,5 +5,6 @@ pub mod demo;
 pub mod graph;
 pub mod output;
 pub mod pddl;
+pub mod plan;
 pub mod validate;
 pub mod validate_plan;

@@ -11,6 +11,11 @@ use crate::heuristic::{Estimate, Heuristic};
 use crate::state::{StateRegistry, apply, initial_state, words_for};
 use crate::task::{OpId, Task};
 
+/// The most states one breadth-first improvement step may visit before
+/// hill-climbing counts as stuck (big plateaus are left to the complete
+/// fallback search, which handles them better).
+const MAX_STEP_STATES: usize = 2000;
+
 /// Enforced hill-climbing; `Unsolvable` means "stuck" unless the initial
 /// state is a dead end.
 pub fn ehc_search(
@@ -46,6 +51,9 @@ pub fn ehc_search(
         helpful.push(std::mem::take(&mut pref));
         let mut queue = VecDeque::from([0u32]);
         while let Some(id) = queue.pop_front() {
+            if reg.len() > MAX_STEP_STATES {
+                break;
+            }
             if let Some(l) = sp.check(queue.len()) {
                 sp.finish(queue.len());
                 return (SearchResult::Limit(l), sp.stats);
@@ -79,6 +87,7 @@ pub fn ehc_search(
                             }
                             path.reverse();
                             plan.extend(path);
+                            sp.stats.states += reg.len() as u64;
                             cur = succ.clone();
                             cur_h = v;
                             pref = std::mem::take(&mut child_pref);
@@ -90,6 +99,7 @@ pub fn ehc_search(
                 }
             }
         }
+        sp.stats.states += reg.len() as u64;
         sp.finish(0);
         return (SearchResult::Unsolvable, sp.stats);
     }

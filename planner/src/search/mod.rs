@@ -234,7 +234,7 @@ impl<'t> Space<'t> {
     }
 
     pub fn finish(&mut self, open_entries: usize) {
-        self.stats.states = self.reg.len() as u64;
+        self.stats.states = self.stats.states.max(self.reg.len() as u64);
         self.stats.memory_bytes = self.bytes(open_entries) as u64;
     }
 }
