@@ -59,7 +59,14 @@ pub fn run(args: PddlArgs) -> u8 {
             files,
             domain,
             quiet,
-        } => check(&files, domain.as_deref(), quiet),
+        } => {
+            let (code, out) = check(&files, domain.as_deref(), quiet);
+            if let Err(e) = print_stdout(&out) {
+                eprintln!("error: cannot write to stdout: {e}");
+                return 1;
+            }
+            code
+        }
         PddlCommand::Fmt { file } => fmt(&file),
     }
 }
@@ -143,7 +150,9 @@ fn round_trip(file: &PddlFile) -> Result<(), String> {
     }
 }
 
-fn check(files: &[PathBuf], domain_arg: Option<&Path>, quiet: bool) -> u8 {
+/// Checks the files; returns the exit code and the per-file report for stdout
+/// (rendered diagnostics go to stderr as they are found).
+fn check(files: &[PathBuf], domain_arg: Option<&Path>, quiet: bool) -> (u8, String) {
     let mut loaded = Vec::new();
     let mut failed = 0usize;
     let mut out = String::new();
@@ -162,18 +171,18 @@ fn check(files: &[PathBuf], domain_arg: Option<&Path>, quiet: bool) -> u8 {
         Some(p) => match load(p) {
             Err(msg) => {
                 eprintln!("{msg}");
-                return 1;
+                return (1, out);
             }
             Ok(l) => match l.parsed {
                 Ok(PddlFile::Domain(d)) => Some((l.path, d)),
                 Ok(PddlFile::Problem(_)) => {
                     eprintln!("error: --domain {} is a problem, not a domain", show(p));
-                    return 1;
+                    return (1, out);
                 }
                 Err(e) => {
                     eprint!("{}", e.render(&l.src, &show(p)));
                     eprintln!("error: --domain {} does not parse", show(p));
-                    return 1;
+                    return (1, out);
                 }
             },
         },
@@ -248,11 +257,7 @@ fn check(files: &[PathBuf], domain_arg: Option<&Path>, quiet: bool) -> u8 {
         if files.len() == 1 { "" } else { "s" },
         files.len() - failed
     ));
-    if let Err(e) = print_stdout(&out) {
-        eprintln!("error: cannot write to stdout: {e}");
-        return 1;
-    }
-    u8::from(failed > 0)
+    (u8::from(failed > 0), out)
 }
 
 /// The domain a problem is checked against (see [`PddlCommand::Check`]).
@@ -316,5 +321,114 @@ fn fmt(path: &Path) -> u8 {
             eprint!("{}", e.render(&l.src, &show(path)));
             1
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data(rel: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("compiler/tests/data/pddl")
+            .join(rel)
+    }
+
+    #[test]
+    fn sibling_domains_follow_fast_downwards_order() {
+        let s = sibling_domains(Path::new("d/p01-s2.pddl"));
+        let names: Vec<String> = s.iter().map(|p| show(p)).collect();
+        assert_eq!(
+            names,
+            [
+                "d/domain.pddl",
+                "d/p01-s2-domain.pddl",
+                "d/p01-domain.pddl",
+                "d/domain_p01-s2.pddl",
+                "d/domain-p01-s2.pddl"
+            ]
+        );
+    }
+
+    #[test]
+    fn domain_and_problem_pass_and_problem_alone_finds_its_domain() {
+        let d = data("ok/blocks/domain.pddl");
+        let p = data("ok/blocks/probBLOCKS-4-0.pddl");
+        let (code, out) = check(&[d, p.clone()], None, true);
+        assert_eq!(code, 0, "{out}");
+        assert!(
+            out.contains("domain.pddl: ok (domain `BLOCKS`, 0 warnings)"),
+            "{out}"
+        );
+        assert!(out.ends_with("2 files checked: 2 ok, 0 failed\n"), "{out}");
+        let (code, out) = check(&[p], None, true);
+        assert_eq!(code, 0, "{out}");
+        assert!(out.contains("problem `BLOCKS-4-0` with "), "{out}");
+        // psr-small: the problem's own pNN-domain.pddl is found next to it.
+        let (code, out) = check(&[data("ok/psr-small/p01-s2-n1-l2-f50.pddl")], None, true);
+        assert_eq!(code, 0, "{out}");
+        assert!(out.contains("p01-domain.pddl"), "{out}");
+    }
+
+    #[test]
+    fn problem_against_the_wrong_domain_fails() {
+        let p = data("ok/blocks/probBLOCKS-4-0.pddl");
+        let wrong = data("ok/airport-adl/domain.pddl");
+        let (code, out) = check(&[p], Some(&wrong), true);
+        assert_eq!(code, 1);
+        assert!(out.contains("FAILED (problem `BLOCKS-4-0`"), "{out}");
+    }
+
+    #[test]
+    fn malformed_files_and_missing_files_fail() {
+        let (code, out) = check(&[data("err/06_truncated.pddl")], None, true);
+        assert_eq!(code, 1);
+        assert!(out.contains("FAILED (parse error at 6:41)"), "{out}");
+        let (code, out) = check(&[data("err/18_undeclared_predicate.pddl")], None, true);
+        assert_eq!(code, 1);
+        assert!(out.contains("1 error, 0 warnings"), "{out}");
+        let (code, out) = check(&[data("no/such/file.pddl")], None, true);
+        assert_eq!(code, 1);
+        assert!(out.contains("FAILED (cannot read)"), "{out}");
+        assert_eq!(fmt(&data("err/07_not_utf8.pddl")), 1);
+        assert_eq!(fmt(&data("no/such/file.pddl")), 1);
+    }
+
+    #[test]
+    fn problem_without_any_domain_fails_and_names_the_fix() {
+        let dir = std::env::temp_dir().join(format!("momagraph-pddl-cli-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("lonely.pddl");
+        std::fs::write(&p, "(define (problem x) (:domain nowhere) (:goal (and)))").unwrap();
+        let found = find_domain(
+            &parse_problem(&std::fs::read_to_string(&p).unwrap()).unwrap(),
+            &p,
+            None,
+            &[],
+        );
+        assert!(found.unwrap_err().contains("pass --domain"));
+        let (code, out) = check(std::slice::from_ref(&p), None, true);
+        assert_eq!(code, 1);
+        assert!(out.contains("FAILED (no domain)"), "{out}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn listed_domain_with_the_matching_name_is_used() {
+        let d =
+            parse_domain(&std::fs::read_to_string(data("ok/blocks/domain.pddl")).unwrap()).unwrap();
+        let other =
+            parse_domain(&std::fs::read_to_string(data("ok/airport-adl/domain.pddl")).unwrap())
+                .unwrap();
+        let p =
+            parse_problem(&std::fs::read_to_string(data("ok/blocks/probBLOCKS-4-0.pddl")).unwrap())
+                .unwrap();
+        let listed = [
+            (Path::new("x/airport.pddl"), &other),
+            (Path::new("y/b.pddl"), &d),
+        ];
+        let (path, chosen) = find_domain(&p, Path::new("z/p.pddl"), None, &listed).unwrap();
+        assert_eq!(path, Path::new("y/b.pddl"));
+        assert!(chosen.name.is("blocks"));
     }
 }
