@@ -12,7 +12,10 @@ use crate::ground::{GroundOptions, GroundStats, ground_with};
 use crate::plan::Plan;
 use crate::registry::SearchConfig;
 use crate::relevance::{RelevanceStats, prune};
-use crate::search::{LimitKind, Limits, SearchResult, SearchStats, run_search};
+use crate::search::{
+    EagerParams, HeuristicKind, LimitKind, Limits, SearchResult, SearchStats, eager_search,
+    run_search,
+};
 use crate::task::{OpId, Task};
 
 /// Statistics of one planner call.
@@ -144,8 +147,24 @@ pub fn plan(
                 let ops = if config.admissible {
                     ops
                 } else {
-                    let ops = crate::postprocess::shortcut(&prepared.task, &ops, 2);
-                    crate::postprocess::eliminate_actions(&prepared.task, &ops)
+                    let polish = |ops: &[OpId]| {
+                        let ops = crate::postprocess::shortcut(&prepared.task, ops, 2);
+                        crate::postprocess::eliminate_actions(&prepared.task, &ops)
+                    };
+                    let mut best = polish(&ops);
+                    if config.improve > 0 {
+                        let t2 = Instant::now();
+                        let (r, s2) = improve(&prepared.task, config, &s, deadline, limits);
+                        stats.search_time_s += t2.elapsed().as_secs_f64();
+                        add_stats(&mut stats.search, &s2);
+                        if let SearchResult::Solved(other) = r {
+                            let other = polish(&other);
+                            if prepared.task.cost_of(&other) < prepared.task.cost_of(&best) {
+                                best = other;
+                            }
+                        }
+                    }
+                    best
                 };
                 let cost = prepared.task.cost_of(&ops);
                 return Ok(Outcome::Solved {
@@ -160,6 +179,25 @@ pub fn plan(
         }
     }
     Ok(Outcome::Unsolvable { stats })
+}
+
+/// The improvement phase: weighted A* with h_FF under an evaluation budget.
+fn improve(
+    task: &Task,
+    config: &SearchConfig,
+    first: &SearchStats,
+    deadline: Option<Instant>,
+    limits: Limits,
+) -> (SearchResult, SearchStats) {
+    let mut h = HeuristicKind::FF.build(task);
+    let params = EagerParams {
+        weight_g: 1.0,
+        weight_h: 3.0,
+        reopen: false,
+        preferred: true,
+        max_evaluations: Some(first.evaluated.saturating_mul(u64::from(config.improve))),
+    };
+    eager_search(task, h.as_mut(), params, deadline, limits.memory_bytes)
 }
 
 /// Runs a configuration's search on a ground task.

@@ -61,7 +61,10 @@ impl Plan {
             let line = match line.split_once(':') {
                 Some((prefix, rest))
                     if !prefix.trim().is_empty()
-                        && prefix.trim().chars().all(|c| c.is_ascii_digit() || c == '.') =>
+                        && prefix
+                            .trim()
+                            .chars()
+                            .all(|c| c.is_ascii_digit() || c == '.') =>
                 {
                     rest.trim()
                 }
@@ -74,7 +77,7 @@ impl Plan {
                 .find(')')
                 .ok_or_else(|| err("missing ')' closing the step".to_string()))?;
             let rest = open[close + 1..].trim();
-            if !rest.is_empty() && !(rest.starts_with('[') && rest.ends_with(']')) {
+            if !(rest.is_empty() || rest.starts_with('[') && rest.ends_with(']')) {
                 return Err(err(format!("unexpected text after the step: {rest:?}")));
             }
             let mut words = open[..close].split_whitespace();
@@ -96,7 +99,11 @@ impl Plan {
             out.push_str(&s.to_string());
             out.push('\n');
         }
-        let kind = if unit_cost { "unit cost" } else { "general cost" };
+        let kind = if unit_cost {
+            "unit cost"
+        } else {
+            "general cost"
+        };
         out.push_str(&format!("; cost = {} ({kind})\n", format_cost(cost)));
         out
     }
@@ -139,6 +146,9 @@ mod tests {
     fn prints_cost_line() {
         let plan = Plan::parse_ipc("(a b)").unwrap();
         assert_eq!(plan.to_ipc(1.0, true), "(a b)\n; cost = 1 (unit cost)\n");
-        assert_eq!(plan.to_ipc(2.5, false), "(a b)\n; cost = 2.5 (general cost)\n");
+        assert_eq!(
+            plan.to_ipc(2.5, false),
+            "(a b)\n; cost = 2.5 (general cost)\n"
+        );
     }
 }

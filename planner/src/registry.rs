@@ -23,6 +23,9 @@ pub struct SearchConfig {
     /// Whether focused grounding (goal-related objects first, widened until
     /// solved or proven unsolvable over all objects) is used.
     pub focus: bool,
+    /// After the first plan, spend up to this many times its heuristic
+    /// evaluations on weighted A* (w = 3) for a cheaper plan (0: never).
+    pub improve: u32,
 }
 
 /// All search configurations; the first is the default.
@@ -35,6 +38,7 @@ pub static SEARCHES: &[SearchConfig] = &[
         heuristic: HeuristicKind::FF,
         preferred: true,
         focus: true,
+        improve: 10,
     },
     SearchConfig {
         name: "astar-lmcut",
@@ -44,6 +48,7 @@ pub static SEARCHES: &[SearchConfig] = &[
         heuristic: HeuristicKind::LmCut,
         preferred: false,
         focus: false,
+        improve: 0,
     },
     SearchConfig {
         name: "gbfs-ff",
@@ -53,6 +58,7 @@ pub static SEARCHES: &[SearchConfig] = &[
         heuristic: HeuristicKind::FF,
         preferred: true,
         focus: true,
+        improve: 0,
     },
     SearchConfig {
         name: "ehc-ff",
@@ -62,6 +68,7 @@ pub static SEARCHES: &[SearchConfig] = &[
         heuristic: HeuristicKind::FF,
         preferred: true,
         focus: true,
+        improve: 0,
     },
     SearchConfig {
         name: "wastar-ff",
@@ -71,6 +78,7 @@ pub static SEARCHES: &[SearchConfig] = &[
         heuristic: HeuristicKind::FF,
         preferred: true,
         focus: true,
+        improve: 0,
     },
     SearchConfig {
         name: "lazy-ff",
@@ -80,6 +88,7 @@ pub static SEARCHES: &[SearchConfig] = &[
         heuristic: HeuristicKind::FF,
         preferred: true,
         focus: true,
+        improve: 0,
     },
     SearchConfig {
         name: "astar-blind",
@@ -89,6 +98,7 @@ pub static SEARCHES: &[SearchConfig] = &[
         heuristic: HeuristicKind::Blind,
         preferred: false,
         focus: false,
+        improve: 0,
     },
     SearchConfig {
         name: "astar-hmax",
@@ -98,6 +108,7 @@ pub static SEARCHES: &[SearchConfig] = &[
         heuristic: HeuristicKind::Max,
         preferred: false,
         focus: false,
+        improve: 0,
     },
     SearchConfig {
         name: "gbfs-add",
@@ -107,6 +118,7 @@ pub static SEARCHES: &[SearchConfig] = &[
         heuristic: HeuristicKind::Add,
         preferred: false,
         focus: true,
+        improve: 0,
     },
     SearchConfig {
         name: "gbfs-goalcount",
@@ -116,6 +128,7 @@ pub static SEARCHES: &[SearchConfig] = &[
         heuristic: HeuristicKind::GoalCount,
         preferred: false,
         focus: true,
+        improve: 0,
     },
 ];
 

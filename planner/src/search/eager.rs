@@ -23,6 +23,8 @@ pub struct EagerParams {
     pub reopen: bool,
     /// Whether preferred operators feed a second, alternating queue.
     pub preferred: bool,
+    /// Stop (as if at a limit) after this many heuristic evaluations.
+    pub max_evaluations: Option<u64>,
 }
 
 type Entry = Reverse<(Key, Key, u64, u32)>;
@@ -65,6 +67,10 @@ pub fn eager_search(
         if let Some(l) = sp.check(open_len) {
             sp.finish(open_len);
             return (SearchResult::Limit(l), sp.stats);
+        }
+        if p.max_evaluations.is_some_and(|m| sp.stats.evaluated > m) {
+            sp.finish(open_len);
+            return (SearchResult::Limit(super::LimitKind::Time), sp.stats);
         }
         let use_pref =
             p.preferred && !open_pref.is_empty() && (open.is_empty() || prio_pref <= prio_reg);

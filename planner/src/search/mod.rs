@@ -269,6 +269,7 @@ pub fn run_search(
         weight_h: wh,
         reopen,
         preferred,
+        max_evaluations: None,
     };
     match engine {
         Engine::Astar => eager_search(
