@@ -147,3 +147,21 @@ fn hundred_thousand_parentheses_give_an_error_not_a_stack_overflow() {
     let e = parse_domain(&src).unwrap_err();
     assert_eq!((e.line(), e.column()), (1, 40));
 }
+
+#[test]
+fn display_is_message_at_line_column() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/pddl/err");
+    let src = std::fs::read_to_string(root.join("10_durative_action.pddl")).unwrap();
+    let e = parse_domain(&src).unwrap_err();
+    assert_eq!(e.to_string(), "unsupported: durative actions at 4:4");
+    assert_eq!(e.unsupported_feature(), Some("durative actions"));
+    assert_eq!(e.breadcrumb(), "in (define (domain rover))");
+}
+
+#[test]
+fn asking_for_the_wrong_kind_of_file_says_so() {
+    let e = parse_domain("(define (problem p) (:domain d) (:goal (and)))").unwrap_err();
+    assert_eq!(e.to_string(), "expected `domain`, found `problem` at 1:10");
+    let e = momagraph_compiler::pddl::parse_problem("(define (domain d))").unwrap_err();
+    assert_eq!(e.to_string(), "expected `problem`, found `domain` at 1:10");
+}
