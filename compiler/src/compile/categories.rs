@@ -145,6 +145,13 @@ pub fn category_from_relation(rel: FunctionalRelation, trigger: bool) -> &'stati
 
 /// Categorizes every node of the graph, in node order.
 pub fn categorize(table: &CategoryTable, graph: &TaskGraph) -> Vec<Categorized> {
+    let mut by_node: rustc_hash::FxHashMap<&str, Vec<usize>> = rustc_hash::FxHashMap::default();
+    for (i, e) in graph.edges.iter().enumerate() {
+        by_node.entry(e.object1.id.as_str()).or_default().push(i);
+        if e.object2.id != e.object1.id {
+            by_node.entry(e.object2.id.as_str()).or_default().push(i);
+        }
+    }
     graph
         .nodes
         .iter()
@@ -157,7 +164,8 @@ pub fn categorize(table: &CategoryTable, graph: &TaskGraph) -> Vec<Categorized> 
                 };
             }
             let mut cats: Vec<String> = Vec::new();
-            for e in &graph.edges {
+            for &ei in by_node.get(node.id.as_str()).into_iter().flatten() {
+                let e = &graph.edges[ei];
                 let Some(rel) = e.functional else { continue };
                 let roles = [
                     (e.object1.id == node.id, true),

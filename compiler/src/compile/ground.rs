@@ -401,6 +401,14 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
     let mut actions: Vec<GroundAction> = Vec::new();
     let mut layers = 0usize;
     let mut instantiations = 0usize;
+    let mut expanded: FxHashSet<(usize, Vec<Option<u32>>)> = FxHashSet::default();
+    let relaxed: Vec<Schema> = schemas
+        .iter()
+        .map(|s| Schema {
+            neq: Vec::new(),
+            ..s.clone()
+        })
+        .collect();
     let mut first = true;
     loop {
         let delta_set: FxHashSet<FactId> = delta.iter().copied().collect();
@@ -425,6 +433,25 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
                     }
                 }
             }
+            // Relaxed-only mode: a binding whose add-effect variables take
+            // values already expanded adds nothing new (inequalities are
+            // ignored there: an over-approximation, sound for proving a
+            // goal unreachable).
+            let add_vars: Vec<usize> = {
+                let mut v: Vec<usize> = s
+                    .add
+                    .iter()
+                    .flat_map(|p| p.args.iter())
+                    .filter_map(|a| match a {
+                        Arg::Var(i) => Some(*i),
+                        Arg::Obj(_) => None,
+                    })
+                    .collect();
+                v.sort_unstable();
+                v.dedup();
+                v
+            };
+            let memo_ok = !keep && s.eq.is_empty();
             for (pi, mut seed) in seeds {
                 let mut remaining: Vec<usize> =
                     (0..s.pre.len()).filter(|&i| Some(i) != pi).collect();
@@ -436,9 +463,18 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
                     &by_pred,
                     &by_arg,
                     &mut |b: &[Option<u32>]| {
-                        complete(s, 0, b.to_vec(), &mut |full: Vec<u32>| {
+                        let key: Vec<Option<u32>> = add_vars.iter().map(|&v| b[v]).collect();
+                        if memo_ok && expanded.contains(&(si, key.clone())) {
+                            return;
+                        }
+                        let before = bindings.len();
+                        let schema = if memo_ok { &relaxed[si] } else { s };
+                        complete(schema, 0, b.to_vec(), &mut |full: Vec<u32>| {
                             bindings.push((si, full))
                         });
+                        if memo_ok && bindings.len() > before {
+                            expanded.insert((si, key));
+                        }
                     },
                 );
             }

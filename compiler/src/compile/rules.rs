@@ -978,12 +978,18 @@ pub fn build(
             size: [0.0; 3],
         }),
     });
+    let mut all_members: FxHashMap<usize, Vec<String>> = FxHashMap::default();
+    for (i, n) in graph.nodes.iter().enumerate() {
+        if place_of_comp.contains_key(&part.component[i]) {
+            all_members
+                .entry(part.component[i])
+                .or_default()
+                .push(n.id.clone());
+        }
+    }
     for (c, pname) in &place_of_comp {
         objects.push(Typed::new(pname.clone(), Type::Named(Name::new("place"))));
-        let members: Vec<String> = (0..graph.nodes.len())
-            .filter(|&i| part.component[i] == *c)
-            .map(|i| graph.nodes[i].id.clone())
-            .collect();
+        let members: Vec<String> = all_members.get(c).cloned().unwrap_or_default();
         trace_objects.push(TraceObject {
             name: pname.clone(),
             pddl_type: "place".into(),

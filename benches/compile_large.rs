@@ -1,0 +1,294 @@
+//! Benchmark: compile a generated 10,000-node household task scene graph
+//! (500 areas of 20 nodes: lamps with switches, cabinets with handles, a
+//! burner with its knob, a TV with its remote or power button, furniture) into PDDL, with
+//! and without verification (round trip, static checks, traceability,
+//! relaxed reachability). Target: compile < 100 ms (release).
+//!
+//! The peer, measured in the same run when the pinned venv exists, is Fast
+//! Downward's translator (`fast-downward.py --translate`) on the PDDL we
+//! emit: the ratio says how our whole graph → verified PDDL step compares
+//! with a planner's own parse-and-ground front end on the result.
+//!
+//! Run: `cargo bench --bench compile_large`.
+
+#![allow(clippy::expect_used)] // a benchmark binary: a failure should stop it
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use momagraph::compiler::compile::{CompileOptions, compile_with};
+use momagraph::graph::model::{
+    Edge, Extra, FunctionalRelation, GoalSpec, Node, NodeKind, NodeRef, NodeState, OnOff,
+    OpenClosed, SpatialRelation, TaskGraph,
+};
+
+const AREAS: usize = 500;
+
+fn areas() -> usize {
+    std::env::var("MG_AREAS")
+        .ok()
+        .and_then(|x| x.parse().ok())
+        .unwrap_or(AREAS)
+}
+
+fn node(id: String, label: &str, part_of: Option<String>, state: NodeState) -> Node {
+    Node {
+        id,
+        label: label.to_string(),
+        kind: if part_of.is_some() {
+            NodeKind::Part
+        } else {
+            NodeKind::Object
+        },
+        part_of,
+        state,
+        bbox: None,
+        extra: Extra::default(),
+    }
+}
+
+fn edge(id: String, rel: Option<FunctionalRelation>, a: &str, b: &str) -> Edge {
+    Edge {
+        relation_id: id,
+        functional: rel,
+        object1: NodeRef {
+            id: a.to_string(),
+            label: String::new(),
+        },
+        object2: NodeRef {
+            id: b.to_string(),
+            label: String::new(),
+        },
+        spatial: vec![SpatialRelation::Close],
+        is_touching: Some(false),
+        confidence: None,
+        hypothesis: false,
+        extra: Extra::default(),
+    }
+}
+
+fn generate() -> TaskGraph {
+    let mut nodes = Vec::new();
+    let mut edges = Vec::new();
+    let off = NodeState {
+        power: Some(OnOff::Off),
+        ..NodeState::default()
+    };
+    let closed = NodeState {
+        door: Some(OpenClosed::Closed),
+        ..NodeState::default()
+    };
+    for a in 0..areas() {
+        let anchor = format!("lamp{a}_0");
+        let e = |rel, x: &str, y: &str, edges: &mut Vec<Edge>| {
+            let id = format!("r{}", edges.len());
+            edges.push(edge(id, rel, x, y));
+        };
+        for k in 0..4 {
+            let d = format!("lamp{a}_{k}");
+            let s = format!("switch{a}_{k}");
+            nodes.push(node(d.clone(), "lamp", None, off.clone()));
+            nodes.push(node(
+                s.clone(),
+                "switch",
+                Some(d.clone()),
+                NodeState::default(),
+            ));
+            e(Some(FunctionalRelation::Control), &s, &d, &mut edges);
+            if k > 0 {
+                e(None, &d, &anchor, &mut edges);
+            }
+        }
+        for k in 0..2 {
+            let c = format!("cabinet{a}_{k}");
+            let h = format!("handle{a}_{k}");
+            nodes.push(node(c.clone(), "cabinet", None, closed.clone()));
+            nodes.push(node(
+                h.clone(),
+                "handle",
+                Some(c.clone()),
+                NodeState::default(),
+            ));
+            e(Some(FunctionalRelation::OpenOrClose), &h, &c, &mut edges);
+            e(None, &c, &anchor, &mut edges);
+        }
+        let (b, kn) = (format!("burner{a}"), format!("knob{a}"));
+        nodes.push(node(b.clone(), "burner", None, off.clone()));
+        nodes.push(node(
+            kn.clone(),
+            "knob",
+            Some(b.clone()),
+            NodeState::default(),
+        ));
+        e(Some(FunctionalRelation::Adjust), &kn, &b, &mut edges);
+        e(None, &b, &anchor, &mut edges);
+        // A TV in every area; a remote for one in ten (homes have few
+        // portable things); the other TVs have a power button.
+        let tv = format!("tv{a}");
+        nodes.push(node(tv.clone(), "tv", None, off.clone()));
+        if a % 10 == 0 {
+            let rm = format!("remote{a}");
+            nodes.push(node(rm.clone(), "remote", None, NodeState::default()));
+            e(Some(FunctionalRelation::Control), &rm, &tv, &mut edges);
+        } else {
+            let pb = format!("tv_button{a}");
+            nodes.push(node(
+                pb.clone(),
+                "power button",
+                Some(tv.clone()),
+                NodeState::default(),
+            ));
+            e(Some(FunctionalRelation::Control), &pb, &tv, &mut edges);
+        }
+        e(None, &tv, &anchor, &mut edges);
+        for label in ["table", "sofa", "shelf", "painting"] {
+            let f = format!("{label}{a}");
+            nodes.push(node(f.clone(), label, None, NodeState::default()));
+            e(None, &f, &anchor, &mut edges);
+        }
+    }
+    let want = |n: &str, state: NodeState| GoalSpec {
+        node: n.to_string(),
+        state,
+    };
+    TaskGraph {
+        task_instruction: "Turn on a lamp and the TV, open a cabinet.".into(),
+        action_type: None,
+        function_type: None,
+        nodes,
+        edges,
+        goal: Some(vec![
+            want(
+                "lamp0_0",
+                NodeState {
+                    power: Some(OnOff::On),
+                    ..NodeState::default()
+                },
+            ),
+            want(
+                &format!("tv{}", areas() / 2),
+                NodeState {
+                    power: Some(OnOff::On),
+                    ..NodeState::default()
+                },
+            ),
+            want(
+                &format!("cabinet{}_1", areas() - 1),
+                NodeState {
+                    door: Some(OpenClosed::Open),
+                    ..NodeState::default()
+                },
+            ),
+        ]),
+        subgraph_id: Some("generated/household-10k".into()),
+        scene_id: None,
+        extra: Extra::default(),
+    }
+}
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1000.0
+}
+
+fn main() {
+    let g = generate();
+    println!("graph: {} nodes, {} edges", g.nodes.len(), g.edges.len());
+    let quick = CompileOptions {
+        verify: false,
+        ..CompileOptions::default()
+    };
+    let full = CompileOptions::default();
+    // Warm-up: parses the embedded domain knowledge once.
+    let t0 = Instant::now();
+    let c = compile_with(&g, &full).expect("compiles and verifies");
+    println!(
+        "first compile + verify (parses the domain knowledge): {:.1} ms",
+        ms(t0.elapsed())
+    );
+    let report = c.report.clone().expect("verified");
+    println!(
+        "task: {} objects, {} action schemas, {} init facts; {} relaxed-reachable ground actions",
+        c.problem.objects.len(),
+        c.domain.actions.len(),
+        c.problem.init.len(),
+        report.ground_actions
+    );
+    let rounds = 9;
+    let time = |opts: &CompileOptions| {
+        median(
+            (0..rounds)
+                .map(|_| {
+                    let t = Instant::now();
+                    let c = compile_with(&g, opts).expect("compiles");
+                    let d = t.elapsed();
+                    std::hint::black_box(c);
+                    d
+                })
+                .collect(),
+        )
+    };
+    let t_compile = time(&quick);
+    let t_full = time(&full);
+    println!(
+        "compile (no verification): {:.1} ms (median of {rounds}; target < 100 ms)",
+        ms(t_compile)
+    );
+    println!(
+        "compile + verify:          {:.1} ms (median of {rounds})",
+        ms(t_full)
+    );
+
+    // Peer: Fast Downward's translator on the emitted PDDL.
+    let venv = std::env::var_os("MOMAGRAPH_VENV")
+        .map(PathBuf::from)
+        .or_else(|| {
+            std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/momagraph-venv"))
+        });
+    let fd = venv.as_ref().map(|v| {
+        (
+            v.join("bin/python"),
+            v.join("lib/python3.11/site-packages/up_fast_downward/downward/fast-downward.py"),
+        )
+    });
+    match fd {
+        Some((py, fd)) if py.exists() && fd.exists() => {
+            let dir = std::env::temp_dir()
+                .join(format!("momagraph-bench-compile-{}", std::process::id()));
+            c.write_to(&dir).expect("write the task");
+            let t = Instant::now();
+            let out = Command::new(py)
+                .arg(fd)
+                .arg("--translate")
+                .arg("domain.pddl")
+                .arg("problem.pddl")
+                .current_dir(&dir)
+                .output()
+                .expect("run the translator");
+            let t_fd = t.elapsed();
+            let _ = std::fs::remove_dir_all(&dir);
+            if out.status.success() {
+                println!(
+                    "peer: fast downward translate on our output: {:.1} ms",
+                    ms(t_fd)
+                );
+                println!(
+                    "ratio: compile / fd-translate = {:.3}; compile+verify / fd-translate = {:.3}",
+                    t_compile.as_secs_f64() / t_fd.as_secs_f64(),
+                    t_full.as_secs_f64() / t_fd.as_secs_f64()
+                );
+            } else {
+                println!(
+                    "peer: fast downward translate failed: {}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+            }
+        }
+        _ => println!("peer: skipped (no Fast Downward in the pinned venv; run scripts/peers.sh)"),
+    }
+}
