@@ -38,7 +38,7 @@ pub static SEARCHES: &[SearchConfig] = &[
         heuristic: HeuristicKind::FF,
         preferred: true,
         focus: true,
-        improve: 10,
+        improve: 0,
     },
     SearchConfig {
         name: "astar-lmcut",
@@ -79,6 +79,16 @@ pub static SEARCHES: &[SearchConfig] = &[
         preferred: true,
         focus: true,
         improve: 0,
+    },
+    SearchConfig {
+        name: "lama-quality",
+        doc: "lama, then weighted A* (w = 3) for a cheaper plan with 10x the first search's evaluations",
+        admissible: false,
+        engine: Engine::HillClimbingThenLazy,
+        heuristic: HeuristicKind::FF,
+        preferred: true,
+        focus: true,
+        improve: 10,
     },
     SearchConfig {
         name: "lazy-ff",
