@@ -332,30 +332,52 @@ def run_one(planners: Planners, planner: str, p: Problem, core: int | None, scra
     return run
 
 
-def validate_ours(momagraph: Path | None, runs: list[Run]) -> None:
-    for r in runs:
-        if not r.plan_path:
-            continue
-        if momagraph is None or not momagraph.is_file():
-            r.ours, r.ours_detail = "error", "momagraph binary not found"
-            continue
-        try:
-            res = subprocess.run([str(momagraph), "validate-plan", "--domain", r.domain_path, "--problem",
-                                  r.problem_path, "--plan", r.plan_path], capture_output=True, text=True, timeout=300)
-        except subprocess.TimeoutExpired:
-            r.ours, r.ours_detail = "error", "validator timed out"
-            continue
-        if res.returncode == 0:
-            r.ours = "valid"
-            m = re.search(r"cost ([0-9.eE+-]+)", res.stdout)
-            r.ours_cost = float(m.group(1)) if m else None
-        else:
-            text = (res.stderr or res.stdout).strip()
-            r.ours = "invalid" if "plan invalid" in text else "error"
-            r.ours_detail = text.splitlines()[0][:200] if text else f"exit {res.returncode}"
+def parallel(jobs, workers: int) -> None:
+    """Runs the callables in `jobs` on `workers` threads (validation is not timed)."""
+    q: queue.Queue = queue.Queue()
+    for j in jobs:
+        q.put(j)
+
+    def work() -> None:
+        while True:
+            try:
+                job = q.get_nowait()
+            except queue.Empty:
+                return
+            job()
+
+    threads = [threading.Thread(target=work) for _ in range(max(1, workers))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
 
 
-def validate_up(python: Path, runs: list[Run]) -> None:
+def validate_ours(momagraph: Path | None, runs: list[Run], workers: int) -> None:
+    parallel([lambda r=r: validate_one_ours(momagraph, r) for r in runs if r.plan_path], workers)
+
+
+def validate_one_ours(momagraph: Path | None, r: Run) -> None:
+    if momagraph is None or not momagraph.is_file():
+        r.ours, r.ours_detail = "error", "momagraph binary not found"
+        return
+    try:
+        res = subprocess.run([str(momagraph), "validate-plan", "--domain", r.domain_path, "--problem",
+                              r.problem_path, "--plan", r.plan_path], capture_output=True, text=True, timeout=300)
+    except subprocess.TimeoutExpired:
+        r.ours, r.ours_detail = "error", "validator timed out"
+        return
+    if res.returncode == 0:
+        r.ours = "valid"
+        m = re.search(r"cost ([0-9.eE+-]+)", res.stdout)
+        r.ours_cost = float(m.group(1)) if m else None
+    else:
+        text = (res.stderr or res.stdout).strip()
+        r.ours = "invalid" if "plan invalid" in text else "error"
+        r.ours_detail = text.splitlines()[0][:200] if text else f"exit {res.returncode}"
+
+
+def validate_up(python: Path, runs: list[Run], workers: int) -> None:
     if not python.is_file():
         for r in runs:
             if r.plan_path:
@@ -365,17 +387,21 @@ def validate_up(python: Path, runs: list[Run]) -> None:
     for r in runs:
         if r.plan_path:
             by_problem.setdefault((r.domain_path, r.problem_path), []).append(r)
-    for (d, p), rs in by_problem.items():
-        try:
-            res = subprocess.run([str(python), "-c", UP_VALIDATE, d, p] + [r.plan_path for r in rs],
-                                 capture_output=True, text=True, timeout=600)
-            verdicts = json.loads(res.stdout.strip().splitlines()[-1])
-        except (subprocess.TimeoutExpired, ValueError, IndexError) as e:
-            verdicts = [{"status": "error", "detail": f"validator failed: {type(e).__name__}"}] * len(rs)
-        for r, v in zip(rs, verdicts):
-            r.up = v.get("status", "error")
-            r.up_cost = v.get("metric")
-            r.up_detail = v.get("detail", "")
+    parallel([lambda d=d, p=p, rs=rs: validate_up_problem(python, d, p, rs)
+              for (d, p), rs in by_problem.items()], workers)
+
+
+def validate_up_problem(python: Path, d: str, p: str, rs: list[Run]) -> None:
+    try:
+        res = subprocess.run([str(python), "-c", UP_VALIDATE, d, p] + [r.plan_path for r in rs],
+                             capture_output=True, text=True, timeout=600)
+        verdicts = json.loads(res.stdout.strip().splitlines()[-1])
+    except (subprocess.TimeoutExpired, ValueError, IndexError) as e:
+        verdicts = [{"status": "error", "detail": f"validator failed: {type(e).__name__}"}] * len(rs)
+    for r, v in zip(rs, verdicts):
+        r.up = v.get("status", "error")
+        r.up_cost = v.get("metric")
+        r.up_detail = v.get("detail", "")
 
 
 def run_all(args: argparse.Namespace, problems: list[Problem], planners: Planners) -> list[Run]:
@@ -411,8 +437,13 @@ def run_all(args: argparse.Namespace, problems: list[Problem], planners: Planner
         t.join()
     runs = [results[i] for i in sorted(results)]
     print("validating plans (momagraph validate-plan, unified-planning) ...", file=sys.stderr, flush=True)
-    validate_ours(planners.momagraph, runs)
-    validate_up(planners.python, runs)
+    validate_ours(planners.momagraph, runs, len(cores))
+    if args.skip_up:
+        for r in runs:
+            if r.plan_path:
+                r.up, r.up_detail = "skipped", "--skip-up"
+    else:
+        validate_up(planners.python, runs, len(cores))
     if not args.keep_scratch:
         shutil.rmtree(scratch, ignore_errors=True)
     return runs
@@ -486,7 +517,7 @@ def report(runs: list[Run], meta: dict, title: str, level: int = 1) -> str:
             costs = [c for c in (cost_of(r) for r in ok) if c is not None]
             with_plan = [r for r in rs if r.plan_path or r.ours]
             up_ok = sum(1 for r in with_plan if r.up == "valid")
-            up_na = sum(1 for r in with_plan if r.up in ("error", "unknown", ""))
+            up_na = sum(1 for r in with_plan if r.up in ("error", "unknown", "skipped", ""))
             unsup = sum(1 for r in rs if r.status == "unsupported")
             w(f"| {pl} | {len(ok)}/{len(rs)}{f' ({unsup} unsupported)' if unsup else ''} | {100 * len(ok) / len(rs):.0f}% | {fmt(med(walls))} | "
               f"{fmt(med(all_walls))} | {fmt(sum(walls))} | {fmt(mean([r.length for r in ok]), 1)} | "
@@ -648,6 +679,8 @@ def main() -> int:
     ap.add_argument("--title", default="Planner benchmarks: momagraph vs Fast Downward and LAPKT BFWS")
     ap.add_argument("--append", action="store_true",
                     help="append the report (one heading level down) to --results instead of replacing it")
+    ap.add_argument("--skip-up", action="store_true",
+                    help="validate with momagraph only, not with unified-planning (faster on large sweeps)")
     ap.add_argument("--keep-scratch", action="store_true", help="keep the scratch folders with plans and logs")
     args = ap.parse_args()
     args.planners = [p for p in args.planners.split(",") if p]
@@ -668,7 +701,9 @@ def main() -> int:
     }
     if args.report_only:
         runs = [r for p in args.report_only for r in read_csv(Path(p))]
-        meta["command"] = f"`{command}` (report from saved runs)"
+        meta["command"] = (f"`benches/planners.py --report-only {' '.join(args.report_only)}` "
+                           "(rendered from saved runs; the note gives the commands of the runs)")
+        meta["rendered (UTC)"] = meta.pop("date (UTC)")
     else:
         planners = Planners(args)
         problems = load_problems(Path(args.benchmarks), sets, args.limit_problems)
