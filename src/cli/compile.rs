@@ -3,12 +3,9 @@
 
 use std::path::PathBuf;
 
+use crate::cli::output::print_stdout;
+use crate::cli::pipeline::load_and_compile;
 use clap::Args;
-use momagraph_compiler::compile::compile;
-use momagraph_graph::json::load_graph;
-use momagraph_graph::validate::{has_errors, validate};
-
-use crate::cli::output::{print_error, print_stdout};
 
 /// Arguments of `momagraph compile`.
 #[derive(Debug, Args)]
@@ -31,30 +28,9 @@ pub struct CompileArgs {
 /// Runs `compile` and returns the process exit code.
 pub fn run(args: CompileArgs) -> u8 {
     let file = args.graph.display().to_string();
-    let g = match load_graph(&args.graph) {
-        Ok(g) => g,
-        Err(e) => {
-            for d in e.diagnostics() {
-                eprintln!("{file}: {d}");
-            }
-            return 1;
-        }
-    };
-    let diags = validate(&g);
-    if has_errors(&diags) {
-        for d in &diags {
-            eprintln!("{file}: {d}");
-        }
-        eprintln!("error: {file} is not a valid task scene graph; nothing compiled");
-        return 1;
-    }
-    let c = match compile(&g) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: cannot compile {file}");
-            print_error(&e);
-            return 1;
-        }
+    let c = match load_and_compile(&args.graph) {
+        Ok(t) => t.compiled,
+        Err(code) => return code,
     };
     if let Err(e) = c.write_to(&args.out) {
         eprintln!("error: cannot write to {}: {e}", args.out.display());

@@ -5,6 +5,7 @@ pub mod demo;
 pub mod graph;
 pub mod output;
 pub mod pddl;
+pub mod pipeline;
 pub mod plan;
 pub mod validate;
 pub mod validate_plan;

@@ -16,15 +16,29 @@ use momagraph_planner::plan::format_cost;
 use momagraph_planner::{Limits, Outcome, SEARCHES, find_search, plan, validate_plan};
 
 use super::output::print_stdout;
+use super::pipeline::{explain_plan, load_and_compile, meanings_as_comments};
+use momagraph_compiler::compile::StepMeaning;
 
 /// Arguments of `momagraph plan`.
 #[derive(Debug, Args)]
+#[command(
+    long_about = "Plan for a task scene graph (compiled and verified first) or for a PDDL \
+domain and problem.\n\n\
+Prints the plan in IPC form, one `(action arg...)` a line, then `; cost = N (unit cost)` \
+or `(general cost)`; for a graph, each step is then explained as a comment naming the \
+graph nodes and the Q5 skill that executes it. Every printed plan has passed the \
+independent lifted plan validator. Exit status: 0 plan found and valid, 1 bad input, \
+3 task proven unsolvable, 4 time or memory limit reached."
+)]
 pub struct PlanArgs {
+    /// A task scene graph (JSON) to compile and plan for.
+    #[arg(value_name = "GRAPH.json", conflicts_with_all = ["domain", "problem"])]
+    pub graph: Option<PathBuf>,
     /// The PDDL domain file.
-    #[arg(long, value_name = "D.pddl", required_unless_present = "list_searches")]
+    #[arg(long, value_name = "D.pddl", required_unless_present_any = ["list_searches", "graph"], requires = "problem")]
     pub domain: Option<PathBuf>,
     /// The PDDL problem file.
-    #[arg(long, value_name = "P.pddl", required_unless_present = "list_searches")]
+    #[arg(long, value_name = "P.pddl", required_unless_present_any = ["list_searches", "graph"], requires = "domain")]
     pub problem: Option<PathBuf>,
     /// The search configuration (see --list-searches).
     #[arg(long, default_value = "lama")]
@@ -60,7 +74,10 @@ pub fn run(args: PlanArgs) -> u8 {
     match execute(&args) {
         Ok(code) => code,
         Err(message) => {
-            eprintln!("{}", message.trim_end());
+            // An empty message means the problem was already reported.
+            if !message.is_empty() {
+                eprintln!("{}", message.trim_end());
+            }
             1
         }
     }
@@ -73,15 +90,23 @@ fn read(path: &Path, what: &str) -> Result<String, String> {
 
 fn execute(args: &PlanArgs) -> Result<u8, String> {
     let start = Instant::now();
-    let (Some(dpath), Some(ppath)) = (&args.domain, &args.problem) else {
-        return Err("error: --domain and --problem are required".to_string());
-    };
     let config = find_search(&args.search).map_err(|e| format!("error: {e}"))?;
-    let dsrc = read(dpath, "domain")?;
-    let psrc = read(ppath, "problem")?;
-    let domain = parse_domain(&dsrc).map_err(|e| e.render(&dsrc, &dpath.display().to_string()))?;
-    let problem =
-        parse_problem(&psrc).map_err(|e| e.render(&psrc, &ppath.display().to_string()))?;
+    let (domain, problem, graph_task, task_name) = if let Some(gpath) = &args.graph {
+        let t = load_and_compile(gpath).map_err(|_| String::new())?;
+        let (d, p) = (t.compiled.domain.clone(), t.compiled.problem.clone());
+        (d, p, Some(t), gpath.display().to_string())
+    } else {
+        let (Some(dpath), Some(ppath)) = (&args.domain, &args.problem) else {
+            return Err("error: give a GRAPH.json or both --domain and --problem".to_string());
+        };
+        let dsrc = read(dpath, "domain")?;
+        let psrc = read(ppath, "problem")?;
+        let domain =
+            parse_domain(&dsrc).map_err(|e| e.render(&dsrc, &dpath.display().to_string()))?;
+        let problem =
+            parse_problem(&psrc).map_err(|e| e.render(&psrc, &ppath.display().to_string()))?;
+        (domain, problem, None, ppath.display().to_string())
+    };
     let parse_s = start.elapsed().as_secs_f64();
     if let Some(t) = args.time_limit
         && !(t.is_finite() && t >= 0.0)
@@ -98,8 +123,8 @@ fn execute(args: &PlanArgs) -> Result<u8, String> {
             .memory_limit
             .map(|mb| (mb as usize).saturating_mul(1 << 20)),
     };
-    let outcome = plan(&domain, &problem, config, limits)
-        .map_err(|e| format!("error: {}: {e}", ppath.display()))?;
+    let outcome =
+        plan(&domain, &problem, config, limits).map_err(|e| format!("error: {task_name}: {e}"))?;
     let total_s = start.elapsed().as_secs_f64();
     match &outcome {
         Outcome::Solved { plan, cost, stats } => {
@@ -116,17 +141,31 @@ fn execute(args: &PlanArgs) -> Result<u8, String> {
                 ));
             }
             print_stats(stats, parse_s, total_s, config.name);
+            let meanings = match &graph_task {
+                Some(t) => {
+                    Some(explain_plan(&t.compiled, plan).map_err(|e| format!("error: {e}"))?)
+                }
+                None => None,
+            };
             let text = if args.json {
-                json_line(
+                let mut line = json_line(
                     "solved",
                     Some((plan, cost, unit)),
                     stats,
                     parse_s,
                     total_s,
                     config.name,
-                )
+                );
+                if let Some(m) = &meanings {
+                    line = with_meanings(&line, m);
+                }
+                line
             } else {
-                plan.to_ipc(cost, unit)
+                let mut text = plan.to_ipc(cost, unit);
+                if let Some(m) = &meanings {
+                    text.push_str(&meanings_as_comments(m));
+                }
+                text
             };
             print_stdout(&text).map_err(|e| format!("error: {e}"))?;
             Ok(0)
@@ -224,5 +263,29 @@ fn json_line(
         v["cost"] = serde_json::json!(cost);
         v["unit_cost"] = serde_json::json!(unit);
     }
+    format!("{v}\n")
+}
+
+/// Adds a `steps` array (skill, target, part, edge, text per plan step) to a JSON line.
+fn with_meanings(line: &str, meanings: &[StepMeaning]) -> String {
+    let Ok(mut v) = serde_json::from_str::<serde_json::Value>(line) else {
+        return line.to_string();
+    };
+    v["steps"] = serde_json::Value::Array(
+        meanings
+            .iter()
+            .map(|m| {
+                serde_json::json!({
+                    "action": m.action,
+                    "skill": m.skill,
+                    "target": m.target,
+                    "part": m.part,
+                    "edge": m.edge,
+                    "hypothesis_confidence": m.hypothesis_confidence,
+                    "text": m.text,
+                })
+            })
+            .collect(),
+    );
     format!("{v}\n")
 }
