@@ -7,28 +7,10 @@
 use momagraph_compiler::pddl::*;
 use proptest::prelude::*;
 
-const RESERVED: [&str; 15] = [
-    "and",
-    "or",
-    "not",
-    "imply",
-    "exists",
-    "forall",
-    "when",
-    "increase",
-    "decrease",
-    "assign",
-    "scale-up",
-    "scale-down",
-    "either",
-    "preference",
-    "define",
-];
-
 fn name() -> impl Strategy<Value = Name> {
     "[a-zA-Z][a-zA-Z0-9_-]{0,6}"
         .prop_filter("reserved word", |s| {
-            !RESERVED.iter().any(|r| r.eq_ignore_ascii_case(s))
+            !RESERVED_WORDS.iter().any(|r| r.eq_ignore_ascii_case(s))
         })
         .prop_map(Name::new)
 }

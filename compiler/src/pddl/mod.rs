@@ -15,5 +15,7 @@ pub mod print;
 pub use ast::*;
 pub use check::{Diagnostic, Severity, check_domain, check_problem, has_errors};
 pub use error::{ParseError, ParseErrorKind};
-pub use parse::{MAX_DEPTH, PddlFile, parse_bytes, parse_domain, parse_file, parse_problem};
+pub use parse::{
+    MAX_DEPTH, PddlFile, RESERVED_WORDS, parse_bytes, parse_domain, parse_file, parse_problem,
+};
 pub use print::TypedVars;

@@ -287,7 +287,7 @@ fn keyword<'a>(i: &'a str, kw: &'static str) -> Res<'a, &'a str> {
 }
 
 /// Words that cannot be predicate names because they start formulas/effects.
-const RESERVED: [&str; 16] = [
+pub const RESERVED_WORDS: [&str; 16] = [
     "and",
     "or",
     "not",
@@ -307,7 +307,7 @@ const RESERVED: [&str; 16] = [
 ];
 
 fn is_reserved(w: &str) -> bool {
-    RESERVED.iter().any(|r| r.eq_ignore_ascii_case(w))
+    RESERVED_WORDS.iter().any(|r| r.eq_ignore_ascii_case(w))
 }
 
 /// Numeric literal: `-?[0-9]+(.[0-9]+)?`.
