@@ -98,14 +98,102 @@ fn the_tv_behind_a_power_strip_needs_the_strip_switched_on_before_plugging() {
 fn fill_the_bathtub_closes_the_drain_and_opens_the_faucet() {
     let g = example("bathroom_t2_fill_bathtub.json");
     let plan = plan_of(&g);
+    let close = plan
+        .iter()
+        .position(|s| s.starts_with("(close-drain drain-button drain"));
+    let water = plan
+        .iter()
+        .position(|s| s.starts_with("(turn-on-water faucet-handle faucet"));
+    assert!(close.is_some() && water.is_some(), "{plan:?}");
+    assert!(close < water, "the drain is closed first: {plan:?}");
+}
+
+#[test]
+fn filling_turns_the_water_on_only_while_the_drain_is_closed() {
+    let c = compile(&example("bathroom_t2_fill_bathtub.json")).unwrap();
+    let domain = c.domain_text();
+    assert!(domain.contains("(drain-closed ?d)"), "{domain}");
+    assert!(c.problem_text().contains("(fills faucet drain)"));
+    assert!(c.trace.goal.facts.iter().any(|f| f == "(filled drain)"));
+    // The water already running into an open drain does not fill the tub:
+    // turn it off, close the drain, turn it on again.
+    let mut g = example("bathroom_t2_fill_bathtub.json");
+    let faucet = g.nodes.iter_mut().find(|n| n.id == "faucet").unwrap();
+    faucet.state.water = Some(OnOff::On);
+    let plan = plan_of(&g);
+    let last = plan.last().unwrap();
     assert!(
-        plan.iter()
-            .any(|s| s.starts_with("(close-drain drain-button drain")),
+        last.starts_with("(turn-on-water faucet-handle faucet drain"),
         "{plan:?}"
     );
+}
+
+#[test]
+fn make_coffee_puts_the_cup_and_the_water_in_before_brewing() {
+    let g = example("kitchen_t3_make_coffee.json");
+    let c = compile(&g).unwrap();
+    let problem = c.problem_text();
+    assert!(
+        problem.contains("(needs-pair-1 coffee-machine water-bottle water-tank)"),
+        "{problem}"
+    );
+    assert!(
+        problem.contains("(needs-pair-2 coffee-machine cup coffee-machine)"),
+        "{problem}"
+    );
+    let plan = plan_of(&g);
+    let at = |p: &str| plan.iter().position(|s| s.starts_with(p));
+    let cup = at("(place-on cup coffee-machine");
+    let water = at("(place-on water-bottle water-tank");
+    let brew = at("(press-start brew-button coffee-machine");
+    assert!(
+        cup.is_some() && water.is_some() && brew.is_some(),
+        "{plan:?}"
+    );
+    assert!(cup < brew && water < brew, "{plan:?}");
+}
+
+#[test]
+fn turning_a_lit_burner_down_to_low_needs_the_knob() {
+    let g = example("kitchen_t2_cover_pot_and_simmer.json");
+    let c = compile(&g).unwrap();
+    assert!(
+        c.trace
+            .goal
+            .facts
+            .iter()
+            .any(|f| f == "(adjusted burner-front-right)"),
+        "{:?}",
+        c.trace.goal.facts
+    );
+    let plan = plan_of(&g);
     assert!(
         plan.iter()
-            .any(|s| s.starts_with("(turn-on-water faucet-handle faucet")),
+            .any(|s| s.starts_with("(rotate-knob knob4 burner-front-right")),
+        "{plan:?}"
+    );
+}
+
+#[test]
+fn boil_water_plugs_the_base_in_and_presses_the_kettle_switch() {
+    let g = example("kitchen_t3_boil_clean_water.json");
+    let c = compile(&g).unwrap();
+    let problem = c.problem_text();
+    assert!(
+        problem.contains("(controls kettle-switch kettle)"),
+        "{problem}"
+    );
+    assert!(!problem.contains("(controls kettle kettle)"), "{problem}");
+    assert!(!problem.contains("(plugged kettle-base)"), "{problem}");
+    let plan = plan_of(&g);
+    let plug = plan
+        .iter()
+        .position(|s| s.starts_with("(plug-in kettle-base outlet"));
+    let press = plan
+        .iter()
+        .position(|s| s.starts_with("(switch-on kettle-switch kettle"));
+    assert!(
+        plug.is_some() && press.is_some() && plug < press,
         "{plan:?}"
     );
 }

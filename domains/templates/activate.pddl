@@ -2,6 +2,9 @@
 ; What it does depends on X: a water outlet gets water on/off (rotate), a
 ; drain is closed/opened (press), any other device is started/stopped
 ; (press). The fluents (water-off X), (drain-open X), (off X) say which.
+; When the goal fills a basin (water on, drain closed), the compiler gives
+; turn-on-water the drain ?d as well: it needs (fills ?w ?d) and
+; (drain-closed ?d) and adds (filled ?d).
 (define (domain momagraph-activate)
   (:requirements :strips :typing)
   (:types agent place item - object
@@ -16,6 +19,8 @@
     (water-off ?w - item)
     (drain-open ?d - item)
     (drain-closed ?d - item)
+    (fills ?w - item ?d - item)
+    (filled ?d - item)
     (powered ?d - item)
     (on ?d - item)
     (off ?d - item))

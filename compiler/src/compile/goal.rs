@@ -231,19 +231,24 @@ fn explicit(
             });
         }
         if let Some(s) = &g.state.setting {
-            let pred = if burner {
-                if s.eq_ignore_ascii_case("off") {
-                    "unlit"
-                } else {
-                    "lit"
-                }
-            } else {
-                "adjusted"
-            };
-            atoms.push(GoalAtom {
-                predicate: pred,
-                args: vec![node],
-            });
+            let off = s.eq_ignore_ascii_case("off");
+            if burner {
+                atoms.push(GoalAtom {
+                    predicate: if off { "unlit" } else { "lit" },
+                    args: vec![node],
+                });
+            }
+            // A level other than the current one must be set: the knob is
+            // turned (`adjusted`), also for a burner that is already lit
+            // ("turn the burner down to low" from high).
+            let current = inp.graph.nodes[node].state.setting.as_deref();
+            let unchanged = current.is_some_and(|c| c.eq_ignore_ascii_case(s));
+            if !burner || (!off && !unchanged) {
+                atoms.push(GoalAtom {
+                    predicate: "adjusted",
+                    args: vec![node],
+                });
+            }
         }
         match g.state.plugged {
             Some(true) => atoms.push(GoalAtom {

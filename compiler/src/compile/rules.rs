@@ -56,6 +56,93 @@ impl Group {
     }
 }
 
+/// Turns `turn-on-water` into its filling form: it takes the drain `?d` of
+/// the basin the water fills, needs `(fills ?w ?d)` and `(drain-closed ?d)`,
+/// and adds `(filled ?d)`.
+fn fill_schema(a: &mut Action) {
+    // Before the place, which stays last like in every other schema.
+    let at = a.params.len().saturating_sub(1);
+    a.params
+        .insert(at, Typed::new("d", Type::Named(Name::new("item"))));
+    let var = |v: &str| Term::Var(Name::new(v));
+    let mk = |p: &str, args: Vec<Term>| Atom {
+        predicate: Name::new(p),
+        args,
+    };
+    let extra = [
+        Formula::Atom(mk("fills", vec![var("w"), var("d")])),
+        Formula::Atom(mk("drain-closed", vec![var("d")])),
+    ];
+    a.precondition = Some(match a.precondition.take() {
+        Some(Formula::And(mut v)) => {
+            v.extend(extra);
+            Formula::And(v)
+        }
+        Some(f) => {
+            let mut v = vec![f];
+            v.extend(extra);
+            Formula::And(v)
+        }
+        None => Formula::And(extra.to_vec()),
+    });
+    let filled = Effect::Add(mk("filled", vec![var("d")]));
+    a.effect = Some(match a.effect.take() {
+        Some(Effect::And(mut v)) => {
+            v.push(filled);
+            Effect::And(v)
+        }
+        Some(e) => Effect::And(vec![e, filled]),
+        None => filled,
+    });
+}
+
+/// A device and the pairings its start needs: (portable A, target B, edge
+/// index) each.
+type DeviceNeeds = (usize, Vec<(usize, usize, usize)>);
+
+/// Gives a start schema (`press-start`, `switch-on`, `remote-on`) the
+/// pairings its device needs: `slots` pairs `?aJ ?bJ` with the static
+/// `(needs-pair-J ?d ?aJ ?bJ)` and `(paired ?aJ ?bJ)`.
+fn needs_schema(a: &mut Action, slots: usize) {
+    let var = |v: &str| Term::Var(Name::new(v));
+    let mk = |p: &str, args: Vec<Term>| {
+        Formula::Atom(Atom {
+            predicate: Name::new(p),
+            args,
+        })
+    };
+    let at = a.params.len().saturating_sub(1);
+    let mut extra = Vec::new();
+    for j in 1..=slots {
+        let (x, y) = (format!("a{j}"), format!("b{j}"));
+        a.params.insert(
+            at + 2 * (j - 1),
+            Typed::new(x.as_str(), Type::Named(Name::new("item"))),
+        );
+        a.params.insert(
+            at + 2 * (j - 1) + 1,
+            Typed::new(y.as_str(), Type::Named(Name::new("item"))),
+        );
+        extra.push(mk(
+            &format!("needs-pair-{j}"),
+            vec![var("d"), var(&x), var(&y)],
+        ));
+        extra.push(mk("paired", vec![var(&x), var(&y)]));
+    }
+    a.precondition = Some(match a.precondition.take() {
+        Some(Formula::And(mut v)) => {
+            v.extend(extra);
+            Formula::And(v)
+        }
+        Some(f) => {
+            let mut v = vec![f];
+            v.extend(extra);
+            Formula::And(v)
+        }
+        None => Formula::And(extra),
+    });
+}
+
 /// A functional edge the compiler uses.
 #[derive(Debug, Clone)]
 struct Use {
@@ -411,7 +498,7 @@ pub fn build(
         .filter(|u| u.group == Group::Pair)
         .map(|u| (u.trigger, u.target))
         .collect();
-    let goal_plan = goal::derive(&GoalInput {
+    let mut goal_plan = goal::derive(&GoalInput {
         graph,
         cats: &cats,
         table,
@@ -419,6 +506,81 @@ pub fn build(
         pairs: &pairs,
         index: &index,
     })?;
+    // Filling: a goal with water on and a drain closed fills the basin, so
+    // the water must be turned on while the drain holds it: each such
+    // (water outlet, drain) pair becomes `(fills W D)`, turning the water
+    // on needs `(drain-closed D)` and adds `(filled D)`, and the goal asks
+    // for `(filled D)`.
+    let fills: Vec<(usize, usize)> = {
+        let of = |p: &str| -> Vec<usize> {
+            goal_plan
+                .atoms
+                .iter()
+                .filter(|a| a.predicate == p)
+                .filter_map(|a| a.args.first().copied())
+                .collect()
+        };
+        let (waters, drains) = (of("water-on"), of("drain-closed"));
+        waters
+            .iter()
+            .flat_map(|&w| drains.iter().map(move |&d| (w, d)))
+            .collect()
+    };
+    let mut filled_drains: Vec<usize> = fills.iter().map(|&(_, d)| d).collect();
+    filled_drains.sort_unstable();
+    filled_drains.dedup();
+    for &d in &filled_drains {
+        goal_plan.atoms.push(GoalAtom {
+            predicate: "filled",
+            args: vec![d],
+        });
+    }
+    // Pairings a device's start needs: the pair_with edges that end at a
+    // device the goal switches on (or at one of its parts) belong to the
+    // task, so the cup and the water go in before the coffee machine
+    // starts. Per schema, slot j of the device's needs is the static
+    // `(needs-pair-j D A B)` and the start schema asks for `(paired A B)`.
+    let needs_of = |d: usize| -> Vec<(usize, usize, usize)> {
+        uses.iter()
+            .filter(|u| u.group == Group::Pair)
+            .filter(|u| {
+                u.target == d
+                    || graph.nodes[u.target].part_of.as_deref() == Some(graph.nodes[d].id.as_str())
+            })
+            .map(|u| (u.trigger, u.target, u.edge))
+            .collect()
+    };
+    let mut start_needs: Vec<(&'static str, usize, Vec<DeviceNeeds>)> = Vec::new();
+    for (g, schema) in [
+        (Group::Start, "press-start"),
+        (Group::Switch, "switch-on"),
+        (Group::Remote, "remote-on"),
+    ] {
+        let mut devices: Vec<usize> = uses
+            .iter()
+            .filter(|u| u.group == g)
+            .map(|u| u.target)
+            .collect();
+        devices.sort_unstable();
+        devices.dedup();
+        let in_goal = |d: usize| {
+            goal_plan
+                .atoms
+                .iter()
+                .any(|a| a.predicate == "on" && a.args.contains(&d))
+        };
+        let per: Vec<DeviceNeeds> = devices.iter().map(|&d| (d, needs_of(d))).collect();
+        if per.iter().any(|(d, n)| in_goal(*d) && !n.is_empty()) {
+            if per.iter().all(|(_, n)| !n.is_empty()) {
+                let slots = per.iter().map(|(_, n)| n.len()).max().unwrap_or(0);
+                start_needs.push((schema, slots, per));
+            } else {
+                notes.push(format!(
+                    "{schema}: some devices need pairings first and others none; the pairings are not required"
+                ));
+            }
+        }
+    }
     // A burner asked for a setting needs the knob schema too.
     let goal_needs_setting = goal_plan.atoms.iter().any(|a| a.predicate == "adjusted");
 
@@ -551,6 +713,12 @@ pub fn build(
         {
             a.precondition = a.precondition.take().and_then(|f| strip_formula(f, pred));
             a.effect = a.effect.take().and_then(|e| strip_effect(e, pred));
+        }
+        if !fills.is_empty() && a.name.is("turn-on-water") {
+            fill_schema(&mut a);
+        }
+        if let Some((_, slots, _)) = start_needs.iter().find(|(n, _, _)| a.name.is(n)) {
+            needs_schema(&mut a, *slots);
         }
         if costs {
             let amount = if a.name.is("navigate") {
@@ -692,6 +860,45 @@ pub fn build(
             nodes.push(graph.nodes[t].id.clone());
         }
         init.add(a, "edge", nodes, vec![e.relation_id.clone()], detail);
+    }
+    for (_, slots, per) in &start_needs {
+        for (d, needs) in per {
+            for j in 0..*slots {
+                // Fewer needs than slots: the last one fills the rest.
+                let Some(&(a, b, e)) = needs.get(j).or(needs.last()) else {
+                    continue;
+                };
+                init.add(
+                    atom(&format!("needs-pair-{}", j + 1), &[&pn(*d), &pn(a), &pn(b)]),
+                    "edge",
+                    vec![
+                        graph.nodes[*d].id.clone(),
+                        graph.nodes[a].id.clone(),
+                        graph.nodes[b].id.clone(),
+                    ],
+                    vec![graph.edges[e].relation_id.clone()],
+                    format!(
+                        "{} goes with {} (edge {}) before {} starts",
+                        graph.nodes[a].id,
+                        graph.nodes[b].id,
+                        graph.edges[e].relation_id,
+                        graph.nodes[*d].id
+                    ),
+                );
+            }
+        }
+    }
+    for &(w, d) in &fills {
+        init.add(
+            atom("fills", &[&pn(w), &pn(d)]),
+            "assumption",
+            vec![graph.nodes[w].id.clone(), graph.nodes[d].id.clone()],
+            vec![],
+            format!(
+                "filling: the water of {} fills the basin that {} drains (goal: water on, drain closed)",
+                graph.nodes[w].id, graph.nodes[d].id
+            ),
+        );
     }
     // Remotes: the device is in view at its own place, and at the remote's
     // place when the remote is in front of it.
@@ -1095,6 +1302,16 @@ pub fn build(
                 predicates.push(p.clone());
             }
         }
+    }
+    let slots = start_needs.iter().map(|(_, n, _)| *n).max().unwrap_or(0);
+    for j in 1..=slots {
+        predicates.push(PredicateDecl {
+            name: Name::new(format!("needs-pair-{j}")),
+            params: ["d", "a", "b"]
+                .iter()
+                .map(|v| Typed::new(*v, Type::Named(Name::new("item"))))
+                .collect(),
+        });
     }
     // Types: the fixed hierarchy, with the subtypes of `fixed` objects use.
     let mut type_decls: Vec<Typed> = ["agent", "place", "item"]
