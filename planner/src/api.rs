@@ -91,7 +91,28 @@ pub fn ground_task(
     problem: &Problem,
     allowed_objects: Option<Vec<bool>>,
 ) -> Result<PreparedTask, PlannerError> {
-    let g = ground_with(domain, problem, &GroundOptions { allowed_objects })?;
+    ground_task_until(domain, problem, allowed_objects, None)
+}
+
+/// [`ground_task`] that stops with [`PlannerError::TimeLimit`] once
+/// `deadline` has passed.
+pub fn ground_task_until(
+    domain: &Domain,
+    problem: &Problem,
+    allowed_objects: Option<Vec<bool>>,
+    deadline: Option<Instant>,
+) -> Result<PreparedTask, PlannerError> {
+    let g = ground_with(
+        domain,
+        problem,
+        &GroundOptions {
+            allowed_objects,
+            deadline,
+        },
+    )?;
+    if deadline.is_some_and(|d| Instant::now() >= d) {
+        return Err(PlannerError::TimeLimit);
+    }
     let (task, _, relevance) = prune(&g.task);
     Ok(PreparedTask {
         task,
@@ -120,7 +141,17 @@ pub fn plan(
     while i < levels.len() {
         let t0 = Instant::now();
         let focused = levels[i].is_some();
-        let prepared = ground_task(domain, problem, levels[i].clone())?;
+        let prepared = match ground_task_until(domain, problem, levels[i].clone(), deadline) {
+            Ok(p) => p,
+            Err(PlannerError::TimeLimit) => {
+                stats.ground_time_s += t0.elapsed().as_secs_f64();
+                return Ok(Outcome::LimitReached {
+                    which: LimitKind::Time,
+                    stats,
+                });
+            }
+            Err(e) => return Err(e),
+        };
         if focused && prepared.universal_conditions {
             // Focusing is unsound with universal conditions: go straight to the full task.
             i = levels.len() - 1;
@@ -147,9 +178,10 @@ pub fn plan(
                 let ops = if config.admissible {
                     ops
                 } else {
+                    // Polishing stops at the deadline with the (valid) plan so far.
                     let polish = |ops: &[OpId]| {
-                        let ops = crate::postprocess::shortcut(&prepared.task, ops, 2);
-                        crate::postprocess::eliminate_actions(&prepared.task, &ops)
+                        let ops = crate::postprocess::shortcut(&prepared.task, ops, 2, deadline);
+                        crate::postprocess::eliminate_actions(&prepared.task, &ops, deadline)
                     };
                     let mut best = polish(&ops);
                     if config.improve > 0 {

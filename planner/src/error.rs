@@ -42,6 +42,10 @@ pub enum PlannerError {
     /// A search configuration name not in the registry.
     #[error("unknown search configuration `{0}` (see --list-searches)")]
     UnknownSearch(String),
+    /// The deadline of [`crate::ground::GroundOptions`] passed while
+    /// grounding ([`crate::plan`] reports it as a reached time limit).
+    #[error("time limit reached while grounding")]
+    TimeLimit,
 }
 
 fn at(span: &Span) -> String {

@@ -31,6 +31,28 @@ pub struct GroundOptions {
     /// Restrict every type domain to these objects (focused grounding);
     /// `None` grounds over all objects.
     pub allowed_objects: Option<Vec<bool>>,
+    /// Stop with [`PlannerError::TimeLimit`] once this instant has passed
+    /// (checked every few facts and bindings).
+    pub deadline: Option<std::time::Instant>,
+}
+
+/// Reads the clock every `every` calls; an error once `deadline` passed.
+struct Clock {
+    deadline: Option<std::time::Instant>,
+    ticks: u32,
+}
+
+impl Clock {
+    fn tick(&mut self, every: u32) -> Result<(), PlannerError> {
+        let Some(d) = self.deadline else {
+            return Ok(());
+        };
+        self.ticks = self.ticks.wrapping_add(1);
+        if self.ticks % every == 0 && std::time::Instant::now() >= d {
+            return Err(PlannerError::TimeLimit);
+        }
+        Ok(())
+    }
 }
 
 /// Counts from one grounding run.
@@ -567,6 +589,10 @@ pub fn ground_with(
     problem: &Problem,
     opts: &GroundOptions,
 ) -> Result<Grounded, PlannerError> {
+    let mut clock = Clock {
+        deadline: opts.deadline,
+        ticks: 0,
+    };
     let mut sym = Symbols::new(domain, problem, opts.allowed_objects.as_deref())?;
     let mut universal = false;
     let mut schemas = Vec::new();
@@ -672,6 +698,7 @@ pub fn ground_with(
         qi += 1;
         let pred = store.keys[fid as usize][0] as usize;
         for &(si, ai) in &triggers[pred] {
+            clock.tick(16)?;
             found.clear();
             adds.clear();
             {
@@ -749,6 +776,7 @@ pub fn ground_with(
     for s in &schemas {
         let mut b = vec![UNBOUND; s.action.num_slots.max(1)];
         for args in &s.bindings {
+            clock.tick(64)?;
             nbind += 1;
             b[..args.len()].copy_from_slice(args);
             let pre = inst.ground(&s.action.pre, &mut b);

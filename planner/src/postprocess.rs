@@ -3,7 +3,13 @@
 //! removed together with every later step that then becomes inapplicable;
 //! if the rest still reaches the goal at no higher cost, the removal is kept.
 
+use std::time::Instant;
+
 use crate::task::{OpId, Task};
+
+fn expired(deadline: Option<Instant>) -> bool {
+    deadline.is_some_and(|d| Instant::now() >= d)
+}
 
 fn run(task: &Task, ops: &[OpId], skip_from: usize) -> Option<Vec<OpId>> {
     let mut state = vec![false; task.num_facts()];
@@ -26,10 +32,14 @@ fn run(task: &Task, ops: &[OpId], skip_from: usize) -> Option<Vec<OpId>> {
 }
 
 /// Removes redundant steps; the result is a plan whose cost is not higher.
-pub fn eliminate_actions(task: &Task, plan: &[OpId]) -> Vec<OpId> {
+/// Once `deadline` has passed it stops and returns the plan so far.
+pub fn eliminate_actions(task: &Task, plan: &[OpId], deadline: Option<Instant>) -> Vec<OpId> {
     let mut cur = plan.to_vec();
     let mut i = 0;
     while i < cur.len() {
+        if expired(deadline) {
+            break;
+        }
         match run(task, &cur, i) {
             Some(shorter) if task.cost_of(&shorter) <= task.cost_of(&cur) => cur = shorter,
             _ => i += 1,
@@ -41,8 +51,9 @@ pub fn eliminate_actions(task: &Task, plan: &[OpId]) -> Vec<OpId> {
 /// Plan neighbourhood shortcuts: from every state of the plan's trajectory,
 /// a breadth-first search of at most `depth` steps looks for a later state
 /// of the same trajectory; a cheaper path to it replaces the steps between.
-/// Loops (a state visited twice) are cut the same way.
-pub fn shortcut(task: &Task, plan: &[OpId], depth: usize) -> Vec<OpId> {
+/// Loops (a state visited twice) are cut the same way. Once `deadline` has
+/// passed it stops and returns the plan so far (always a valid plan).
+pub fn shortcut(task: &Task, plan: &[OpId], depth: usize, deadline: Option<Instant>) -> Vec<OpId> {
     use crate::state::{SuccessorGenerator, apply, initial_state};
     use rustc_hash::FxHashMap;
 
@@ -71,10 +82,17 @@ pub fn shortcut(task: &Task, plan: &[OpId], depth: usize) -> Vec<OpId> {
                 cur.drain(i..j);
                 continue 'outer;
             }
+            if expired(deadline) {
+                break 'outer;
+            }
             let mut frontier: Vec<(Vec<u64>, Vec<OpId>)> = vec![(traj[i].clone(), Vec::new())];
-            for _ in 0..depth {
+            for d in 0..depth {
+                let last_layer = d + 1 == depth;
                 let mut layer = Vec::new();
                 for (s, path) in &frontier {
+                    if expired(deadline) {
+                        break 'outer;
+                    }
                     succ.applicable(task, s, &mut ops);
                     for &o in &ops {
                         apply(task.op(o), s, &mut next);
@@ -87,7 +105,10 @@ pub fn shortcut(task: &Task, plan: &[OpId], depth: usize) -> Vec<OpId> {
                             cur.splice(i..j, p);
                             continue 'outer;
                         }
-                        layer.push((next.clone(), p));
+                        if !last_layer {
+                            // The last layer is only compared, never expanded.
+                            layer.push((next.clone(), p));
+                        }
                     }
                 }
                 frontier = layer;

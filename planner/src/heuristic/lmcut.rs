@@ -5,6 +5,7 @@
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+use std::time::Instant;
 
 use super::relaxed::{RelaxedTask, key};
 use super::{Estimate, Heuristic};
@@ -31,6 +32,8 @@ pub struct LmCut {
     heap: BinaryHeap<Reverse<(u64, u32)>>,
     rt: RelaxedTask,
     state_facts: Vec<u32>,
+    deadline: Option<Instant>,
+    interrupted: bool,
 }
 
 impl LmCut {
@@ -86,6 +89,8 @@ impl LmCut {
             heap: BinaryHeap::new(),
             rt,
             state_facts: Vec::new(),
+            deadline: None,
+            interrupted: false,
         }
     }
 
@@ -131,6 +136,7 @@ impl LmCut {
 impl Heuristic for LmCut {
     fn evaluate(&mut self, _task: &Task, state: &[u64], preferred: &mut Vec<OpId>) -> Estimate {
         preferred.clear();
+        self.interrupted = false;
         self.cost.copy_from_slice(&self.base_cost);
         let goal = (self.nf - 1) as u32;
         let init = (self.nf - 2) as u32;
@@ -139,6 +145,16 @@ impl Heuristic for LmCut {
         let mut stack = Vec::new();
         let mut cut = Vec::new();
         loop {
+            // One round is a full h_max exploration; on large tasks one
+            // evaluation runs many rounds, so the deadline is checked per
+            // round. The sum so far is still an admissible estimate.
+            if !first
+                && let Some(d) = self.deadline
+                && Instant::now() >= d
+            {
+                self.interrupted = true;
+                return Estimate::Value(total);
+            }
             self.hmax(state);
             let hg = self.h[goal as usize];
             if hg.is_infinite() {
@@ -217,5 +233,23 @@ impl Heuristic for LmCut {
             }
         }
         Estimate::Value(total)
+    }
+
+    fn bytes(&self) -> usize {
+        let lists = |v: &[Vec<u32>]| v.iter().map(|l| l.len() * 4 + 24).sum::<usize>();
+        lists(&self.pre)
+            + lists(&self.eff)
+            + lists(&self.pre_of)
+            + lists(&self.adders)
+            + self.nf * 10
+            + self.cost.len() * 24
+    }
+
+    fn set_deadline(&mut self, deadline: Option<Instant>) {
+        self.deadline = deadline;
+    }
+
+    fn interrupted(&self) -> bool {
+        self.interrupted
     }
 }

@@ -7,6 +7,8 @@
 pub mod lmcut;
 pub mod relaxed;
 
+use std::time::Instant;
+
 use crate::state::test;
 use crate::task::{OpId, Task};
 
@@ -41,6 +43,17 @@ pub trait Heuristic {
     /// Approximate bytes of working memory.
     fn bytes(&self) -> usize {
         0
+    }
+
+    /// Sets a deadline that long evaluations (LM-cut) honour: once it has
+    /// passed, an evaluation stops early, returns a value that is still a
+    /// valid (weaker) estimate and makes [`Heuristic::interrupted`] true.
+    fn set_deadline(&mut self, _deadline: Option<Instant>) {}
+
+    /// Whether an evaluation stopped early because the deadline passed; the
+    /// search then stops with the time limit.
+    fn interrupted(&self) -> bool {
+        false
     }
 }
 

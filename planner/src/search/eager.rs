@@ -37,13 +37,16 @@ pub fn eager_search(
     deadline: Option<Instant>,
     memory: Option<usize>,
 ) -> (SearchResult, SearchStats) {
-    let mut sp = Space::new(task, deadline, memory);
-    sp.heuristic_bytes = h.bytes();
+    let mut sp = Space::new(task, &mut *h, deadline, memory);
     let (root, s0) = sp.root();
     let mut pref = Vec::new();
     let e0 = h.evaluate(task, &s0, &mut pref);
     sp.stats.evaluated = 1;
     sp.stats.initial_h = e0.value();
+    if h.interrupted() {
+        sp.finish(0);
+        return (SearchResult::Limit(super::LimitKind::Time), sp.stats);
+    }
     let Estimate::Value(h0) = e0 else {
         sp.finish(0);
         return (SearchResult::Unsolvable, sp.stats);
@@ -117,7 +120,13 @@ pub fn eager_search(
             let c = cid.0 as usize;
             if new {
                 sp.stats.evaluated += 1;
-                match h.evaluate(task, &succ, &mut child_pref) {
+                let e = h.evaluate(task, &succ, &mut child_pref);
+                let open_len = open.len() + open_pref.len();
+                if let Some(l) = sp.check_after_eval(&*h, open_len) {
+                    sp.finish(open_len);
+                    return (SearchResult::Limit(l), sp.stats);
+                }
+                match e {
                     Estimate::DeadEnd => {
                         sp.stats.dead_ends += 1;
                         sp.nodes[c].closed = true;

@@ -6,7 +6,7 @@
 use std::collections::VecDeque;
 use std::time::Instant;
 
-use super::{SearchResult, SearchStats, Space};
+use super::{LimitKind, SearchResult, SearchStats, Space};
 use crate::heuristic::{Estimate, Heuristic};
 use crate::state::{StateRegistry, apply, initial_state, words_for};
 use crate::task::{OpId, Task};
@@ -24,13 +24,16 @@ pub fn ehc_search(
     deadline: Option<Instant>,
     memory: Option<usize>,
 ) -> (SearchResult, SearchStats) {
-    let mut sp = Space::new(task, deadline, memory);
-    sp.heuristic_bytes = h.bytes();
+    let mut sp = Space::new(task, &mut *h, deadline, memory);
     let mut cur = initial_state(task);
     let mut pref = Vec::new();
     let e0 = h.evaluate(task, &cur, &mut pref);
     sp.stats.evaluated = 1;
     sp.stats.initial_h = e0.value();
+    if h.interrupted() {
+        sp.finish(0);
+        return (SearchResult::Limit(LimitKind::Time), sp.stats);
+    }
     let Estimate::Value(mut cur_h) = e0 else {
         return (SearchResult::Unsolvable, sp.stats);
     };
@@ -75,7 +78,13 @@ pub fn ehc_search(
                 back.push((id, o.0));
                 helpful.push(Vec::new());
                 sp.stats.evaluated += 1;
-                match h.evaluate(task, &succ, &mut child_pref) {
+                let e = h.evaluate(task, &succ, &mut child_pref);
+                if let Some(l) = sp.check_after_eval(&*h, queue.len()) {
+                    sp.stats.states += reg.len() as u64;
+                    sp.finish(queue.len());
+                    return (SearchResult::Limit(l), sp.stats);
+                }
+                match e {
                     Estimate::DeadEnd => sp.stats.dead_ends += 1,
                     Estimate::Value(v) => {
                         if v < cur_h || sp.is_goal(&succ) {

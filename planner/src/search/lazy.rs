@@ -7,7 +7,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::time::Instant;
 
-use super::{Key, SearchResult, SearchStats, Space};
+use super::{Key, LimitKind, SearchResult, SearchStats, Space};
 use crate::heuristic::{Estimate, Heuristic};
 use crate::state::{StateId, apply};
 use crate::task::{OpId, Task};
@@ -25,13 +25,16 @@ pub fn lazy_search(
     deadline: Option<Instant>,
     memory: Option<usize>,
 ) -> (SearchResult, SearchStats) {
-    let mut sp = Space::new(task, deadline, memory);
-    sp.heuristic_bytes = h.bytes();
+    let mut sp = Space::new(task, &mut *h, deadline, memory);
     let (root, s0) = sp.root();
     let mut pref = Vec::new();
     let e0 = h.evaluate(task, &s0, &mut pref);
     sp.stats.evaluated = 1;
     sp.stats.initial_h = e0.value();
+    if h.interrupted() {
+        sp.finish(0);
+        return (SearchResult::Limit(LimitKind::Time), sp.stats);
+    }
     let Estimate::Value(h0) = e0 else {
         sp.finish(0);
         return (SearchResult::Unsolvable, sp.stats);
@@ -98,7 +101,12 @@ pub fn lazy_search(
             continue;
         }
         sp.stats.evaluated += 1;
-        let hv = match h.evaluate(task, &succ, &mut pref) {
+        let e = h.evaluate(task, &succ, &mut pref);
+        if let Some(l) = sp.check_after_eval(&*h, open_len) {
+            sp.finish(open_len);
+            return (SearchResult::Limit(l), sp.stats);
+        }
+        let hv = match e {
             Estimate::DeadEnd => {
                 sp.stats.dead_ends += 1;
                 continue;

@@ -136,6 +136,8 @@ pub(crate) struct Node {
 }
 
 const NO_PARENT: u32 = u32::MAX;
+/// How many [`Space::check`] calls share one reading of the clock.
+const CHECK_EVERY: u32 = 16;
 
 /// What every engine shares: the task, states, nodes, limits, statistics.
 pub(crate) struct Space<'t> {
@@ -151,7 +153,15 @@ pub(crate) struct Space<'t> {
 }
 
 impl<'t> Space<'t> {
-    pub fn new(task: &'t Task, deadline: Option<Instant>, memory: Option<usize>) -> Self {
+    /// A search space; its heuristic gets the same deadline.
+    pub fn new(
+        task: &'t Task,
+        h: &mut dyn Heuristic,
+        deadline: Option<Instant>,
+        memory: Option<usize>,
+    ) -> Self {
+        h.set_deadline(deadline);
+        let heuristic_bytes = h.bytes();
         Space {
             task,
             succ: SuccessorGenerator::new(task),
@@ -160,7 +170,7 @@ impl<'t> Space<'t> {
             stats: SearchStats::default(),
             deadline,
             memory,
-            heuristic_bytes: 0,
+            heuristic_bytes,
             ticks: 0,
         }
     }
@@ -214,12 +224,33 @@ impl<'t> Space<'t> {
             + self.heuristic_bytes
     }
 
-    /// Checks the limits every few calls.
+    /// Checks the limits every few calls. Engines call it once per
+    /// expansion and once per heuristic evaluation, so that the clock is
+    /// read every few evaluations even when each expansion evaluates
+    /// hundreds of successors with an expensive heuristic.
     pub fn check(&mut self, open_entries: usize) -> Option<LimitKind> {
         self.ticks += 1;
-        if self.ticks % 64 != 0 {
+        if self.ticks % CHECK_EVERY != 0 {
             return None;
         }
+        self.check_now(open_entries)
+    }
+
+    /// Checks the limits after a heuristic evaluation: an evaluation that
+    /// stopped at the deadline ends the search at once.
+    pub fn check_after_eval(
+        &mut self,
+        h: &dyn Heuristic,
+        open_entries: usize,
+    ) -> Option<LimitKind> {
+        if h.interrupted() {
+            return Some(LimitKind::Time);
+        }
+        self.check(open_entries)
+    }
+
+    /// Checks the limits now.
+    pub fn check_now(&mut self, open_entries: usize) -> Option<LimitKind> {
         if let Some(d) = self.deadline
             && Instant::now() >= d
         {
