@@ -949,123 +949,48 @@ pub fn build(
         let n = pn(i);
         let st = &node.state;
         let fl = fluents.get(&i).cloned().unwrap_or_default();
-        let from_state = |field: &str, val: String| format!("state.{field} = {val}");
+        // One initial fact per fluent: from the node's state when it is known
+        // (source "node_state"), else the documented default ("assumption").
+        let mut put = |pred: &str, known: Result<String, &str>| {
+            let (source, detail) = match known {
+                Ok(detail) => ("node_state", detail),
+                Err(assumed) => ("assumption", assumed.to_string()),
+            };
+            init.add(atom(pred, &[&n]), source, vec![id.clone()], vec![], detail);
+        };
+        let from_state = |field: &str, val: &str| Ok(format!("state.{field} = {val}"));
         for f in &fl {
             match f {
                 Fluent::OnOff => match st.power {
-                    Some(OnOff::On) => init.add(
-                        atom("on", &[&n]),
-                        "node_state",
-                        vec![id.clone()],
-                        vec![],
-                        from_state("power", "on".into()),
-                    ),
-                    Some(OnOff::Off) => init.add(
-                        atom("off", &[&n]),
-                        "node_state",
-                        vec![id.clone()],
-                        vec![],
-                        from_state("power", "off".into()),
-                    ),
-                    None => init.add(
-                        atom("off", &[&n]),
-                        "assumption",
-                        vec![id.clone()],
-                        vec![],
-                        "power unknown: assumed off".into(),
-                    ),
+                    Some(OnOff::On) => put("on", from_state("power", "on")),
+                    Some(OnOff::Off) => put("off", from_state("power", "off")),
+                    None => put("off", Err("power unknown: assumed off")),
                 },
                 Fluent::Door => match st.door {
-                    Some(OpenClosed::Open) => init.add(
-                        atom("open", &[&n]),
-                        "node_state",
-                        vec![id.clone()],
-                        vec![],
-                        from_state("door", "open".into()),
-                    ),
-                    Some(OpenClosed::Closed) => init.add(
-                        atom("closed", &[&n]),
-                        "node_state",
-                        vec![id.clone()],
-                        vec![],
-                        from_state("door", "closed".into()),
-                    ),
-                    None => init.add(
-                        atom("closed", &[&n]),
-                        "assumption",
-                        vec![id.clone()],
-                        vec![],
-                        "door unknown: assumed closed".into(),
-                    ),
+                    Some(OpenClosed::Open) => put("open", from_state("door", "open")),
+                    Some(OpenClosed::Closed) => put("closed", from_state("door", "closed")),
+                    None => put("closed", Err("door unknown: assumed closed")),
                 },
                 Fluent::Water => match st.water {
-                    Some(OnOff::On) => init.add(
-                        atom("water-on", &[&n]),
-                        "node_state",
-                        vec![id.clone()],
-                        vec![],
-                        from_state("water", "on".into()),
-                    ),
-                    Some(OnOff::Off) => init.add(
-                        atom("water-off", &[&n]),
-                        "node_state",
-                        vec![id.clone()],
-                        vec![],
-                        from_state("water", "off".into()),
-                    ),
-                    None => init.add(
-                        atom("water-off", &[&n]),
-                        "assumption",
-                        vec![id.clone()],
-                        vec![],
-                        "water unknown: assumed off".into(),
-                    ),
+                    Some(OnOff::On) => put("water-on", from_state("water", "on")),
+                    Some(OnOff::Off) => put("water-off", from_state("water", "off")),
+                    None => put("water-off", Err("water unknown: assumed off")),
                 },
                 Fluent::Drain => match (st.water, st.door) {
-                    (Some(OnOff::Off), _) | (None, Some(OpenClosed::Closed)) => init.add(
-                        atom("drain-closed", &[&n]),
-                        "node_state",
-                        vec![id.clone()],
-                        vec![],
-                        "the drain holds the water (state.water = off)".into(),
+                    (Some(OnOff::Off), _) | (None, Some(OpenClosed::Closed)) => put(
+                        "drain-closed",
+                        Ok("the drain holds the water (state.water = off)".into()),
                     ),
-                    (Some(OnOff::On), _) | (None, Some(OpenClosed::Open)) => init.add(
-                        atom("drain-open", &[&n]),
-                        "node_state",
-                        vec![id.clone()],
-                        vec![],
-                        "the drain lets water out (state.water = on)".into(),
+                    (Some(OnOff::On), _) | (None, Some(OpenClosed::Open)) => put(
+                        "drain-open",
+                        Ok("the drain lets water out (state.water = on)".into()),
                     ),
-                    (None, None) => init.add(
-                        atom("drain-open", &[&n]),
-                        "assumption",
-                        vec![id.clone()],
-                        vec![],
-                        "drain state unknown: assumed open".into(),
-                    ),
+                    (None, None) => put("drain-open", Err("drain state unknown: assumed open")),
                 },
                 Fluent::Burner => match st.power {
-                    Some(OnOff::On) => init.add(
-                        atom("lit", &[&n]),
-                        "node_state",
-                        vec![id.clone()],
-                        vec![],
-                        from_state("power", "on".into()),
-                    ),
-                    Some(OnOff::Off) => init.add(
-                        atom("unlit", &[&n]),
-                        "node_state",
-                        vec![id.clone()],
-                        vec![],
-                        from_state("power", "off".into()),
-                    ),
-                    None => init.add(
-                        atom("unlit", &[&n]),
-                        "assumption",
-                        vec![id.clone()],
-                        vec![],
-                        "burner state unknown: assumed unlit".into(),
-                    ),
+                    Some(OnOff::On) => put("lit", from_state("power", "on")),
+                    Some(OnOff::Off) => put("unlit", from_state("power", "off")),
+                    None => put("unlit", Err("burner state unknown: assumed unlit")),
                 },
                 Fluent::Setting | Fluent::Power => {}
             }
