@@ -5,26 +5,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
+mod peers;
+
 use std::time::Duration;
 
-use momagraph_compiler::pddl::{Domain, Problem, parse_domain, parse_problem};
+use momagraph_compiler::pddl::{Domain, Problem};
 use momagraph_planner::api::ops_of_plan;
 use momagraph_planner::{Limits, Outcome, find_search, ground_task, plan, validate_plan};
-
-fn bench_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/benchmarks")
-}
-
-fn load(domain: &str, problem: &str) -> (Domain, Problem) {
-    let root = bench_root();
-    let d = std::fs::read_to_string(root.join(domain)).expect("domain file");
-    let p = std::fs::read_to_string(root.join(problem)).expect("problem file");
-    (
-        parse_domain(&d).expect("domain parses"),
-        parse_problem(&p).expect("problem parses"),
-    )
-}
 
 fn limits(secs: u64) -> Limits {
     Limits {
@@ -62,8 +49,8 @@ fn solve_and_check(domain: &Domain, problem: &Problem, search: &str, secs: u64) 
 }
 
 fn manifest(dir: &str) -> Vec<(String, String)> {
-    let text =
-        std::fs::read_to_string(bench_root().join(dir).join("manifest.csv")).expect("manifest");
+    let text = std::fs::read_to_string(peers::benchmarks().join(dir).join("manifest.csv"))
+        .expect("manifest");
     text.lines()
         .skip(1)
         .filter_map(|l| {
@@ -87,7 +74,7 @@ fn ipc_first_problems_give_valid_plans() {
         if !seen.insert(dom_dir.clone()) {
             continue;
         }
-        let (domain, problem) = load(&d, &p);
+        let (domain, problem) = peers::load_task(&d, &p);
         total += 1;
         if solve_and_check(&domain, &problem, "lama", 4).is_some() {
             solved += 1;
@@ -118,11 +105,11 @@ fn taskography_samples_give_valid_plans() {
             "taskography/v3/tiny10/AllensvilleTaskographyv3Rearrangement2.pddl",
         ),
     ] {
-        if !bench_root().join(p).exists() {
+        if !peers::benchmarks().join(p).exists() {
             // The sample names are fixed; a missing one is a broken checkout.
             panic!("missing benchmark file {p}");
         }
-        let (domain, problem) = load(d, p);
+        let (domain, problem) = peers::load_task(d, p);
         assert!(
             solve_and_check(&domain, &problem, "lama", 20).is_some(),
             "lama did not solve {p}"
@@ -139,7 +126,7 @@ fn optimal_searches_reproduce_known_costs() {
         ("logistics00", "probLOGISTICS-4-0.pddl", 20.0),
         ("miconic", "s1-0.pddl", 4.0),
     ] {
-        let (domain, problem) = load(
+        let (domain, problem) = peers::load_task(
             &format!("ipc/{dir}/domain.pddl"),
             &format!("ipc/{dir}/{prob}"),
         );

@@ -5,28 +5,15 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
+mod peers;
+
 use std::time::{Duration, Instant};
 
-use momagraph_compiler::pddl::{Domain, Problem, parse_domain, parse_problem};
+use momagraph_compiler::pddl::{Domain, Problem};
 use momagraph_planner::{LimitKind, Limits, Outcome, find_search, plan};
 
-fn bench_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/benchmarks")
-}
-
-fn load(domain: &str, problem: &str) -> (Domain, Problem) {
-    let root = bench_root();
-    let d = std::fs::read_to_string(root.join(domain)).expect("domain file");
-    let p = std::fs::read_to_string(root.join(problem)).expect("problem file");
-    (
-        parse_domain(&d).expect("domain parses"),
-        parse_problem(&p).expect("problem parses"),
-    )
-}
-
 fn taskography_medium() -> (Domain, Problem) {
-    load(
+    peers::load_task(
         "taskography/v2/domain.pddl",
         "taskography/v2/medium10/AdairsvilleTaskographyv2Rearrangement124.pddl",
     )

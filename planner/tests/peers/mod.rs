@@ -26,6 +26,23 @@ pub fn benchmarks() -> PathBuf {
     dir
 }
 
+/// Reads and parses a domain and a problem given relative to [`benchmarks`].
+pub fn load_task(
+    domain: &str,
+    problem: &str,
+) -> (
+    momagraph_compiler::pddl::Domain,
+    momagraph_compiler::pddl::Problem,
+) {
+    let root = benchmarks();
+    let d = std::fs::read_to_string(root.join(domain)).expect("domain file");
+    let p = std::fs::read_to_string(root.join(problem)).expect("problem file");
+    (
+        momagraph_compiler::pddl::parse_domain(&d).expect("domain parses"),
+        momagraph_compiler::pddl::parse_problem(&p).expect("problem parses"),
+    )
+}
+
 /// The Fast Downward driver of the peer venv, if installed.
 pub fn fast_downward(test: &str) -> Option<FastDownward> {
     let venv = match std::env::var_os("MOMAGRAPH_VENV") {
