@@ -307,6 +307,9 @@ pub fn map_back(trace: &Trace, action: &str, args: &[&str]) -> Result<StepMeanin
         _ if a.skill.skill == "navigate" => {
             format!("navigate to {}", target.as_deref().unwrap_or("?"))
         }
+        (Some(p), Some(t)) if a.skill.skill == "insert" && p != t => {
+            format!("insert the plug of {t} into {p} ({})", a.name)
+        }
         (Some(p), Some(t)) if p != t => format!("{} {p} ({} {t})", a.skill.skill, a.name),
         (_, Some(t)) => format!("{} {t} ({})", a.skill.skill, a.name),
         _ => format!("{} ({})", a.skill.skill, a.name),
