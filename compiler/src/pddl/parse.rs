@@ -189,6 +189,23 @@ fn fail<'a, T>(at: &'a str, what: impl Into<String>) -> Res<'a, T> {
     Err(nom::Err::Failure(PErr::expected(at, what)))
 }
 
+/// Enters a parenthesised form at nesting `depth`: the text after its `(`,
+/// or an error when there is no `(` or the nesting is deeper than [`MAX_DEPTH`].
+fn enter<'a>(i: &'a str, depth: usize, expected: &str) -> Res<'a, ()> {
+    let j = ws(i);
+    let Some(inner) = j.strip_prefix('(') else {
+        return fail(j, expected);
+    };
+    if depth >= MAX_DEPTH {
+        return Err(nom::Err::Failure(PErr {
+            at: j,
+            kind: Ek::TooDeep,
+            frames: Vec::new(),
+        }));
+    }
+    Ok((inner, ()))
+}
+
 fn fail_msg<'a, T>(at: &'a str, msg: impl Into<String>) -> Res<'a, T> {
     Err(nom::Err::Failure(PErr {
         at,
@@ -800,17 +817,7 @@ impl<'a> Cx<'a> {
     }
 
     fn formula(&self, i: &'a str, depth: usize) -> Res<'a, Formula> {
-        let j = ws(i);
-        let Some(inner) = j.strip_prefix('(') else {
-            return fail(j, "`(` starting a formula");
-        };
-        if depth >= MAX_DEPTH {
-            return Err(nom::Err::Failure(PErr {
-                at: j,
-                kind: Ek::TooDeep,
-                frames: Vec::new(),
-            }));
-        }
+        let (inner, _) = enter(i, depth, "`(` starting a formula")?;
         let d = depth + 1;
         let (at, w, rest) = word(inner);
         let is = |k: &str| w.eq_ignore_ascii_case(k);
@@ -920,17 +927,7 @@ impl<'a> Cx<'a> {
     }
 
     fn effect(&self, i: &'a str, depth: usize) -> Res<'a, Effect> {
-        let j = ws(i);
-        let Some(inner) = j.strip_prefix('(') else {
-            return fail(j, "`(` starting an effect");
-        };
-        if depth >= MAX_DEPTH {
-            return Err(nom::Err::Failure(PErr {
-                at: j,
-                kind: Ek::TooDeep,
-                frames: Vec::new(),
-            }));
-        }
+        let (inner, _) = enter(i, depth, "`(` starting an effect")?;
         let d = depth + 1;
         let (at, w, rest) = word(inner);
         let is = |k: &str| w.eq_ignore_ascii_case(k);
