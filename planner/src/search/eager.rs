@@ -38,18 +38,10 @@ pub fn eager_search(
     memory: Option<usize>,
 ) -> (SearchResult, SearchStats) {
     let mut sp = Space::new(task, &mut *h, deadline, memory);
-    let (root, s0) = sp.root();
     let mut pref = Vec::new();
-    let e0 = h.evaluate(task, &s0, &mut pref);
-    sp.stats.evaluated = 1;
-    sp.stats.initial_h = e0.value();
-    if h.interrupted() {
-        sp.finish(0);
-        return (SearchResult::Limit(super::LimitKind::Time), sp.stats);
-    }
-    let Estimate::Value(h0) = e0 else {
-        sp.finish(0);
-        return (SearchResult::Unsolvable, sp.stats);
+    let (root, _, h0) = match sp.evaluate_root(&mut *h, &mut pref) {
+        Ok(r) => r,
+        Err(result) => return (result, sp.stats),
     };
     let mut hval = vec![h0];
     let mut prefs: FxHashMap<u32, Vec<OpId>> = FxHashMap::default();

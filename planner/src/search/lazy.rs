@@ -7,7 +7,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::time::Instant;
 
-use super::{Key, LimitKind, SearchResult, SearchStats, Space};
+use super::{Key, SearchResult, SearchStats, Space};
 use crate::heuristic::{Estimate, Heuristic};
 use crate::state::{StateId, apply};
 use crate::task::{OpId, Task};
@@ -26,18 +26,10 @@ pub fn lazy_search(
     memory: Option<usize>,
 ) -> (SearchResult, SearchStats) {
     let mut sp = Space::new(task, &mut *h, deadline, memory);
-    let (root, s0) = sp.root();
     let mut pref = Vec::new();
-    let e0 = h.evaluate(task, &s0, &mut pref);
-    sp.stats.evaluated = 1;
-    sp.stats.initial_h = e0.value();
-    if h.interrupted() {
-        sp.finish(0);
-        return (SearchResult::Limit(LimitKind::Time), sp.stats);
-    }
-    let Estimate::Value(h0) = e0 else {
-        sp.finish(0);
-        return (SearchResult::Unsolvable, sp.stats);
+    let (root, s0, h0) = match sp.evaluate_root(&mut *h, &mut pref) {
+        Ok(r) => r,
+        Err(result) => return (result, sp.stats),
     };
     if sp.is_goal(&s0) {
         sp.finish(0);

@@ -9,7 +9,9 @@ mod lazy;
 
 use std::time::{Duration, Instant};
 
-use crate::heuristic::{Blind, GoalCount, Heuristic, LmCut, RelaxedHeuristic, RelaxedKind};
+use crate::heuristic::{
+    Blind, Estimate, GoalCount, Heuristic, LmCut, RelaxedHeuristic, RelaxedKind,
+};
 use crate::state::{StateId, StateRegistry, SuccessorGenerator, initial_state, words_for};
 use crate::task::{OpId, Task};
 
@@ -186,6 +188,30 @@ impl<'t> Space<'t> {
             closed: false,
         });
         (id, s)
+    }
+
+    /// Registers and evaluates the initial state: its id, the state and its
+    /// heuristic value, or the search's result when the heuristic ran out of
+    /// time (limit) or calls it a dead end (unsolvable). Preferred operators
+    /// of the initial state are left in `pref`.
+    pub fn evaluate_root(
+        &mut self,
+        h: &mut dyn Heuristic,
+        pref: &mut Vec<OpId>,
+    ) -> Result<(StateId, Vec<u64>, f64), SearchResult> {
+        let (root, s0) = self.root();
+        let e0 = h.evaluate(self.task, &s0, pref);
+        self.stats.evaluated = 1;
+        self.stats.initial_h = e0.value();
+        if h.interrupted() {
+            self.finish(0);
+            return Err(SearchResult::Limit(LimitKind::Time));
+        }
+        let Estimate::Value(h0) = e0 else {
+            self.finish(0);
+            return Err(SearchResult::Unsolvable);
+        };
+        Ok((root, s0, h0))
     }
 
     /// Registers a state reached from `parent` by `op`; `Some(id)` if new.
