@@ -13,7 +13,9 @@ use clap::Args;
 use momagraph_compiler::pddl::{parse_domain, parse_problem};
 use momagraph_planner::api::Stats;
 use momagraph_planner::plan::format_cost;
-use momagraph_planner::{Limits, Outcome, SEARCHES, find_search, plan, validate_plan};
+use momagraph_planner::{
+    Limits, Outcome, SEARCHES, default_search, find_search, plan, validate_plan,
+};
 
 use super::output::print_stdout;
 use super::pipeline::{explain_plan, load_and_compile, meanings_as_comments};
@@ -40,9 +42,9 @@ pub struct PlanArgs {
     /// The PDDL problem file.
     #[arg(long, value_name = "P.pddl", required_unless_present_any = ["list_searches", "graph"], requires = "domain")]
     pub problem: Option<PathBuf>,
-    /// The search configuration (see --list-searches).
-    #[arg(long, default_value = "lama")]
-    pub search: String,
+    /// The search configuration (see --list-searches; default: the first one listed).
+    #[arg(long, value_name = "NAME")]
+    pub search: Option<String>,
     /// List the search configurations and exit.
     #[arg(long)]
     pub list_searches: bool,
@@ -90,7 +92,10 @@ fn read(path: &Path, what: &str) -> Result<String, String> {
 
 fn execute(args: &PlanArgs) -> Result<u8, String> {
     let start = Instant::now();
-    let config = find_search(&args.search).map_err(|e| format!("error: {e}"))?;
+    let config = match &args.search {
+        Some(name) => find_search(name).map_err(|e| format!("error: {e}"))?,
+        None => default_search(),
+    };
     let (domain, problem, graph_task, task_name) = if let Some(gpath) = &args.graph {
         let t = load_and_compile(gpath).map_err(|_| String::new())?;
         let (d, p) = (t.compiled.domain.clone(), t.compiled.problem.clone());
