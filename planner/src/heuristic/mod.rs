@@ -3,7 +3,10 @@
 //!
 //! The delete relaxation ignores deletes and negative preconditions, so the
 //! relaxed heuristics stay admissible where the relaxation is (h_max, LM-cut).
+//! The landmark-count heuristic ([`LandmarkCount`]) is path-dependent: it
+//! has its own interface, used by the alternating lazy search.
 
+pub mod landmarks;
 pub mod lmcut;
 pub mod relaxed;
 
@@ -12,6 +15,7 @@ use std::time::Instant;
 use crate::state::test;
 use crate::task::{OpId, Task};
 
+pub use landmarks::{LandmarkCount, LandmarkGraph, LandmarkOrdering, OrderingKind};
 pub use lmcut::LmCut;
 pub use relaxed::{RelaxedHeuristic, RelaxedKind};
 

@@ -1,8 +1,10 @@
 //! Search engines on the ground task: A* and weighted A*, eager and lazy
 //! greedy best-first search with a second queue for preferred operators,
-//! enforced hill-climbing with helpful actions, all with time and memory
-//! limits checked while searching.
+//! enforced hill-climbing with helpful actions, LAMA-first-style lazy search
+//! alternating between h_FF and landmark-count queues, all with time and
+//! memory limits checked while searching.
 
+mod alternation;
 mod eager;
 mod ehc;
 mod lazy;
@@ -15,6 +17,7 @@ use crate::heuristic::{
 use crate::state::{StateId, StateRegistry, SuccessorGenerator, initial_state, words_for};
 use crate::task::{OpId, Task};
 
+pub use alternation::{AlternationParams, alternation_search};
 pub use eager::{EagerParams, eager_search};
 pub use ehc::ehc_search;
 pub use lazy::lazy_search;
@@ -95,6 +98,16 @@ pub enum Engine {
     /// Enforced hill-climbing first (FF style), then lazy greedy search with
     /// boosted preferred operators (lama-first style) when it gets stuck.
     HillClimbingThenLazy,
+    /// Lazy greedy search alternating between h_FF and landmark-count
+    /// (h_LM) queues, each with a boosted preferred-operator queue (the
+    /// lama-first search); the configuration's heuristic is not used.
+    LazyFfLandmarks,
+    /// Lazy greedy search on landmark-count queues only (h_FF still prunes
+    /// dead ends and contributes helpful actions).
+    LazyLandmarks,
+    /// Enforced hill-climbing with h_FF first, then [`Engine::LazyFfLandmarks`]
+    /// when it gets stuck.
+    HillClimbingThenLazyFfLandmarks,
 }
 
 /// The heuristics of the registry.
@@ -351,21 +364,42 @@ pub fn run_search(
             memory,
         ),
         Engine::LazyGreedy => lazy_search(task, h.as_mut(), preferred, deadline, memory),
-        Engine::HillClimbing | Engine::HillClimbingThenLazy => {
+        Engine::LazyFfLandmarks | Engine::LazyLandmarks => alternation_search(
+            task,
+            AlternationParams {
+                ff: engine == Engine::LazyFfLandmarks,
+                landmarks: true,
+                preferred,
+            },
+            deadline,
+            memory,
+        ),
+        Engine::HillClimbing
+        | Engine::HillClimbingThenLazy
+        | Engine::HillClimbingThenLazyFfLandmarks => {
             let (r, s1) = ehc_search(task, h.as_mut(), deadline, memory);
             match r {
                 SearchResult::Unsolvable if s1.initial_h.is_some() => {
                     // Stuck is not a proof: fall back to a complete search.
-                    let (r2, mut s2) = if engine == Engine::HillClimbing {
-                        eager_search(
+                    let (r2, mut s2) = match engine {
+                        Engine::HillClimbing => eager_search(
                             task,
                             h.as_mut(),
                             params(0.0, 1.0, false, true),
                             deadline,
                             memory,
-                        )
-                    } else {
-                        lazy_search(task, h.as_mut(), true, deadline, memory)
+                        ),
+                        Engine::HillClimbingThenLazyFfLandmarks => alternation_search(
+                            task,
+                            AlternationParams {
+                                ff: true,
+                                landmarks: true,
+                                preferred: true,
+                            },
+                            deadline,
+                            memory,
+                        ),
+                        _ => lazy_search(task, h.as_mut(), true, deadline, memory),
                     };
                     s2.expanded += s1.expanded;
                     s2.generated += s1.generated;
