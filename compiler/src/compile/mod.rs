@@ -7,6 +7,7 @@
 //! `domains/README.md`; the domain knowledge (schema templates, category
 //! table, skill mapping) is data under `domains/`, embedded at build time.
 
+pub mod adl;
 pub mod categories;
 pub mod goal;
 pub mod ground;

@@ -156,7 +156,8 @@ pub fn verify(c: &Compiled) -> Result<VerifyReport, VerifyError> {
         }
     }
     // 4. Relaxed reachability.
-    let g = ground::relaxed_reachability(&c.domain, &c.problem)?;
+    let view = super::adl::strips_relaxation(&c.domain, &c.problem);
+    let g = ground::relaxed_reachability(view.as_ref().unwrap_or(&c.domain), &c.problem)?;
     if let Some(i) = g.goal.iter().position(Option::is_none) {
         return Err(VerifyError::Unreachable {
             goal: g.goal_text[i].clone(),
