@@ -1,9 +1,10 @@
 //! The paper's tasks give the expected plans; derived goals, errors and
 //! property tests over generated graphs whose goal is achievable.
 //!
-//! Plans come from an exact uniform-cost search over the ground task
+//! Plans come from the planner's optimal `astar-lmcut`
 //! (`compile_common::optimal_plan`) and are checked by an independent
-//! replay on the lifted PDDL (`compile_common::replay`).
+//! replay on the lifted PDDL (`compile_common::replay`). Fast Downward, when
+//! installed, solves every example graph with the same optimal cost.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -12,15 +13,16 @@ mod compile_common;
 use std::path::PathBuf;
 
 use compile_common::{optimal_plan, replay, show};
-use momagraph_compiler::compile::{
+use momagraph::compiler::compile::{
     CompileError, CompileOptions, GoalError, compile, compile_with, map_back,
 };
-use momagraph_graph::json::{load_graph, parse_graph};
-use momagraph_graph::*;
+use momagraph::compiler::pddl::Requirement;
+use momagraph::graph::json::{load_graph, parse_graph};
+use momagraph::graph::*;
 
 fn example(name: &str) -> TaskGraph {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../examples/graphs")
+        .join("examples/graphs")
         .join(name);
     load_graph(&p).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
@@ -340,6 +342,144 @@ fn unit_cost_without_boxes_and_distances_with_them() {
     assert_eq!(found.cost, 62.0, "{:?}", show(&found.steps));
 }
 
+
+/// The example graphs, sorted.
+fn example_files() -> Vec<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/graphs");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("examples/graphs")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// The peer venv, or `None` (with a skip line) when it is missing and not
+/// required.
+fn venv() -> Option<PathBuf> {
+    let v = std::env::var_os("MOMAGRAPH_VENV")
+        .map(PathBuf::from)
+        .or_else(|| {
+            std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/momagraph-venv"))
+        })?;
+    let fd = v.join("lib/python3.11/site-packages/up_fast_downward/downward/fast-downward.py");
+    if fd.exists() && v.join("bin/python").exists() {
+        return Some(v);
+    }
+    if std::env::var("MOMAGRAPH_REQUIRE_PEERS").is_ok_and(|x| x == "1") {
+        panic!(
+            "MOMAGRAPH_REQUIRE_PEERS=1 but Fast Downward is missing under {}",
+            v.display()
+        );
+    }
+    eprintln!(
+        "skipped: Fast Downward not found under {} (run scripts/peers.sh)",
+        v.display()
+    );
+    None
+}
+
+/// Solves a task with an optimal Fast Downward search, `astar(lmcut())`,
+/// or `astar(blind())` when the domain has quantified preconditions or
+/// conditional effects (Fast Downward's LM-cut supports neither, nor the
+/// axioms its translator makes of universal preconditions); returns the
+/// plan's steps and cost.
+fn fast_downward(
+    venv: &std::path::Path,
+    dir: &std::path::Path,
+    adl: bool,
+) -> (Vec<(String, Vec<String>)>, f64) {
+    let fd = venv.join("lib/python3.11/site-packages/up_fast_downward/downward/fast-downward.py");
+    let out = std::process::Command::new(venv.join("bin/python"))
+        .arg(fd)
+        .arg("--plan-file")
+        .arg(dir.join("plan"))
+        .arg(dir.join("domain.pddl"))
+        .arg(dir.join("problem.pddl"))
+        .arg("--search")
+        .arg(if adl { "astar(blind())" } else { "astar(lmcut())" })
+        .current_dir(dir)
+        .output()
+        .expect("run fast downward");
+    assert!(
+        out.status.success(),
+        "{}: fast downward failed:\n{}\n{}",
+        dir.display(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.join("plan")).expect("plan file");
+    let mut steps = Vec::new();
+    let mut cost = None;
+    for line in text.lines() {
+        if let Some(c) = line.strip_prefix("; cost = ") {
+            cost = c
+                .split_whitespace()
+                .next()
+                .and_then(|x| x.parse::<f64>().ok());
+        } else if let Some(s) = line.strip_prefix('(') {
+            let mut w = s
+                .trim_end_matches(')')
+                .split_whitespace()
+                .map(str::to_string);
+            let a = w.next().unwrap();
+            steps.push((a, w.collect()));
+        }
+    }
+    (steps, cost.expect("cost line"))
+}
+
+#[test]
+fn fast_downward_solves_every_example_with_our_optimal_cost() {
+    let Some(venv) = venv() else { return };
+    let files = example_files();
+    assert!(files.len() >= 40, "{} example graphs", files.len());
+    let base = std::env::temp_dir().join(format!("momagraph-compile-fd-{}", std::process::id()));
+    let work: Vec<(PathBuf, PathBuf)> = files
+        .iter()
+        .map(|f| (f.clone(), base.join(f.file_stem().unwrap())))
+        .collect();
+    let failures = std::sync::Mutex::new(Vec::new());
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                    let Some((f, dir)) = work.get(i) else { break };
+                    let c = compile(&load_graph(f).unwrap()).unwrap();
+                    c.write_to(dir).unwrap();
+                    let ours = optimal_plan(&c).expect("our planner solves it");
+                    let adl = c.domain.requirements.iter().any(|r| {
+                        matches!(
+                            r,
+                            Requirement::UniversalPreconditions
+                                | Requirement::ConditionalEffects
+                                | Requirement::Adl
+                        )
+                    });
+                    let (fd_steps, fd_cost) = fast_downward(&venv, dir, adl);
+                    // FD's plan means the same on our side: the independent
+                    // replay accepts it, with the cost FD reports.
+                    let replayed = replay(&c.domain, &c.problem, &fd_steps);
+                    let name = f.file_stem().unwrap().to_string_lossy().to_string();
+                    match replayed {
+                        Ok(cost) if cost == fd_cost && cost == ours.cost => {}
+                        other => failures.lock().unwrap().push(format!(
+                            "{name}: ours {} vs fast downward {fd_cost} (replay: {other:?})",
+                            ours.cost
+                        )),
+                    }
+                }
+            });
+        }
+    });
+    let _ = std::fs::remove_dir_all(&base);
+    let failures = failures.into_inner().unwrap();
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
 mod props {
     //! Generated graphs whose goal is achievable by construction.
     use super::*;
@@ -486,7 +626,7 @@ mod props {
     }
 
     /// The plan with object names mapped back to graph ids (prefix removed).
-    fn shape(c: &momagraph_compiler::compile::Compiled, prefix: &str) -> Vec<String> {
+    fn shape(c: &momagraph::compiler::compile::Compiled, prefix: &str) -> Vec<String> {
         let found = optimal_plan(c).expect("solvable by construction");
         replay(&c.domain, &c.problem, &found.steps).expect("the replayed plan reaches the goal");
         found
@@ -505,7 +645,7 @@ mod props {
                             if prefix.is_empty() {
                                 x.clone()
                             } else {
-                                let p = momagraph_compiler::compile::names::sanitize(prefix);
+                                let p = momagraph::compiler::compile::names::sanitize(prefix);
                                 x.replace(&format!("{p}-"), "")
                             }
                         })

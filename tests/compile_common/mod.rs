@@ -1,0 +1,288 @@
+//! Helpers for the tests of compiled tasks: optimal plans from the
+//! planner's `astar-lmcut`, and an independent replay of a plan on the
+//! lifted PDDL (it shares no code with the compiler's or the planner's
+//! grounders).
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use momagraph::compiler::compile::Compiled;
+use momagraph::compiler::pddl::{
+    Atom, Domain, Effect, Formula, InitElem, NumExpr, Problem, Term, Type, Typed,
+};
+use momagraph::planner::{Limits, Outcome, find_search, plan};
+
+/// An optimal plan as (action, args) steps plus its cost.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Found {
+    pub steps: Vec<(String, Vec<String>)>,
+    pub cost: f64,
+}
+
+/// An optimal plan from the planner's A* with LM-cut, or `None` when the
+/// task is unsolvable.
+pub fn optimal_plan(c: &Compiled) -> Option<Found> {
+    let config = find_search("astar-lmcut").expect("astar-lmcut is registered");
+    match plan(&c.domain, &c.problem, config, Limits::default()).expect("plans") {
+        Outcome::Solved { plan, cost, .. } => Some(Found {
+            steps: plan
+                .steps
+                .iter()
+                .map(|s| {
+                    (
+                        s.action.as_str().to_string(),
+                        s.args.iter().map(|a| a.as_str().to_string()).collect(),
+                    )
+                })
+                .collect(),
+            cost,
+        }),
+        Outcome::Unsolvable { .. } => None,
+        Outcome::LimitReached { which, .. } => panic!("limit {which:?} on a small task"),
+    }
+}
+
+type Bind = BTreeMap<String, String>;
+
+fn term(t: &Term, bind: &Bind) -> String {
+    match t {
+        Term::Var(v) => bind
+            .get(&v.key())
+            .cloned()
+            .unwrap_or_else(|| panic!("unbound ?{v}")),
+        Term::Const(c) => c.key(),
+    }
+}
+
+fn ground_atom(a: &Atom, bind: &Bind) -> String {
+    let args: Vec<String> = a.args.iter().map(|t| term(t, bind)).collect();
+    format!("({} {})", a.predicate.key(), args.join(" "))
+}
+
+/// The world the replay evaluates quantifiers over.
+struct World {
+    /// Object → its type.
+    obj_types: BTreeMap<String, String>,
+    /// Type → its parent.
+    parents: BTreeMap<String, String>,
+}
+
+impl World {
+    fn is_a(&self, obj_ty: &str, want: &str) -> bool {
+        let mut t = obj_ty.to_string();
+        loop {
+            if t == want {
+                return true;
+            }
+            match self.parents.get(&t) {
+                Some(s) if *s != t => t = s.clone(),
+                _ => return want == "object",
+            }
+        }
+    }
+
+    /// Every binding of `vars` over the objects of their types.
+    fn bindings(&self, vars: &[Typed], bind: &Bind) -> Vec<Bind> {
+        let mut out = vec![bind.clone()];
+        for v in vars {
+            let want = match &v.ty {
+                Type::Named(n) => n.key(),
+                other => panic!("unexpected type {other:?}"),
+            };
+            let objs: Vec<&String> = self
+                .obj_types
+                .iter()
+                .filter(|(_, t)| self.is_a(t, &want))
+                .map(|(o, _)| o)
+                .collect();
+            out = out
+                .into_iter()
+                .flat_map(|b| {
+                    objs.iter().map(move |o| {
+                        let mut b = b.clone();
+                        b.insert(v.name.key(), (*o).clone());
+                        b
+                    })
+                })
+                .collect();
+        }
+        out
+    }
+
+    fn holds(&self, f: &Formula, s: &BTreeSet<String>, bind: &Bind) -> bool {
+        match f {
+            Formula::Atom(a) => s.contains(&ground_atom(a, bind)),
+            Formula::And(v) => v.iter().all(|x| self.holds(x, s, bind)),
+            Formula::Or(v) => v.iter().any(|x| self.holds(x, s, bind)),
+            Formula::Not(x) => !self.holds(x, s, bind),
+            Formula::Imply(a, b) => !self.holds(a, s, bind) || self.holds(b, s, bind),
+            Formula::Eq(a, b) => term(a, bind) == term(b, bind),
+            Formula::Forall(vars, x) => self
+                .bindings(vars, bind)
+                .iter()
+                .all(|b| self.holds(x, s, b)),
+            Formula::Exists(vars, x) => self
+                .bindings(vars, bind)
+                .iter()
+                .any(|b| self.holds(x, s, b)),
+        }
+    }
+
+    /// Collects the effects of `e` (conditions evaluated in the state
+    /// before the action, as PDDL prescribes).
+    #[allow(clippy::too_many_arguments)]
+    fn apply(
+        &self,
+        e: &Effect,
+        s: &BTreeSet<String>,
+        bind: &Bind,
+        add: &mut Vec<String>,
+        del: &mut Vec<String>,
+        cost: &mut f64,
+        fluents: &BTreeMap<String, f64>,
+    ) {
+        match e {
+            Effect::And(v) => v
+                .iter()
+                .for_each(|x| self.apply(x, s, bind, add, del, cost, fluents)),
+            Effect::Add(a) => add.push(ground_atom(a, bind)),
+            Effect::Del(a) => del.push(ground_atom(a, bind)),
+            Effect::Forall(vars, x) => {
+                for b in self.bindings(vars, bind) {
+                    self.apply(x, s, &b, add, del, cost, fluents);
+                }
+            }
+            Effect::When(c, x) => {
+                if self.holds(c, s, bind) {
+                    self.apply(x, s, bind, add, del, cost, fluents);
+                }
+            }
+            Effect::Increase(_, NumExpr::Number(x)) => *cost += x,
+            Effect::Increase(_, NumExpr::Function(ft)) => {
+                let args: Vec<String> = ft.args.iter().map(|t| term(t, bind)).collect();
+                let key = format!("({} {})", ft.function.key(), args.join(" "));
+                *cost += fluents
+                    .get(&key)
+                    .unwrap_or_else(|| panic!("no value for {key}"));
+            }
+        }
+    }
+}
+
+/// Replays `steps` on the lifted domain from the initial state, checking
+/// types, preconditions (quantifiers over the objects of their types) and
+/// finally the goal; returns the plan's cost. Independent of the
+/// grounders: it substitutes into the schemas directly.
+pub fn replay(
+    domain: &Domain,
+    problem: &Problem,
+    steps: &[(String, Vec<String>)],
+) -> Result<f64, String> {
+    let mut state: BTreeSet<String> = BTreeSet::new();
+    let mut fluents: BTreeMap<String, f64> = BTreeMap::new();
+    for el in &problem.init {
+        match el {
+            InitElem::Atom(a) => {
+                state.insert(ground_atom(a, &Bind::new()));
+            }
+            InitElem::Numeric(n) => {
+                let args: Vec<String> = n.function.args.iter().map(|t| t.name().key()).collect();
+                fluents.insert(
+                    format!("({} {})", n.function.function.key(), args.join(" ")),
+                    n.value,
+                );
+            }
+        }
+    }
+    let named = |t: &Type| match t {
+        Type::Named(n) => n.key(),
+        other => panic!("unexpected type {other:?}"),
+    };
+    let world = World {
+        parents: domain
+            .types
+            .iter()
+            .map(|t| (t.name.key(), named(&t.ty)))
+            .collect(),
+        obj_types: domain
+            .constants
+            .iter()
+            .chain(&problem.objects)
+            .map(|o| (o.name.key(), named(&o.ty)))
+            .collect(),
+    };
+    let mut cost = 0.0;
+    for (i, (name, args)) in steps.iter().enumerate() {
+        let a = domain
+            .actions
+            .iter()
+            .find(|a| a.name.is(name))
+            .ok_or_else(|| format!("step {i}: unknown action {name}"))?;
+        if a.params.len() != args.len() {
+            return Err(format!("step {i}: arity"));
+        }
+        let mut bind = Bind::new();
+        for (p, v) in a.params.iter().zip(args) {
+            let v = v.to_ascii_lowercase();
+            let ty = world
+                .obj_types
+                .get(&v)
+                .ok_or_else(|| format!("step {i}: unknown object {v}"))?;
+            let want = named(&p.ty);
+            if !world.is_a(ty, &want) {
+                return Err(format!("step {i}: {v} is a {ty}, not a {want}"));
+            }
+            bind.insert(p.name.key(), v);
+        }
+        if let Some(pre) = &a.precondition {
+            if !world.holds(pre, &state, &bind) {
+                return Err(format!(
+                    "step {i}: precondition of ({name} {}) does not hold",
+                    args.join(" ")
+                ));
+            }
+        }
+        let (mut add, mut del) = (Vec::new(), Vec::new());
+        if let Some(e) = &a.effect {
+            world.apply(e, &state, &bind, &mut add, &mut del, &mut cost, &fluents);
+        }
+        for d in del {
+            state.remove(&d);
+        }
+        for x in add {
+            state.insert(x);
+        }
+    }
+    if !world.holds(&problem.goal, &state, &Bind::new()) {
+        return Err("the goal does not hold after the plan".into());
+    }
+    Ok(if problem.metric.is_some() {
+        cost
+    } else {
+        steps.len() as f64
+    })
+}
+
+/// Steps as `(name a b)` lines, for readable assertions.
+pub fn show(steps: &[(String, Vec<String>)]) -> Vec<String> {
+    steps
+        .iter()
+        .map(|(n, a)| format!("({n} {})", a.join(" ")))
+        .collect()
+}
+
+/// Parses `(name a b)` lines into steps.
+pub fn steps(lines: &[&str]) -> Vec<(String, Vec<String>)> {
+    lines
+        .iter()
+        .map(|l| {
+            let mut w = l
+                .trim_start_matches('(')
+                .trim_end_matches(')')
+                .split_whitespace()
+                .map(str::to_string);
+            let n = w.next().unwrap();
+            (n, w.collect())
+        })
+        .collect()
+}
