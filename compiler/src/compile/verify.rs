@@ -111,7 +111,7 @@ pub fn verify(c: &Compiled) -> Result<VerifyReport, VerifyError> {
                 o.name
             )));
         };
-        if to.node.is_none() && to.pddl_type != "place" {
+        if to.node.is_none() && to.pddl_type != "place" && to.pddl_type != "level" {
             return Err(VerifyError::Untraced(format!(
                 "object {} maps to no node",
                 o.name
