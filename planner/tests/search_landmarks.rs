@@ -14,7 +14,7 @@ use std::time::Duration;
 
 use momagraph_compiler::pddl::{Name, parse_domain, parse_problem};
 use momagraph_planner::api::ops_of_plan;
-use momagraph_planner::heuristic::{LandmarkCount, LandmarkGraph, OrderingKind};
+use momagraph_planner::heuristic::{Landmark, LandmarkCount, LandmarkGraph, OrderingKind};
 use momagraph_planner::task::{FactId, FactName, OpId, Task};
 use momagraph_planner::{Estimate, Limits, Outcome, find_search, ground_task, plan, validate_plan};
 
@@ -75,43 +75,58 @@ fn explore(
     false
 }
 
+fn holds(lm: &Landmark, s: &[bool]) -> bool {
+    lm.facts.iter().any(|f| s[f.index()])
+}
+
+fn show(task: &Task, lm: &Landmark) -> String {
+    let names: Vec<String> = lm
+        .facts
+        .iter()
+        .map(|f| task.facts[f.index()].to_string())
+        .collect();
+    names.join(" | ")
+}
+
 /// Checks every landmark and ordering of `task` by brute force; returns
 /// the graph for further checks.
 fn check_by_brute_force(task: &Task) -> LandmarkGraph {
     let g = LandmarkGraph::new(task, None);
     assert!(!g.truncated);
+    let s0 = init_bools(task);
     let is_goal = |s: &[bool]| task.goal.holds(|f| s[f.index()]);
-    for &l in &g.facts {
-        if init_bools(task)[l.index()] {
+    for l in &g.landmarks {
+        assert!(!l.facts.is_empty() && l.facts.len() <= 4);
+        if holds(l, &s0) {
             continue;
         }
         // Over all paths on which l never becomes true, no goal state.
-        let reaches_goal = explore(task, |s| s[l.index()], is_goal, |_, _| {});
+        let reaches_goal = explore(task, |s| holds(l, s), is_goal, |_, _| {});
         assert!(
             !reaches_goal,
             "{} is not a landmark: the goal is reachable without it",
-            task.facts[l.index()]
+            show(task, l)
         );
     }
     for o in &g.orderings {
-        let (a, b) = (g.facts[o.from], g.facts[o.to]);
-        let (an, bn) = (&task.facts[a.index()], &task.facts[b.index()]);
+        let (a, b) = (&g.landmarks[o.from], &g.landmarks[o.to]);
+        let (an, bn) = (show(task, a), show(task, b));
         match o.kind {
             OrderingKind::Natural => {
-                assert!(!init_bools(task)[a.index()]);
+                assert!(!holds(a, &s0));
                 // Over the paths on which a is never true, b never is.
-                let b_first = explore(task, |s| s[a.index()], |s| s[b.index()], |_, _| {});
+                let b_first = explore(task, |s| holds(a, s), |s| holds(b, s), |_, _| {});
                 assert!(!b_first, "natural {an} -> {bn}: {bn} can come first");
             }
             OrderingKind::GreedyNecessary => {
-                assert!(!init_bools(task)[b.index()]);
+                assert!(!holds(b, &s0));
                 // Every transition that first makes b true starts where a holds.
                 let mut ok = true;
                 explore(
                     task,
-                    |s| s[b.index()],
+                    |s| holds(b, s),
                     |_| false,
-                    |s, t| ok &= !t[b.index()] || s[a.index()],
+                    |s, t| ok &= !holds(b, t) || holds(a, s),
                 );
                 assert!(
                     ok,
@@ -132,9 +147,9 @@ fn fact(task: &Task, pred: &str, args: &[&str]) -> FactId {
 }
 
 fn lm_index(g: &LandmarkGraph, f: FactId) -> usize {
-    g.facts
+    g.landmarks
         .iter()
-        .position(|&x| x == f)
+        .position(|x| x.facts == [f])
         .unwrap_or_else(|| panic!("fact {f:?} is not a landmark"))
 }
 
@@ -173,8 +188,23 @@ fn gripper_landmarks_are_real_and_ordered_as_known() {
         assert!(has_ordering(&g, robby_b, at, OrderingKind::GreedyNecessary));
     }
     // Which gripper carries a ball is a choice: no carry fact is a landmark.
-    for f in &g.facts {
-        assert_ne!(task.facts[f.index()].predicate, Name::new("carry"));
+    // The disjunction of the two grippers is found instead.
+    for l in &g.landmarks {
+        if l.facts.len() == 1 {
+            assert_ne!(task.facts[l.facts[0].index()].predicate, Name::new("carry"));
+        }
+    }
+    for ball in ["ball1", "ball2", "ball3", "ball4"] {
+        let carry = [
+            fact(&task, "carry", &[ball, "left"]),
+            fact(&task, "carry", &[ball, "right"]),
+        ];
+        let mut both = carry.to_vec();
+        both.sort();
+        assert!(
+            g.landmarks.iter().any(|l| l.facts == both),
+            "carry {ball} left | right"
+        );
     }
 }
 
@@ -280,6 +310,7 @@ fn landmark_count_is_zero_exactly_in_goal_states() {
                 ff: true,
                 landmarks: true,
                 preferred: true,
+                landmark_preferred: false,
             },
             None,
             None,

@@ -25,12 +25,14 @@
 
 use std::time::Instant;
 
+use indexmap::IndexMap;
 use rustc_hash::FxHashMap;
 
 use super::Estimate;
 use super::relaxed::RelaxedTask;
 use crate::state::{applicable, initial_state, test};
 use crate::task::{FactId, OpId, Task};
+use momagraph_compiler::pddl::Name;
 
 /// How one landmark is ordered before another.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -43,7 +45,8 @@ pub enum OrderingKind {
     Natural,
 }
 
-/// An ordering between two landmarks (indices into [`LandmarkGraph::facts`]).
+/// An ordering between two landmarks (indices into
+/// [`LandmarkGraph::landmarks`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct LandmarkOrdering {
     /// The landmark ordered first.
@@ -54,18 +57,38 @@ pub struct LandmarkOrdering {
     pub kind: OrderingKind,
 }
 
+/// A landmark: a fact, or a disjunction of facts one of which is true at
+/// some point of every plan.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Landmark {
+    /// The facts, sorted (one for a simple landmark, 2 to 4 for a
+    /// disjunctive one).
+    pub facts: Vec<FactId>,
+    /// Whether it is a (positive) goal fact.
+    pub goal: bool,
+    /// The operators adding one of its facts (unconditionally or by a
+    /// conditional effect), sorted by id.
+    pub achievers: Vec<OpId>,
+}
+
+impl Landmark {
+    /// Whether the landmark holds in a packed state (one of its facts is true).
+    #[inline]
+    pub fn holds(&self, state: &[u64]) -> bool {
+        self.facts.iter().any(|&f| test(state, f))
+    }
+}
+
+/// Disjunctive landmarks have at most this many facts (as in Fast Downward).
+const MAX_DISJUNCTION: usize = 4;
+
 /// Fact landmarks of a task with their orderings and achievers.
 #[derive(Debug, Clone, Default)]
 pub struct LandmarkGraph {
-    /// The landmark facts, goals first, in discovery order.
-    pub facts: Vec<FactId>,
+    /// The landmarks, goals first, then in discovery order.
+    pub landmarks: Vec<Landmark>,
     /// The orderings, sorted, at most one per pair (greedy-necessary wins).
     pub orderings: Vec<LandmarkOrdering>,
-    /// Whether each landmark is a (positive) goal fact.
-    pub is_goal: Vec<bool>,
-    /// The operators adding each landmark (unconditionally or by a
-    /// conditional effect), sorted by id.
-    pub achievers: Vec<Vec<OpId>>,
     /// Whether extraction stopped early at the deadline (the landmarks
     /// found so far are still landmarks).
     pub truncated: bool,
@@ -73,12 +96,12 @@ pub struct LandmarkGraph {
     gn_children: Vec<Vec<u32>>,
 }
 
-/// Relaxed reachability from `init`, with the relaxed operators adding
-/// `excluded` left out: `reached[f]` for every relaxed fact.
+/// Relaxed reachability from `init`, with the relaxed operators adding an
+/// `excluded` fact left out: `reached[f]` for every relaxed fact.
 fn reach_without(
     rt: &RelaxedTask,
     init: &[u32],
-    excluded: Option<u32>,
+    excluded: &[bool],
     unsat: &mut [u32],
     reached: &mut [bool],
     stack: &mut Vec<u32>,
@@ -88,7 +111,7 @@ fn reach_without(
     for (i, r) in rt.ops.iter().enumerate() {
         unsat[i] = r.pre.len() as u32;
     }
-    let allowed = |r: &super::relaxed::ROp| excluded.is_none_or(|x| !r.eff.contains(&x));
+    let allowed = |r: &super::relaxed::ROp| !r.eff.iter().any(|&e| excluded[e as usize]);
     for &f in init {
         if !reached[f as usize] {
             reached[f as usize] = true;
@@ -138,60 +161,124 @@ impl LandmarkGraph {
                 adders[e as usize].push(i as u32);
             }
         }
-        let mut g = LandmarkGraph::default();
-        let mut index: FxHashMap<u32, u32> = FxHashMap::default();
-        let mut add_lm = |g: &mut LandmarkGraph, f: u32, goal: bool| -> (usize, bool) {
+        // Disjunctions group facts of one predicate.
+        let mut preds: IndexMap<&Name, u32> = IndexMap::new();
+        let pred_of: Vec<u32> = task
+            .facts
+            .iter()
+            .map(|f| {
+                let n = preds.len() as u32;
+                *preds.entry(&f.predicate).or_insert(n)
+            })
+            .collect();
+        let mut lms: Vec<Vec<u32>> = Vec::new();
+        let mut goal: Vec<bool> = Vec::new();
+        let mut index: FxHashMap<Vec<u32>, u32> = FxHashMap::default();
+        let mut simple = vec![false; rt.num_facts];
+        let mut add_lm = |lms: &mut Vec<Vec<u32>>, goal: &mut Vec<bool>, f: Vec<u32>, g: bool| {
             if let Some(&i) = index.get(&f) {
-                return (i as usize, false);
+                return i as usize;
             }
-            let i = g.facts.len();
-            index.insert(f, i as u32);
-            g.facts.push(FactId(f));
-            g.is_goal.push(goal);
-            (i, true)
+            let i = lms.len();
+            index.insert(f.clone(), i as u32);
+            lms.push(f);
+            goal.push(g);
+            i
         };
         for &f in &task.goal.pos {
-            add_lm(&mut g, f.0, true);
+            simple[f.index()] = true;
+            add_lm(&mut lms, &mut goal, vec![f.0], true);
         }
         let mut unsat = vec![0u32; rt.ops.len()];
         let mut reached = vec![false; rt.num_facts];
+        let mut excluded = vec![false; rt.num_facts];
         let mut stack = Vec::new();
         // reach[i]: the relaxed facts reachable without the achievers of
         // landmark i (empty for landmarks true initially).
         let mut reach: Vec<Vec<u64>> = Vec::new();
         let mut orderings: Vec<LandmarkOrdering> = Vec::new();
+        let mut truncated = false;
         let mut next = 0;
-        while next < g.facts.len() {
+        while next < lms.len() {
             let i = next;
             next += 1;
-            let l = g.facts[i].0;
-            if test(&s0, FactId(l)) {
+            let l = lms[i].clone();
+            if l.iter().any(|&f| test(&s0, FactId(f))) {
                 reach.push(Vec::new());
                 continue;
             }
             if deadline.is_some_and(|d| Instant::now() >= d) {
-                g.truncated = true;
+                truncated = true;
                 reach.push(Vec::new());
                 continue;
             }
-            reach_without(rt, &init, Some(l), &mut unsat, &mut reached, &mut stack);
+            for &f in &l {
+                excluded[f as usize] = true;
+            }
+            reach_without(rt, &init, &excluded, &mut unsat, &mut reached, &mut stack);
+            for &f in &l {
+                excluded[f as usize] = false;
+            }
             reach.push(pack(&reached));
-            let mut shared: Option<Vec<u32>> = None;
-            for &oi in &adders[l as usize] {
-                let r = &rt.ops[oi as usize];
-                if !r.pre.iter().all(|&p| reached[p as usize]) {
-                    continue;
-                }
-                shared = Some(match shared {
-                    None => r.pre.clone(),
-                    Some(s) => s.into_iter().filter(|p| r.pre.contains(p)).collect(),
+            // The possible first achievers.
+            let mut first: Vec<u32> = l
+                .iter()
+                .flat_map(|&f| adders[f as usize].iter().copied())
+                .filter(|&oi| rt.ops[oi as usize].pre.iter().all(|&p| reached[p as usize]))
+                .collect();
+            first.sort_unstable();
+            first.dedup();
+            let Some((&f0, rest)) = first.split_first() else {
+                continue;
+            };
+            let mut shared: Vec<u32> = rt.ops[f0 as usize].pre.clone();
+            for &oi in rest {
+                let pre = &rt.ops[oi as usize].pre;
+                shared.retain(|p| pre.contains(p));
+            }
+            shared.retain(|&p| (p as usize) < base && !l.contains(&p));
+            for &p in &shared {
+                simple[p as usize] = true;
+                let j = add_lm(&mut lms, &mut goal, vec![p], false);
+                orderings.push(LandmarkOrdering {
+                    from: j,
+                    to: i,
+                    kind: OrderingKind::GreedyNecessary,
                 });
             }
-            for p in shared.unwrap_or_default() {
-                if (p as usize) >= base || p == l {
+            // Disjunctive landmarks: for a predicate that every first
+            // achiever has a precondition of, one of those facts holds just
+            // before the first achievement.
+            let mut classes: IndexMap<u32, (usize, Vec<u32>)> = IndexMap::new();
+            for &oi in &first {
+                let mut seen: Vec<u32> = Vec::new();
+                for &p in &rt.ops[oi as usize].pre {
+                    if (p as usize) >= base || l.contains(&p) {
+                        continue;
+                    }
+                    let c = pred_of[p as usize];
+                    let e = classes.entry(c).or_insert((0, Vec::new()));
+                    if !seen.contains(&c) {
+                        seen.push(c);
+                        e.0 += 1;
+                    }
+                    if !e.1.contains(&p) {
+                        e.1.push(p);
+                    }
+                }
+            }
+            for (_, (n, mut facts)) in classes {
+                if n < first.len()
+                    || facts.len() < 2
+                    || facts.len() > MAX_DISJUNCTION
+                    || facts
+                        .iter()
+                        .any(|&f| simple[f as usize] || test(&s0, FactId(f)))
+                {
                     continue;
                 }
-                let (j, _) = add_lm(&mut g, p, false);
+                facts.sort_unstable();
+                let j = add_lm(&mut lms, &mut goal, facts, false);
                 orderings.push(LandmarkOrdering {
                     from: j,
                     to: i,
@@ -204,8 +291,8 @@ impl LandmarkGraph {
             if r.is_empty() {
                 continue;
             }
-            for (j, &m) in g.facts.iter().enumerate() {
-                if i != j && r[m.index() >> 6] >> (m.index() & 63) & 1 == 0 {
+            for (j, m) in lms.iter().enumerate() {
+                if i != j && m.iter().all(|&f| !bit(r, f as usize)) {
                     orderings.push(LandmarkOrdering {
                         from: i,
                         to: j,
@@ -214,43 +301,77 @@ impl LandmarkGraph {
                 }
             }
         }
+        // Disjunctions implied by a simple landmark found later are dropped.
+        let keep: Vec<bool> = lms
+            .iter()
+            .map(|m| m.len() == 1 || !m.iter().any(|&f| simple[f as usize]))
+            .collect();
+        let mut new_index = vec![u32::MAX; lms.len()];
+        let mut n = 0;
+        for (i, &k) in keep.iter().enumerate() {
+            if k {
+                new_index[i] = n;
+                n += 1;
+            }
+        }
+        let mut orderings: Vec<LandmarkOrdering> = orderings
+            .into_iter()
+            .filter(|o| keep[o.from] && keep[o.to])
+            .map(|o| LandmarkOrdering {
+                from: new_index[o.from] as usize,
+                to: new_index[o.to] as usize,
+                kind: o.kind,
+            })
+            .collect();
         orderings.sort();
         // One ordering per pair; GreedyNecessary sorts before Natural.
         orderings.dedup_by(|b, a| a.from == b.from && a.to == b.to);
-        let n = g.facts.len();
-        g.parents = vec![Vec::new(); n];
-        g.gn_children = vec![Vec::new(); n];
-        for o in &orderings {
-            g.parents[o.to].push(o.from as u32);
-            if o.kind == OrderingKind::GreedyNecessary {
-                g.gn_children[o.from].push(o.to as u32);
-            }
-        }
-        g.orderings = orderings;
-        g.achievers = g
-            .facts
+        let landmarks: Vec<Landmark> = lms
             .iter()
-            .map(|f| {
-                let mut v: Vec<OpId> = adders[f.index()]
+            .zip(&goal)
+            .zip(&keep)
+            .filter(|(_, k)| **k)
+            .map(|((m, &g), _)| {
+                let mut achievers: Vec<OpId> = m
                     .iter()
+                    .flat_map(|&f| adders[f as usize].iter())
                     .map(|&oi| OpId(rt.ops[oi as usize].op))
                     .collect();
-                v.sort_unstable();
-                v.dedup();
-                v
+                achievers.sort_unstable();
+                achievers.dedup();
+                Landmark {
+                    facts: m.iter().map(|&f| FactId(f)).collect(),
+                    goal: g,
+                    achievers,
+                }
             })
             .collect();
-        g
+        let n = landmarks.len();
+        let mut parents = vec![Vec::new(); n];
+        let mut gn_children = vec![Vec::new(); n];
+        for o in &orderings {
+            parents[o.to].push(o.from as u32);
+            if o.kind == OrderingKind::GreedyNecessary {
+                gn_children[o.from].push(o.to as u32);
+            }
+        }
+        LandmarkGraph {
+            landmarks,
+            orderings,
+            truncated,
+            parents,
+            gn_children,
+        }
     }
 
     /// The number of landmarks.
     pub fn len(&self) -> usize {
-        self.facts.len()
+        self.landmarks.len()
     }
 
     /// Whether there are no landmarks (the goal is empty).
     pub fn is_empty(&self) -> bool {
-        self.facts.is_empty()
+        self.landmarks.is_empty()
     }
 }
 
@@ -309,9 +430,9 @@ impl LandmarkCount {
             + self.graph.orderings.len() * 32
             + self
                 .graph
-                .achievers
+                .landmarks
                 .iter()
-                .map(|a| a.len() * 4)
+                .map(|l| (l.achievers.len() + l.facts.len()) * 4)
                 .sum::<usize>()
     }
 
@@ -319,8 +440,8 @@ impl LandmarkCount {
     pub fn initial_accepted(&self, state: &[u64], out: &mut Vec<u64>) {
         out.clear();
         out.resize(self.words, 0);
-        for (i, &f) in self.graph.facts.iter().enumerate() {
-            if test(state, f) {
+        for (i, l) in self.graph.landmarks.iter().enumerate() {
+            if l.holds(state) {
                 set_bit(out, i);
             }
         }
@@ -332,12 +453,13 @@ impl LandmarkCount {
     pub fn progress(&self, parent: &[u64], state: &[u64], out: &mut Vec<u64>) {
         out.clear();
         out.extend_from_slice(parent);
-        for (i, &f) in self.graph.facts.iter().enumerate() {
+        let lms = &self.graph.landmarks;
+        for (i, l) in lms.iter().enumerate() {
             if !bit(parent, i)
-                && test(state, f)
+                && l.holds(state)
                 && self.graph.parents[i]
                     .iter()
-                    .all(|&p| bit(parent, p as usize) || test(state, self.graph.facts[p as usize]))
+                    .all(|&p| bit(parent, p as usize) || lms[p as usize].holds(state))
             {
                 set_bit(out, i);
             }
@@ -364,8 +486,9 @@ impl LandmarkCount {
             let interesting = if !bit(accepted, i) {
                 count += 1;
                 g.parents[i].iter().all(|&p| bit(accepted, p as usize))
-            } else if !test(state, g.facts[i])
-                && (g.is_goal[i] || g.gn_children[i].iter().any(|&c| !bit(accepted, c as usize)))
+            } else if !g.landmarks[i].holds(state)
+                && (g.landmarks[i].goal
+                    || g.gn_children[i].iter().any(|&c| !bit(accepted, c as usize)))
             {
                 count += 1;
                 true
@@ -374,7 +497,8 @@ impl LandmarkCount {
             };
             if interesting {
                 preferred.extend(
-                    g.achievers[i]
+                    g.landmarks[i]
+                        .achievers
                         .iter()
                         .copied()
                         .filter(|&o| applicable(task.op(o), state)),

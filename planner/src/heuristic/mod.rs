@@ -15,7 +15,7 @@ use std::time::Instant;
 use crate::state::test;
 use crate::task::{OpId, Task};
 
-pub use landmarks::{LandmarkCount, LandmarkGraph, LandmarkOrdering, OrderingKind};
+pub use landmarks::{Landmark, LandmarkCount, LandmarkGraph, LandmarkOrdering, OrderingKind};
 pub use lmcut::LmCut;
 pub use relaxed::{RelaxedHeuristic, RelaxedKind};
 

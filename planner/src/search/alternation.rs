@@ -1,7 +1,7 @@
 //! LAMA-first-style lazy greedy best-first search with several heuristics:
 //! h_FF and the landmark count h_LM each order a regular queue and a queue
-//! of successors by preferred operators (the union of both heuristics'
-//! preferred operators); the search takes from the queues in turn (the one
+//! of successors by preferred operators (h_FF's helpful actions, plus
+//! h_LM's preferred operators when asked for); the search takes from the queues in turn (the one
 //! taken from least often first) and boosts the preferred queues whenever
 //! either heuristic reaches a new best value. Successors are evaluated when
 //! taken out (lazy); landmark acceptance is kept per state, derived from the
@@ -30,6 +30,13 @@ pub struct AlternationParams {
     pub landmarks: bool,
     /// Whether preferred operators feed the boosted preferred queues.
     pub preferred: bool,
+    /// Whether h_LM's preferred operators (applicable achievers of the
+    /// landmarks to reach next) join h_FF's helpful actions. Fast
+    /// Downward's lama-first leaves them out, and so does `lazy-ff-lm`:
+    /// on childsnack they send trays to the tables before any sandwich is
+    /// on them (387k expansions without a plan in 30 s, against 215 with
+    /// h_FF's helpful actions alone).
+    pub landmark_preferred: bool,
 }
 
 /// Queue indices: h_FF regular, h_FF preferred, h_LM regular, h_LM preferred.
@@ -184,6 +191,9 @@ pub fn alternation_search(
         if progress && p.preferred {
             prio[FF_PREF] -= BOOST;
             prio[LM_PREF] -= BOOST;
+        }
+        if !p.landmark_preferred {
+            lm_pref.clear();
         }
         if p.preferred {
             union(&ff_pref, &lm_pref, &mut pref);
