@@ -12,7 +12,7 @@ mod compile_common;
 
 use std::path::PathBuf;
 
-use compile_common::{optimal_plan, replay, show};
+use compile_common::{optimal_plan, replay, show, steps};
 use momagraph::compiler::compile::{
     CompileError, CompileOptions, GoalError, compile, compile_with, map_back,
 };
@@ -136,11 +136,11 @@ fn make_coffee_puts_the_cup_and_the_water_in_before_brewing() {
     let c = compile(&g).unwrap();
     let problem = c.problem_text();
     assert!(
-        problem.contains("(needs-pair-1 coffee-machine water-bottle water-tank)"),
+        problem.contains("(needs-paired coffee-machine water-bottle water-tank)"),
         "{problem}"
     );
     assert!(
-        problem.contains("(needs-pair-2 coffee-machine cup coffee-machine)"),
+        problem.contains("(needs-paired coffee-machine cup coffee-machine)"),
         "{problem}"
     );
     let plan = plan_of(&g);
@@ -155,23 +155,268 @@ fn make_coffee_puts_the_cup_and_the_water_in_before_brewing() {
     assert!(cup < brew && water < brew, "{plan:?}");
 }
 
+/// A coffee machine whose start needs the cup under its spout, and a
+/// toaster started by a button of its own, both through `press-start`.
+const COFFEE_AND_TOAST: &str = r#"{"task_instruction": "Make coffee.",
+  "nodes": [{"id": "coffee_machine", "label": "coffee machine", "state": {"power": "off"}},
+            {"id": "brew_button", "label": "button", "part_of": "coffee_machine"},
+            {"id": "cup", "label": "cup"},
+            {"id": "toaster", "label": "toaster", "state": {"power": "off"}},
+            {"id": "toast_button", "label": "button", "part_of": "toaster"}],
+  "edges": [{"relation_id": "e1", "functional_relationship": "activate",
+             "object1": {"id": "brew_button", "label": "button"}, "object2": {"id": "coffee_machine", "label": "coffee machine"},
+             "spatial_relations": ["touching"], "is_touching": true},
+            {"relation_id": "e2", "functional_relationship": "pair_with",
+             "object1": {"id": "cup", "label": "cup"}, "object2": {"id": "coffee_machine", "label": "coffee machine"},
+             "spatial_relations": ["far"], "is_touching": false},
+            {"relation_id": "e3", "functional_relationship": "activate",
+             "object1": {"id": "toast_button", "label": "button"}, "object2": {"id": "toaster", "label": "toaster"},
+             "spatial_relations": ["touching"], "is_touching": true}],
+  "goal": [{"node": "coffee_machine", "state": {"power": "on"}}]}"#;
+
+#[test]
+fn a_start_shared_by_devices_with_and_without_pairings_needs_them_per_device() {
+    let g = parse_graph(COFFEE_AND_TOAST).unwrap();
+    let c = compile(&g).unwrap();
+    let problem = c.problem_text();
+    assert!(
+        problem.contains("(needs-paired coffee-machine cup coffee-machine)"),
+        "{problem}"
+    );
+    assert!(!problem.contains("(needs-paired toaster"), "{problem}");
+    // The coffee machine starts only once the cup is under its spout.
+    let plan = plan_of(&g);
+    let at = |p: &str| plan.iter().position(|s| s.starts_with(p));
+    let cup = at("(place-on cup coffee-machine");
+    let brew = at("(press-start brew-button coffee-machine");
+    assert!(cup.is_some() && brew.is_some() && cup < brew, "{plan:?}");
+    let skip = steps(&[
+        "(navigate start near-coffee-machine)",
+        "(press-start brew-button coffee-machine near-coffee-machine)",
+    ]);
+    assert!(replay(&c.domain, &c.problem, &skip).is_err());
+    // The toaster, started by the same schema, needs no cup.
+    let mut toast = g.clone();
+    toast.goal.as_mut().unwrap()[0].node = "toaster".into();
+    toast.goal.as_mut().unwrap().push(GoalSpec {
+        node: "coffee_machine".into(),
+        state: NodeState {
+            power: Some(OnOff::On),
+            ..NodeState::default()
+        },
+    });
+    let plan = plan_of(&toast);
+    let toast_at = plan
+        .iter()
+        .position(|s| s.starts_with("(press-start toast-button toaster"));
+    assert!(toast_at.is_some(), "{plan:?}");
+    let only_toast = {
+        let mut g = toast.clone();
+        g.goal.as_mut().unwrap().pop();
+        plan_of(&g)
+    };
+    assert_eq!(
+        only_toast,
+        [
+            "(navigate start near-toaster)",
+            "(press-start toast-button toaster near-toaster)"
+        ]
+    );
+}
+
+#[test]
+fn switching_a_power_strip_on_powers_what_is_already_plugged_into_it() {
+    let g = example("living_room_t3_watch_tv_power_strip.json");
+    let c = compile(&g).unwrap();
+    // Plug the TV into the dead strip first, then switch the strip on, then
+    // the TV: no second plug-in.
+    let plan = steps(&[
+        "(navigate start near-power-strip)",
+        "(plug-in tv power-strip near-power-strip)",
+        "(switch-on strip-switch power-strip near-power-strip)",
+        "(navigate near-power-strip near-remote)",
+        "(pick-up remote near-remote)",
+        "(remote-on remote tv near-remote)",
+    ]);
+    replay(&c.domain, &c.problem, &plan).unwrap();
+    // The strip switched off again takes the power away.
+    let off = steps(&[
+        "(navigate start near-power-strip)",
+        "(switch-on strip-switch power-strip near-power-strip)",
+        "(plug-in tv power-strip near-power-strip)",
+        "(switch-off strip-switch power-strip near-power-strip)",
+        "(navigate near-power-strip near-remote)",
+        "(pick-up remote near-remote)",
+        "(remote-on remote tv near-remote)",
+    ]);
+    let e = replay(&c.domain, &c.problem, &off).unwrap_err();
+    assert!(e.starts_with("step 6: precondition of (remote-on"), "{e}");
+    // The TV already plugged into the dead strip: the optimal plan switches
+    // the strip on and never plugs the TV in again.
+    let mut plugged = g.clone();
+    plugged
+        .nodes
+        .iter_mut()
+        .find(|n| n.id == "tv")
+        .unwrap()
+        .state
+        .plugged = Some(true);
+    let plan = plan_of(&plugged);
+    assert!(
+        plan.iter()
+            .any(|s| s.starts_with("(switch-on strip-switch power-strip")),
+        "{plan:?}"
+    );
+    assert!(!plan.iter().any(|s| s.starts_with("(plug-in")), "{plan:?}");
+    // A strip that is on but not plugged in: plugging it in powers the TV
+    // already plugged into it.
+    let mut unplugged = plugged.clone();
+    let strip = unplugged
+        .nodes
+        .iter_mut()
+        .find(|n| n.id == "power_strip")
+        .unwrap();
+    strip.state.plugged = Some(false);
+    strip.state.power = Some(OnOff::On);
+    let plan = plan_of(&unplugged);
+    assert!(
+        plan.iter()
+            .any(|s| s.starts_with("(plug-in power-strip outlet")),
+        "{plan:?}"
+    );
+    assert!(
+        !plan.iter().any(|s| s.starts_with("(plug-in tv")),
+        "{plan:?}"
+    );
+}
+
 #[test]
 fn turning_a_lit_burner_down_to_low_needs_the_knob() {
     let g = example("kitchen_t2_cover_pot_and_simmer.json");
     let c = compile(&g).unwrap();
-    assert!(
-        c.trace
-            .goal
-            .facts
-            .iter()
-            .any(|f| f == "(adjusted burner-front-right)"),
-        "{:?}",
-        c.trace.goal.facts
+    assert_eq!(
+        c.trace.goal.facts,
+        [
+            "(lit burner-front-right)",
+            "(setting burner-front-right low)"
+        ]
     );
     let plan = plan_of(&g);
     assert!(
         plan.iter()
-            .any(|s| s.starts_with("(rotate-knob knob4 burner-front-right")),
+            .any(|s| s.starts_with("(rotate-knob knob4 burner-front-right high low")),
+        "{plan:?}"
+    );
+}
+
+/// A burner that is off, its knob, and a goal with a power and a setting.
+const BURNER: &str = r#"{"task_instruction": "Put the burner on low.",
+  "nodes": [{"id": "burner", "label": "burner", "state": {"power": "off", "setting": "off"}},
+            {"id": "knob", "label": "knob"}],
+  "edges": [{"relation_id": "e1", "functional_relationship": "adjust",
+             "object1": {"id": "knob", "label": "knob"}, "object2": {"id": "burner", "label": "burner"},
+             "spatial_relations": ["close"], "is_touching": false}],
+  "goal": [{"node": "burner", "state": {"power": "on", "setting": "low"}}]}"#;
+
+#[test]
+fn a_setting_level_is_a_fact_the_knob_changes_and_the_goal_checks() {
+    let g = parse_graph(BURNER).unwrap();
+    let c = compile(&g).unwrap();
+    assert_eq!(c.trace.goal.facts, ["(lit burner)", "(setting burner low)"]);
+    let problem = c.problem_text();
+    for f in [
+        "(setting burner off)",
+        "(level-of burner off)",
+        "(level-of burner low)",
+    ] {
+        assert!(problem.contains(f), "{f} in {problem}");
+    }
+    let mut plan = plan_of(&g);
+    plan.sort();
+    assert_eq!(
+        plan,
+        [
+            "(light-burner knob burner near-burner)",
+            "(navigate start near-burner)",
+            "(rotate-knob knob burner off low near-burner)",
+        ]
+    );
+    // Lit but left at its old level: the goal does not hold.
+    let lit_only = steps(&[
+        "(navigate start near-burner)",
+        "(light-burner knob burner near-burner)",
+    ]);
+    assert!(replay(&c.domain, &c.problem, &lit_only).is_err());
+    // Already on low: nothing to turn.
+    let mut low = g.clone();
+    low.nodes[0].state.setting = Some("Low".into());
+    assert_eq!(
+        plan_of(&low),
+        [
+            "(navigate start near-burner)",
+            "(light-burner knob burner near-burner)"
+        ]
+    );
+    // A thermostat value: 20C to 22C, names made PDDL-safe.
+    let g = example("living_room_t1_adjust_thermostat.json");
+    let plan = plan_of(&g);
+    assert!(
+        plan.last()
+            .unwrap()
+            .contains(" thermostat level-20c level-22c "),
+        "{plan:?}"
+    );
+}
+
+#[test]
+fn a_pairing_goal_is_explicit_or_derived_from_the_instruction() {
+    let g = example("kitchen_t3_make_coffee.json");
+    // Explicit: "the cup under the coffee machine", in either order.
+    for (node, key, partner) in [
+        ("cup", "under", "coffee_machine"),
+        ("coffee_machine", "paired_with", "cup"),
+    ] {
+        let mut g = g.clone();
+        let mut state = NodeState::default();
+        state
+            .extra
+            .insert(key.into(), serde_json::Value::String(partner.into()));
+        g.goal = Some(vec![GoalSpec {
+            node: node.into(),
+            state,
+        }]);
+        let c = compile(&g).unwrap();
+        assert_eq!(c.trace.goal.facts, ["(paired cup coffee-machine)"]);
+        let plan = plan_of(&g);
+        assert!(
+            plan.last()
+                .unwrap()
+                .starts_with("(place-on cup coffee-machine"),
+            "{plan:?}"
+        );
+    }
+    // Derived, also as one clause of a compound instruction.
+    let mut g = example("kitchen_t2_cover_pot_and_simmer.json");
+    g.goal = None;
+    g.task_instruction = "Cover the pot and light the burner.".into();
+    let c = compile(&g).unwrap();
+    assert!(
+        c.trace.goal.facts.contains(&"(paired lid pot)".to_string())
+            && c.trace.goal.facts.len() == 2,
+        "{:?}",
+        c.trace.goal.facts
+    );
+    assert!(
+        c.trace
+            .goal
+            .derivation
+            .contains("'cover' → put together lid with pot"),
+        "{}",
+        c.trace.goal.derivation
+    );
+    let plan = plan_of(&g);
+    assert!(
+        plan.iter().any(|s| s.starts_with("(place-on lid pot")),
         "{plan:?}"
     );
 }
@@ -244,6 +489,72 @@ fn hypothesis_edges_are_usable_and_marked_with_their_confidence() {
     let args: Vec<&str> = last.1.iter().map(String::as_str).collect();
     let m = map_back(&c.trace, &last.0, &args).unwrap();
     assert!(m.hypothesis_confidence.is_some(), "{m:?}");
+}
+
+/// Two knobs that may light the burner: `knob_a` a hypothesis of
+/// confidence `CA`, `knob_b` an edge of confidence `CB` (confirmed when
+/// `HB` is false).
+const TWO_KNOBS: &str = r#"{"task_instruction": "Light the burner.",
+  "nodes": [{"id": "burner", "label": "burner", "state": {"power": "off"}},
+            {"id": "knob_a", "label": "knob"}, {"id": "knob_b", "label": "knob"}],
+  "edges": [{"relation_id": "e1", "functional_relationship": "adjust",
+             "object1": {"id": "knob_a", "label": "knob"}, "object2": {"id": "burner", "label": "burner"},
+             "spatial_relations": ["close"], "is_touching": false, "hypothesis": true, "confidence": CA},
+            {"relation_id": "e2", "functional_relationship": "adjust",
+             "object1": {"id": "knob_b", "label": "knob"}, "object2": {"id": "burner", "label": "burner"},
+             "spatial_relations": ["close"], "is_touching": false, "hypothesis": HB, "confidence": CB}]}"#;
+
+#[test]
+fn the_planner_prefers_the_more_confident_of_two_knobs() {
+    let graph = |ca: &str, hb: &str, cb: &str| {
+        parse_graph(
+            &TWO_KNOBS
+                .replace("CA", ca)
+                .replace("HB", hb)
+                .replace("CB", cb),
+        )
+        .unwrap()
+    };
+    // A hypothesis (0.3, listed first) against a confirmed edge.
+    let g = graph("0.3", "false", "1.0");
+    let c = compile(&g).unwrap();
+    let problem = c.problem_text();
+    assert!(
+        problem.contains("(= (edge-cost knob-a burner) 8)"),
+        "{problem}"
+    );
+    assert!(
+        problem.contains("(= (edge-cost knob-b burner) 1)"),
+        "{problem}"
+    );
+    assert!(
+        c.domain_text()
+            .contains("(increase (total-cost) (edge-cost ?k ?b))"),
+        "{}",
+        c.domain_text()
+    );
+    let plan = plan_of(&g);
+    assert_eq!(
+        plan.last().unwrap(),
+        "(light-burner knob-b burner near-burner)"
+    );
+    // Two hypotheses: the more confident one (0.9 against 0.4).
+    let plan = plan_of(&graph("0.4", "true", "0.9"));
+    assert_eq!(
+        plan.last().unwrap(),
+        "(light-burner knob-b burner near-burner)"
+    );
+    let plan = plan_of(&graph("0.9", "true", "0.4"));
+    assert_eq!(
+        plan.last().unwrap(),
+        "(light-burner knob-a burner near-burner)"
+    );
+    // The three-knob example: knob1 (0.5) over knob2 (0.3) and knob3 (0.2).
+    let plan = plan_of(&example("kitchen_t4_light_burner_three_knobs.json"));
+    assert!(
+        plan.last().unwrap().starts_with("(light-burner knob1 "),
+        "{plan:?}"
+    );
 }
 
 #[test]
@@ -342,7 +653,6 @@ fn unit_cost_without_boxes_and_distances_with_them() {
     assert_eq!(found.cost, 62.0, "{:?}", show(&found.steps));
 }
 
-
 /// The example graphs, sorted.
 fn example_files() -> Vec<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/graphs");
@@ -398,7 +708,11 @@ fn fast_downward(
         .arg(dir.join("domain.pddl"))
         .arg(dir.join("problem.pddl"))
         .arg("--search")
-        .arg(if adl { "astar(blind())" } else { "astar(lmcut())" })
+        .arg(if adl {
+            "astar(blind())"
+        } else {
+            "astar(lmcut())"
+        })
         .current_dir(dir)
         .output()
         .expect("run fast downward");

@@ -20,7 +20,7 @@ pub enum Fluent {
     Drain,
     /// `(lit X)` / `(unlit X)`: a burner adjusted by a knob.
     Burner,
-    /// `(adjusted X)`: anything else a knob adjusts.
+    /// `(adjusted X)`, or `(setting X L)` with levels: anything a knob adjusts.
     Setting,
     /// `(plugged X)` / `(powered X)`: a device with a power_by edge.
     Power,
@@ -93,6 +93,8 @@ pub struct GoalAtom {
     pub predicate: &'static str,
     /// Node indices.
     pub args: Vec<usize>,
+    /// A setting level, the last argument after the nodes.
+    pub level: Option<String>,
 }
 
 /// The goal before naming.
@@ -174,6 +176,11 @@ fn has(inp: &GoalInput<'_>, node: usize, f: Fluent) -> bool {
     inp.fluents.get(&node).is_some_and(|v| v.contains(&f))
 }
 
+/// A setting level as the compiler keys it: trimmed, lowercase.
+pub fn level_key(s: &str) -> String {
+    s.trim().to_ascii_lowercase()
+}
+
 /// The explicit goal, translated.
 fn explicit(
     inp: &GoalInput<'_>,
@@ -201,6 +208,7 @@ fn explicit(
                 (OnOff::Off, false) => "off",
             };
             atoms.push(GoalAtom {
+                level: None,
                 predicate: pred,
                 args: vec![node],
             });
@@ -213,6 +221,7 @@ fn explicit(
                 (OpenClosed::Closed, true) => "drain-closed",
             };
             atoms.push(GoalAtom {
+                level: None,
                 predicate: pred,
                 args: vec![node],
             });
@@ -226,6 +235,7 @@ fn explicit(
                 (OnOff::Off, true) => "drain-closed",
             };
             atoms.push(GoalAtom {
+                level: None,
                 predicate: pred,
                 args: vec![node],
             });
@@ -234,24 +244,24 @@ fn explicit(
             let off = s.eq_ignore_ascii_case("off");
             if burner {
                 atoms.push(GoalAtom {
+                    level: None,
                     predicate: if off { "unlit" } else { "lit" },
                     args: vec![node],
                 });
             }
-            // A level other than the current one must be set: the knob is
-            // turned (`adjusted`), also for a burner that is already lit
-            // ("turn the burner down to low" from high).
-            let current = inp.graph.nodes[node].state.setting.as_deref();
-            let unchanged = current.is_some_and(|c| c.eq_ignore_ascii_case(s));
-            if !burner || (!off && !unchanged) {
+            // The level itself, `(setting X L)`: the knob turns X to it
+            // (a burner asked for "off" is only put out).
+            if !(burner && off) {
                 atoms.push(GoalAtom {
-                    predicate: "adjusted",
+                    level: Some(level_key(s)),
+                    predicate: "setting",
                     args: vec![node],
                 });
             }
         }
         match g.state.plugged {
             Some(true) => atoms.push(GoalAtom {
+                level: None,
                 predicate: "plugged",
                 args: vec![node],
             }),
@@ -268,16 +278,27 @@ fn explicit(
         for (k, v) in &g.state.extra {
             let partner = v.as_str().and_then(|s| inp.index.get(s)).copied();
             match (k.as_str(), partner) {
-                ("paired" | "paired_with" | "on" | "in", Some(b)) => atoms.push(GoalAtom {
-                    predicate: "paired",
-                    args: vec![node, b],
-                }),
+                ("paired" | "paired_with" | "on" | "in" | "into" | "inside" | "under", Some(b)) => {
+                    // The pair_with edge may name the two the other way round
+                    // ("the pot pairs with its lid"): the portable one goes first.
+                    let args = if !inp.pairs.contains(&(node, b)) && inp.pairs.contains(&(b, node))
+                    {
+                        vec![b, node]
+                    } else {
+                        vec![node, b]
+                    };
+                    atoms.push(GoalAtom {
+                        level: None,
+                        predicate: "paired",
+                        args,
+                    });
+                }
                 _ => {
                     return Err(GoalError::Unsupported {
                         index,
                         node: g.node.clone(),
                         field: k.clone(),
-                        reason: "known fields are power, door, water, setting, plugged and paired (a node id)".into(),
+                        reason: "known fields are power, door, water, setting, plugged and paired (also paired_with, on, in, into, inside, under: a node id)".into(),
                     });
                 }
             }
@@ -432,6 +453,7 @@ fn atoms_for(inp: &GoalInput<'_>, intent: Intent, node: usize) -> Vec<(GoalAtom,
     let mut push = |p: &'static str, primary: bool| {
         v.push((
             GoalAtom {
+                level: None,
                 predicate: p,
                 args: vec![node],
             },
@@ -580,40 +602,6 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
         intent: intent.as_str().into(),
         missing: intent.missing().into(),
     };
-    if intent == Intent::Pair {
-        if inp.pairs.is_empty() {
-            return Err(ungroundable());
-        }
-        let mentioned: Vec<&(usize, usize)> = inp
-            .pairs
-            .iter()
-            .filter(|(a, b)| mentions(inp, &w, *a) || mentions(inp, &w, *b))
-            .collect();
-        let (chosen, how) = if mentioned.is_empty() {
-            (
-                vec![&inp.pairs[0]],
-                "the first pair_with edge (none is named)".to_string(),
-            )
-        } else {
-            (
-                mentioned,
-                "the pair_with edges whose nodes it names".to_string(),
-            )
-        };
-        let atoms = chosen
-            .into_iter()
-            .map(|(a, b)| GoalAtom {
-                predicate: "paired",
-                args: vec![*a, *b],
-            })
-            .collect();
-        return Ok(GoalPlan {
-            atoms,
-            source: "derived",
-            intent: Some(intent),
-            derivation: format!("{why} → {}; target: {how}", intent.as_str()),
-        });
-    }
     // Compound instructions ("close the curtains and switch on the lamp"):
     // each clause with a verb contributes the nodes it names.
     let clauses = split_clauses(&instruction);
@@ -625,10 +613,36 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
             let Some((ci, verb)) = intent_from_words(&cw) else {
                 continue;
             };
+            let mut named_nodes = Vec::new();
             if ci == Intent::Pair {
+                // "cover the pot", "put the cup under the spout": the
+                // pair_with edges whose nodes the clause names.
+                for &(a, b) in inp.pairs {
+                    if !(mentions(inp, &cw, a) || mentions(inp, &cw, b)) {
+                        continue;
+                    }
+                    let g = GoalAtom {
+                        level: None,
+                        predicate: "paired",
+                        args: vec![a, b],
+                    };
+                    if !atoms.contains(&g) {
+                        atoms.push(g);
+                        named_nodes.push(format!(
+                            "{} with {}",
+                            inp.graph.nodes[a].id, inp.graph.nodes[b].id
+                        ));
+                    }
+                }
+                if !named_nodes.is_empty() {
+                    parts.push(format!(
+                        "'{verb}' → {} {}",
+                        ci.as_str(),
+                        named_nodes.join(", ")
+                    ));
+                }
                 continue;
             }
-            let mut named_nodes = Vec::new();
             for node in 0..inp.graph.nodes.len() {
                 if !mentions(inp, &cw, node) {
                     continue;
@@ -657,6 +671,41 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
                 derivation: format!("compound instruction, per clause: {}", parts.join("; ")),
             });
         }
+    }
+    if intent == Intent::Pair {
+        if inp.pairs.is_empty() {
+            return Err(ungroundable());
+        }
+        let mentioned: Vec<&(usize, usize)> = inp
+            .pairs
+            .iter()
+            .filter(|(a, b)| mentions(inp, &w, *a) || mentions(inp, &w, *b))
+            .collect();
+        let (chosen, how) = if mentioned.is_empty() {
+            (
+                vec![&inp.pairs[0]],
+                "the first pair_with edge (none is named)".to_string(),
+            )
+        } else {
+            (
+                mentioned,
+                "the pair_with edges whose nodes it names".to_string(),
+            )
+        };
+        let atoms = chosen
+            .into_iter()
+            .map(|(a, b)| GoalAtom {
+                level: None,
+                predicate: "paired",
+                args: vec![*a, *b],
+            })
+            .collect();
+        return Ok(GoalPlan {
+            atoms,
+            source: "derived",
+            intent: Some(intent),
+            derivation: format!("{why} → {}; target: {how}", intent.as_str()),
+        });
     }
     // Candidates in node order.
     let mut cands: Vec<(usize, GoalAtom, bool)> = Vec::new();
@@ -705,6 +754,7 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
         for node in 0..inp.graph.nodes.len() {
             if has(inp, node, Fluent::Drain) {
                 atoms.push(GoalAtom {
+                    level: None,
                     predicate: "drain-closed",
                     args: vec![node],
                 });

@@ -12,7 +12,7 @@ use rustc_hash::FxHashMap;
 use super::categories::{Categorized, CategorySource, categorize};
 use super::goal::{self, Fluent, GoalAtom, GoalInput};
 use super::knowledge::Knowledge;
-use super::names::NameTable;
+use super::names::{self, NameTable};
 use super::places::{self, Partition};
 use super::trace::*;
 use super::{CompileError, CompileOptions};
@@ -20,6 +20,11 @@ use crate::pddl::*;
 
 /// The name of the compiled domain.
 pub const DOMAIN_NAME: &str = "momagraph-household";
+
+/// The extra cost of using a hypothesis edge of confidence 0, in the unit
+/// of one manipulation step: an edge of confidence `c` costs
+/// `1 + round(10 (1 - c))` instead of 1.
+pub const HYPOTHESIS_PENALTY: f64 = 10.0;
 
 /// Which family of schemas a used edge feeds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -101,9 +106,9 @@ fn fill_schema(a: &mut Action) {
 type DeviceNeeds = (usize, Vec<(usize, usize, usize)>);
 
 /// Gives a start schema (`press-start`, `switch-on`, `remote-on`) the
-/// pairings its device needs: `slots` pairs `?aJ ?bJ` with the static
-/// `(needs-pair-J ?d ?aJ ?bJ)` and `(paired ?aJ ?bJ)`.
-fn needs_schema(a: &mut Action, slots: usize) {
+/// pairings its device needs, per device: every static
+/// `(needs-paired ?d ?x ?y)` must hold as `(paired ?x ?y)`.
+fn needs_schema(a: &mut Action) {
     let var = |v: &str| Term::Var(Name::new(v));
     let mk = |p: &str, args: Vec<Term>| {
         Formula::Atom(Atom {
@@ -111,24 +116,56 @@ fn needs_schema(a: &mut Action, slots: usize) {
             args,
         })
     };
-    let at = a.params.len().saturating_sub(1);
-    let mut extra = Vec::new();
-    for j in 1..=slots {
-        let (x, y) = (format!("a{j}"), format!("b{j}"));
-        a.params.insert(
-            at + 2 * (j - 1),
-            Typed::new(x.as_str(), Type::Named(Name::new("item"))),
-        );
-        a.params.insert(
-            at + 2 * (j - 1) + 1,
-            Typed::new(y.as_str(), Type::Named(Name::new("item"))),
-        );
-        extra.push(mk(
-            &format!("needs-pair-{j}"),
-            vec![var("d"), var(&x), var(&y)],
-        ));
-        extra.push(mk("paired", vec![var(&x), var(&y)]));
+    let item = || Type::Named(Name::new("item"));
+    let need = Formula::Forall(
+        vec![Typed::new("x", item()), Typed::new("y", item())],
+        Box::new(Formula::Imply(
+            Box::new(mk("needs-paired", vec![var("d"), var("x"), var("y")])),
+            Box::new(mk("paired", vec![var("x"), var("y")])),
+        )),
+    );
+    a.precondition = Some(match a.precondition.take() {
+        Some(Formula::And(mut v)) => {
+            v.push(need);
+            Formula::And(v)
+        }
+        Some(f) => Formula::And(vec![f, need]),
+        None => need,
+    });
+}
+
+fn var_atom(p: &str, vars: &[&str]) -> Atom {
+    Atom {
+        predicate: Name::new(p),
+        args: vars.iter().map(|v| Term::Var(Name::new(*v))).collect(),
     }
+}
+
+fn push_effect(a: &mut Action, e: Effect) {
+    a.effect = Some(match a.effect.take() {
+        Some(Effect::And(mut v)) => {
+            v.push(e);
+            Effect::And(v)
+        }
+        Some(x) => Effect::And(vec![x, e]),
+        None => e,
+    });
+}
+
+/// A knob schema (`rotate-knob`, `remote-adjust`) that turns `?x` from one
+/// level to another: `(setting ?x ?from)` becomes `(setting ?x ?to)` for a
+/// level `(level-of ?x ?to)`; `(adjusted ?x)` stays when the goal asks for
+/// it (`keep`).
+fn level_schema(a: &mut Action, keep: bool) {
+    let at = a.params.len().saturating_sub(1);
+    a.params
+        .insert(at, Typed::new("to", Type::Named(Name::new("level"))));
+    a.params
+        .insert(at, Typed::new("from", Type::Named(Name::new("level"))));
+    let extra = [
+        Formula::Atom(var_atom("setting", &["x", "from"])),
+        Formula::Atom(var_atom("level-of", &["x", "to"])),
+    ];
     a.precondition = Some(match a.precondition.take() {
         Some(Formula::And(mut v)) => {
             v.extend(extra);
@@ -139,8 +176,82 @@ fn needs_schema(a: &mut Action, slots: usize) {
             v.extend(extra);
             Formula::And(v)
         }
-        None => Formula::And(extra),
+        None => Formula::And(extra.to_vec()),
     });
+    if !keep {
+        a.effect = a.effect.take().and_then(|e| strip_effect(e, "adjusted"));
+    }
+    push_effect(a, Effect::Del(var_atom("setting", &["x", "from"])));
+    push_effect(a, Effect::Add(var_atom("setting", &["x", "to"])));
+}
+
+/// `plug-in` when some outlet can be without power (a power strip that is
+/// switched off or not plugged in): plugging in needs no live outlet, the
+/// device is powered when the outlet is, and with `chain` (an outlet that
+/// is itself plugged in) what is already plugged into the device gets power
+/// too when the device is on.
+fn live_plug_schema(a: &mut Action, chain: bool) {
+    for pred in ["powered", "on"] {
+        a.precondition = a.precondition.take().and_then(|f| strip_formula(f, pred));
+    }
+    a.effect = a.effect.take().and_then(|e| strip_effect(e, "powered"));
+    let live = || {
+        vec![
+            Formula::Atom(var_atom("powered", &["o"])),
+            Formula::Atom(var_atom("on", &["o"])),
+        ]
+    };
+    push_effect(
+        a,
+        Effect::When(
+            Formula::And(live()),
+            Box::new(Effect::Add(var_atom("powered", &["d"]))),
+        ),
+    );
+    if chain {
+        let mut cond = live();
+        cond.extend([
+            Formula::Atom(var_atom("on", &["d"])),
+            Formula::Atom(var_atom("powers", &["d", "x"])),
+            Formula::Atom(var_atom("plugged", &["x"])),
+        ]);
+        push_effect(
+            a,
+            Effect::Forall(
+                vec![Typed::new("x", Type::Named(Name::new("item")))],
+                Box::new(Effect::When(
+                    Formula::And(cond),
+                    Box::new(Effect::Add(var_atom("powered", &["x"]))),
+                )),
+            ),
+        );
+    }
+}
+
+/// A schema that switches an outlet on (`on`) or off passes the power on
+/// to what is plugged into it, or takes it away.
+fn propagate_schema(a: &mut Action, on: bool) {
+    let (cond, eff) = if on {
+        (
+            Formula::And(vec![
+                Formula::Atom(var_atom("powers", &["d", "x"])),
+                Formula::Atom(var_atom("plugged", &["x"])),
+            ]),
+            Effect::Add(var_atom("powered", &["x"])),
+        )
+    } else {
+        (
+            Formula::Atom(var_atom("powers", &["d", "x"])),
+            Effect::Del(var_atom("powered", &["x"])),
+        )
+    };
+    push_effect(
+        a,
+        Effect::Forall(
+            vec![Typed::new("x", Type::Named(Name::new("item")))],
+            Box::new(Effect::When(cond, Box::new(eff))),
+        ),
+    );
 }
 
 /// A functional edge the compiler uses.
@@ -531,6 +642,7 @@ pub fn build(
     filled_drains.dedup();
     for &d in &filled_drains {
         goal_plan.atoms.push(GoalAtom {
+            level: None,
             predicate: "filled",
             args: vec![d],
         });
@@ -538,8 +650,8 @@ pub fn build(
     // Pairings a device's start needs: the pair_with edges that end at a
     // device the goal switches on (or at one of its parts) belong to the
     // task, so the cup and the water go in before the coffee machine
-    // starts. Per schema, slot j of the device's needs is the static
-    // `(needs-pair-j D A B)` and the start schema asks for `(paired A B)`.
+    // starts. Per device, the static `(needs-paired D A B)`; the start
+    // schema asks for `(paired A B)` of every need of its device.
     let needs_of = |d: usize| -> Vec<(usize, usize, usize)> {
         uses.iter()
             .filter(|u| u.group == Group::Pair)
@@ -550,7 +662,7 @@ pub fn build(
             .map(|u| (u.trigger, u.target, u.edge))
             .collect()
     };
-    let mut start_needs: Vec<(&'static str, usize, Vec<DeviceNeeds>)> = Vec::new();
+    let mut start_needs: Vec<(&'static str, Vec<DeviceNeeds>)> = Vec::new();
     for (g, schema) in [
         (Group::Start, "press-start"),
         (Group::Switch, "switch-on"),
@@ -569,20 +681,47 @@ pub fn build(
                 .iter()
                 .any(|a| a.predicate == "on" && a.args.contains(&d))
         };
-        let per: Vec<DeviceNeeds> = devices.iter().map(|&d| (d, needs_of(d))).collect();
-        if per.iter().any(|(d, n)| in_goal(*d) && !n.is_empty()) {
-            if per.iter().all(|(_, n)| !n.is_empty()) {
-                let slots = per.iter().map(|(_, n)| n.len()).max().unwrap_or(0);
-                start_needs.push((schema, slots, per));
-            } else {
-                notes.push(format!(
-                    "{schema}: some devices need pairings first and others none; the pairings are not required"
-                ));
-            }
+        let per: Vec<DeviceNeeds> = devices
+            .iter()
+            .map(|&d| (d, needs_of(d)))
+            .filter(|(_, n)| !n.is_empty())
+            .collect();
+        if per.iter().any(|(d, _)| in_goal(*d)) {
+            start_needs.push((schema, per));
         }
     }
     // A burner asked for a setting needs the knob schema too.
-    let goal_needs_setting = goal_plan.atoms.iter().any(|a| a.predicate == "adjusted");
+    let goal_needs_setting = goal_plan
+        .atoms
+        .iter()
+        .any(|a| a.predicate == "adjusted" || a.predicate == "setting");
+    // Setting levels: a goal `(setting X L)` gives X its levels, the current
+    // one (`state.setting`, else `unknown`) first, then the goal's; the knob
+    // schemas then turn X from one level to another.
+    let mut levels_of: IndexMap<usize, Vec<String>> = IndexMap::new();
+    if goal_plan.atoms.iter().any(|a| a.predicate == "setting") {
+        for a in &goal_plan.atoms {
+            if a.predicate != "setting" && a.predicate != "adjusted" {
+                continue;
+            }
+            let d = a.args[0];
+            let v = levels_of.entry(d).or_insert_with(|| {
+                vec![
+                    graph.nodes[d]
+                        .state
+                        .setting
+                        .as_deref()
+                        .map_or_else(|| "unknown".to_string(), goal::level_key),
+                ]
+            });
+            if let Some(l) = &a.level {
+                if !v.contains(l) {
+                    v.push(l.clone());
+                }
+            }
+        }
+    }
+    let keep_adjusted = goal_plan.atoms.iter().any(|a| a.predicate == "adjusted");
 
     // Objects: nodes that take part in a used edge or the goal.
     let mut is_object = vec![false; graph.nodes.len()];
@@ -643,15 +782,36 @@ pub fn build(
         let name = place_names.intern(&format!("place:{c}"), &format!("near-{}", pn(*rep)));
         place_of_comp.insert(*c, name);
     }
+    let mut level_names: IndexMap<String, String> = IndexMap::new();
+    for l in levels_of.values().flatten() {
+        if !level_names.contains_key(l) {
+            let stem = names::sanitize(l);
+            let stem = if l.starts_with(|c: char| c.is_ascii_alphabetic()) {
+                stem
+            } else {
+                format!("level-{}", stem.trim_start_matches('n'))
+            };
+            let n = place_names.intern(&format!("level:{l}"), &stem);
+            level_names.insert(l.clone(), n);
+        }
+    }
     let place_of = |i: usize| place_of_comp.get(&part.component[i]).cloned();
     for id in &part.far_conflicts {
         notes.push(format!(
             "far edge {id} joins nodes that share a place through close/touching links or boxes"
         ));
     }
+    // Relations with a hypothesis edge: their schemas cost per edge, more
+    // for a less confident edge, so costs are on even without boxes.
+    let mut hyp_preds: IndexSet<&'static str> = IndexSet::new();
+    for u in &uses {
+        if graph.edges[u.edge].hypothesis {
+            hyp_preds.insert(u.predicate);
+        }
+    }
     let costs = opts
         .action_costs
-        .unwrap_or_else(|| graph.nodes.iter().any(|n| n.bbox.is_some()));
+        .unwrap_or_else(|| !hyp_preds.is_empty() || graph.nodes.iter().any(|n| n.bbox.is_some()));
 
     // Schemas.
     // The action type picks the skill for the direction the goal asks for:
@@ -697,6 +857,33 @@ pub fn build(
             }
         }
     }
+    // Power through outlets that can be dead (a strip switched off or not
+    // plugged in): plugging in needs no power, and switching such an outlet
+    // on or plugging it in powers what is already plugged into it.
+    let dead_outlets: Vec<usize> = outlets
+        .iter()
+        .copied()
+        .filter(|o| {
+            fluents
+                .get(o)
+                .is_some_and(|v| v.contains(&Fluent::OnOff) || v.contains(&Fluent::Power))
+        })
+        .collect();
+    let chained = dead_outlets
+        .iter()
+        .any(|o| fluents.get(o).is_some_and(|v| v.contains(&Fluent::Power)));
+    // Index into (switch, remote, start) of the groups that switch an outlet.
+    let switched_outlet_groups: Vec<usize> = uses
+        .iter()
+        .filter(|u| dead_outlets.contains(&u.target))
+        .filter_map(|u| match u.group {
+            Group::Switch => Some(0),
+            Group::Remote => Some(1),
+            Group::Start => Some(2),
+            _ => None,
+        })
+        .collect();
+    let mut adl_effects = false;
     let mut actions: Vec<Action> = Vec::new();
     let mut trace_actions: Vec<TraceAction> = Vec::new();
     for (t, name) in &chosen {
@@ -717,14 +904,42 @@ pub fn build(
         if !fills.is_empty() && a.name.is("turn-on-water") {
             fill_schema(&mut a);
         }
-        if let Some((_, slots, _)) = start_needs.iter().find(|(n, _, _)| a.name.is(n)) {
-            needs_schema(&mut a, *slots);
+        if start_needs.iter().any(|(n, _)| a.name.is(n)) {
+            needs_schema(&mut a);
+        }
+        if !levels_of.is_empty() && (a.name.is("rotate-knob") || a.name.is("remote-adjust")) {
+            level_schema(&mut a, keep_adjusted);
+        }
+        if a.name.is("plug-in") && !dead_outlets.is_empty() {
+            live_plug_schema(&mut a, chained);
+            adl_effects = true;
+        }
+        for (on, names) in [
+            (true, ["switch-on", "remote-on", "press-start"]),
+            (false, ["switch-off", "remote-off", "press-stop"]),
+        ] {
+            if let Some(j) = names.iter().position(|n| a.name.is(n)) {
+                if switched_outlet_groups.contains(&j) {
+                    propagate_schema(&mut a, on);
+                    adl_effects = true;
+                }
+            }
         }
         if costs {
             let amount = if a.name.is("navigate") {
                 NumExpr::Function(FunctionTerm {
                     function: Name::new("distance"),
                     args: vec![Term::Var(Name::new("from")), Term::Var(Name::new("to"))],
+                })
+            } else if let Some((_, args)) =
+                relation_of(&a).filter(|(p, _)| hyp_preds.iter().any(|h| p.eq_ignore_ascii_case(h)))
+            {
+                NumExpr::Function(FunctionTerm {
+                    function: Name::new("edge-cost"),
+                    args: args
+                        .iter()
+                        .map(|v| Term::Var(Name::new(v.as_str())))
+                        .collect(),
                 })
             } else {
                 NumExpr::Number(1.0)
@@ -861,15 +1076,11 @@ pub fn build(
         }
         init.add(a, "edge", nodes, vec![e.relation_id.clone()], detail);
     }
-    for (_, slots, per) in &start_needs {
+    for (_, per) in &start_needs {
         for (d, needs) in per {
-            for j in 0..*slots {
-                // Fewer needs than slots: the last one fills the rest.
-                let Some(&(a, b, e)) = needs.get(j).or(needs.last()) else {
-                    continue;
-                };
+            for &(a, b, e) in needs {
                 init.add(
-                    atom(&format!("needs-pair-{}", j + 1), &[&pn(*d), &pn(a), &pn(b)]),
+                    atom("needs-paired", &[&pn(*d), &pn(a), &pn(b)]),
                     "edge",
                     vec![
                         graph.nodes[*d].id.clone(),
@@ -1057,6 +1268,36 @@ pub fn build(
             }
         }
     }
+    for (&d, levels) in &levels_of {
+        let id = graph.nodes[d].id.clone();
+        let (source, detail) = match &graph.nodes[d].state.setting {
+            Some(s) => ("node_state", format!("state.setting = {s}")),
+            None => (
+                "assumption",
+                "setting unknown: some other level".to_string(),
+            ),
+        };
+        init.add(
+            atom("setting", &[&pn(d), &level_names[&levels[0]]]),
+            source,
+            vec![id.clone()],
+            vec![],
+            detail,
+        );
+        for (j, l) in levels.iter().enumerate() {
+            init.add(
+                atom("level-of", &[&pn(d), &level_names[l]]),
+                if j == 0 { source } else { "goal" },
+                vec![id.clone()],
+                vec![],
+                if j == 0 {
+                    "its current level".to_string()
+                } else {
+                    format!("the goal's level {l}: the knob can turn {id} to it")
+                },
+            );
+        }
+    }
     for u in uses.iter().filter(|u| u.group == Group::Pair) {
         let e = &graph.edges[u.edge];
         if e.is_touching == Some(true) {
@@ -1137,6 +1378,24 @@ pub fn build(
         });
         place_list.push((pname.clone(), part.position[*c]));
     }
+    for (l, n) in &level_names {
+        objects.push(Typed::new(n.clone(), Type::Named(Name::new("level"))));
+        let devices: Vec<String> = levels_of
+            .iter()
+            .filter(|(_, v)| v.contains(l))
+            .map(|(&d, _)| graph.nodes[d].id.clone())
+            .collect();
+        trace_objects.push(TraceObject {
+            name: n.clone(),
+            pddl_type: "level".into(),
+            node: None,
+            label: Some(l.clone()),
+            categories: vec![],
+            place_of: devices.clone(),
+            place_reasons: vec![format!("a setting level of {}", devices.join(", "))],
+            pose: None,
+        });
+    }
     let mut numeric_trace = Vec::new();
     if costs {
         init.elems.push(InitElem::Numeric(NumericFact {
@@ -1153,6 +1412,47 @@ pub fn build(
             edges: vec![],
             detail: "the plan cost starts at 0".into(),
         });
+        for u in uses.iter().filter(|u| hyp_preds.contains(&u.predicate)) {
+            let e = &graph.edges[u.edge];
+            let (value, detail) = if e.hypothesis {
+                let c = e.confidence.unwrap_or(0.5).clamp(0.0, 1.0);
+                let v = 1.0 + (HYPOTHESIS_PENALTY * (1.0 - c)).round();
+                (
+                    v,
+                    format!(
+                        "hypothesis edge {} with confidence {}{}: 1 + round({HYPOTHESIS_PENALTY} x (1 - {c})) = {v}",
+                        e.relation_id,
+                        c,
+                        if e.confidence.is_none() {
+                            " (unknown: 0.5)"
+                        } else {
+                            ""
+                        }
+                    ),
+                )
+            } else {
+                (1.0, format!("confirmed edge {}: cost 1", e.relation_id))
+            };
+            let f = FunctionTerm {
+                function: Name::new("edge-cost"),
+                args: vec![
+                    Term::Const(Name::new(pn(u.trigger))),
+                    Term::Const(Name::new(pn(u.target))),
+                ],
+            };
+            numeric_trace.push(TraceFact {
+                fact: format!("(= {f} {value})"),
+                source: "edge".into(),
+                nodes: vec![
+                    graph.nodes[u.trigger].id.clone(),
+                    graph.nodes[u.target].id.clone(),
+                ],
+                edges: vec![e.relation_id.clone()],
+                detail,
+            });
+            init.elems
+                .push(InitElem::Numeric(NumericFact { function: f, value }));
+        }
         for (p, pp) in &place_list {
             for (q, qp) in &place_list {
                 if p == q {
@@ -1190,11 +1490,18 @@ pub fn build(
     let goal_atoms: Vec<Atom> = goal_plan
         .atoms
         .iter()
-        .map(|GoalAtom { predicate, args }| {
-            let names: Vec<String> = args.iter().map(|&i| pn(i)).collect();
-            let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-            atom(predicate, &refs)
-        })
+        .map(
+            |GoalAtom {
+                 predicate,
+                 args,
+                 level,
+             }| {
+                let mut names: Vec<String> = args.iter().map(|&i| pn(i)).collect();
+                names.extend(level.iter().map(|l| level_names[l].clone()));
+                let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+                atom(predicate, &refs)
+            },
+        )
         .collect();
     let goal_formula = if goal_atoms.len() == 1 {
         Formula::Atom(goal_atoms[0].clone())
@@ -1228,10 +1535,20 @@ pub fn build(
             }
         }
     }
-    let slots = start_needs.iter().map(|(_, n, _)| *n).max().unwrap_or(0);
-    for j in 1..=slots {
+    if !levels_of.is_empty() {
+        for p in ["setting", "level-of"] {
+            predicates.push(PredicateDecl {
+                name: Name::new(p),
+                params: vec![
+                    Typed::new("x", Type::Named(Name::new("item"))),
+                    Typed::new("l", Type::Named(Name::new("level"))),
+                ],
+            });
+        }
+    }
+    if !start_needs.is_empty() {
         predicates.push(PredicateDecl {
-            name: Name::new(format!("needs-pair-{j}")),
+            name: Name::new("needs-paired"),
             params: ["d", "a", "b"]
                 .iter()
                 .map(|v| Typed::new(*v, Type::Named(Name::new("item"))))
@@ -1243,6 +1560,9 @@ pub fn build(
         .iter()
         .map(|t| Typed::new(*t, Type::object()))
         .collect();
+    if !levels_of.is_empty() {
+        type_decls.push(Typed::new("level", Type::object()));
+    }
     let object_has = |t: &str| {
         types
             .iter()
@@ -1278,6 +1598,15 @@ pub fn build(
             name: Name::new("total-cost"),
             params: vec![],
         });
+        if !hyp_preds.is_empty() {
+            functions.push(FunctionDecl {
+                name: Name::new("edge-cost"),
+                params: vec![
+                    Typed::new("t", Type::Named(Name::new("item"))),
+                    Typed::new("x", Type::Named(Name::new("item"))),
+                ],
+            });
+        }
         functions.push(FunctionDecl {
             name: Name::new("distance"),
             params: vec![
@@ -1286,6 +1615,17 @@ pub fn build(
             ],
         });
     }
+    // The ADL requirements go before `:action-costs`.
+    let at = requirements.len() - usize::from(costs);
+    let mut adl = Vec::new();
+    if !start_needs.is_empty() {
+        adl.push(Requirement::DisjunctivePreconditions);
+        adl.push(Requirement::UniversalPreconditions);
+    }
+    if adl_effects {
+        adl.push(Requirement::ConditionalEffects);
+    }
+    requirements.splice(at..at, adl);
     let domain = Domain {
         name: Name::new(DOMAIN_NAME),
         requirements,
