@@ -32,9 +32,9 @@ pub struct SearchConfig {
 pub static SEARCHES: &[SearchConfig] = &[
     SearchConfig {
         name: "lama",
-        doc: "h_FF with helpful actions: enforced hill-climbing, then lama-first style lazy greedy search if stuck; focused grounding; plans post-optimized (default)",
+        doc: "enforced hill-climbing with h_FF helpful actions, then lazy-ff-lm (lama-first: h_FF and landmark-count queues) if stuck; focused grounding; plans post-optimized (default)",
         admissible: false,
-        engine: Engine::HillClimbingThenLazy,
+        engine: Engine::HillClimbingThenLazyFfLandmarks,
         heuristic: HeuristicKind::FF,
         preferred: true,
         focus: true,
@@ -84,7 +84,7 @@ pub static SEARCHES: &[SearchConfig] = &[
         name: "lama-quality",
         doc: "lama, then weighted A* (w = 3) for a cheaper plan with 10x the first search's evaluations",
         admissible: false,
-        engine: Engine::HillClimbingThenLazy,
+        engine: Engine::HillClimbingThenLazyFfLandmarks,
         heuristic: HeuristicKind::FF,
         preferred: true,
         focus: true,
@@ -102,7 +102,7 @@ pub static SEARCHES: &[SearchConfig] = &[
     },
     SearchConfig {
         name: "lazy-ff-lm",
-        doc: "lama-first: lazy greedy search alternating h_FF and landmark-count queues, boosted preferred operators of both",
+        doc: "lama-first: lazy greedy search alternating h_FF and landmark-count (h_LM) queues, each with a boosted queue of h_FF's helpful actions",
         admissible: false,
         engine: Engine::LazyFfLandmarks,
         heuristic: HeuristicKind::FF,
@@ -112,7 +112,7 @@ pub static SEARCHES: &[SearchConfig] = &[
     },
     SearchConfig {
         name: "lazy-lm",
-        doc: "lazy greedy search with the landmark-count heuristic, boosted preferred operators",
+        doc: "lazy greedy search with the landmark-count heuristic, boosted preferred operators (achievers of the next landmarks and h_FF's helpful actions)",
         admissible: false,
         engine: Engine::LazyLandmarks,
         heuristic: HeuristicKind::FF,
@@ -121,10 +121,10 @@ pub static SEARCHES: &[SearchConfig] = &[
         improve: 0,
     },
     SearchConfig {
-        name: "ehc-lazy-ff-lm",
-        doc: "enforced hill-climbing with h_FF helpful actions, then lazy-ff-lm if stuck",
+        name: "ehc-lazy-ff",
+        doc: "enforced hill-climbing with h_FF helpful actions, then lazy-ff if stuck (lama before landmarks)",
         admissible: false,
-        engine: Engine::HillClimbingThenLazyFfLandmarks,
+        engine: Engine::HillClimbingThenLazy,
         heuristic: HeuristicKind::FF,
         preferred: true,
         focus: true,

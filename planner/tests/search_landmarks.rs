@@ -317,7 +317,7 @@ fn landmark_count_is_zero_exactly_in_goal_states() {
         )
         .0;
         let momagraph_planner::search::SearchResult::Solved(ops) = plan else {
-            panic!("lazy-ff-lm solves {}", task.facts.len());
+            panic!("lazy-ff-lm solves a task of {} facts", task.facts.len());
         };
         let mut s = init_bools(&task);
         let mut acc = Vec::new();
@@ -350,7 +350,7 @@ fn landmark_searches_give_validated_plans() {
             &format!("ipc/{dir}/domain.pddl"),
             &format!("ipc/{dir}/{prob}"),
         );
-        for search in ["lazy-ff-lm", "lazy-lm", "ehc-lazy-ff-lm"] {
+        for search in ["lama", "lazy-ff-lm", "lazy-lm"] {
             let config = find_search(search).expect("registered");
             let outcome = plan(&domain, &problem, config, limits).expect("plans");
             let Outcome::Solved { plan, cost, .. } = outcome else {
