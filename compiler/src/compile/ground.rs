@@ -118,18 +118,32 @@ struct Interner {
     pred_names: Vec<String>,
     objs: FxHashMap<String, u32>,
     obj_names: Vec<String>,
-    facts: FxHashMap<(u32, Vec<u32>), FactId>,
+    /// Fact key `[pred, args...]` → id.
+    facts: FxHashMap<Box<[u32]>, FactId>,
     fact_list: Vec<(u32, Vec<u32>)>,
+    /// Scratch space for a key.
+    key: Vec<u32>,
 }
 
 impl Interner {
     fn fact(&mut self, pred: u32, args: Vec<u32>) -> FactId {
-        if let Some(&f) = self.facts.get(&(pred, args.clone())) {
+        if let Some(f) = self.lookup(pred, &args) {
             return f;
         }
+        self.insert_new(pred, args)
+    }
+    /// The id of a fact, if interned.
+    fn lookup(&mut self, pred: u32, args: &[u32]) -> Option<FactId> {
+        self.key.clear();
+        self.key.push(pred);
+        self.key.extend_from_slice(args);
+        self.facts.get(self.key.as_slice()).copied()
+    }
+    /// Interns a fact [`Interner::lookup`] just missed (its key is in `key`).
+    fn insert_new(&mut self, pred: u32, args: Vec<u32>) -> FactId {
         let id = self.fact_list.len() as FactId;
-        self.fact_list.push((pred, args.clone()));
-        self.facts.insert((pred, args), id);
+        self.fact_list.push((pred, args));
+        self.facts.insert(self.key.as_slice().into(), id);
         id
     }
     fn text(&self, f: FactId) -> String {
@@ -141,6 +155,17 @@ impl Interner {
         }
         s.push(')');
         s
+    }
+}
+
+/// A name's lookup key (lowercase) without allocating when it is lowercase
+/// already, as printed names are.
+fn key(n: &Name) -> std::borrow::Cow<'_, str> {
+    let s = n.as_str();
+    if s.bytes().any(|b| b.is_ascii_uppercase()) {
+        std::borrow::Cow::Owned(s.to_ascii_lowercase())
+    } else {
+        std::borrow::Cow::Borrowed(s)
     }
 }
 
@@ -173,7 +198,7 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
             .or_default()
             .extend(type_names(&t.ty));
     }
-    let ancestors = |t: &str| -> Vec<String> {
+    let ancestors_of = |t: &str| -> Vec<String> {
         let mut out = vec![t.to_string(), "object".to_string()];
         let mut stack = vec![t.to_string()];
         while let Some(x) = stack.pop() {
@@ -193,6 +218,7 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
         obj_names: vec![],
         facts: FxHashMap::default(),
         fact_list: vec![],
+        key: vec![],
     };
     for p in &domain.predicates {
         let id = it.pred_names.len() as u32;
@@ -200,6 +226,7 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
         it.pred_names.push(p.name.as_str().to_string());
     }
     let mut by_type: FxHashMap<String, Vec<u32>> = FxHashMap::default();
+    let mut ancestors: FxHashMap<String, Vec<String>> = FxHashMap::default();
     for o in domain.constants.iter().chain(&problem.objects) {
         let key = o.name.key();
         if it.objs.contains_key(&key) {
@@ -209,17 +236,21 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
         it.objs.insert(key, id);
         it.obj_names.push(o.name.as_str().to_string());
         for t in type_names(&o.ty) {
-            for a in ancestors(&t) {
-                let v = by_type.entry(a).or_default();
-                if v.last() != Some(&id) {
-                    v.push(id);
+            let up = ancestors.entry(t).or_insert_with_key(|t| ancestors_of(t));
+            for a in up.iter() {
+                match by_type.get_mut(a) {
+                    Some(v) if v.last() == Some(&id) => {}
+                    Some(v) => v.push(id),
+                    None => {
+                        by_type.insert(a.clone(), vec![id]);
+                    }
                 }
             }
         }
     }
     let obj = |it: &Interner, n: &Name, ctx: &str| -> Result<u32, GroundError> {
         it.objs
-            .get(&n.key())
+            .get(key(n).as_ref())
             .copied()
             .ok_or_else(|| GroundError::Unknown {
                 context: ctx.into(),
@@ -229,7 +260,7 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
     };
     let pred = |it: &Interner, n: &Name, ctx: &str| -> Result<u32, GroundError> {
         it.preds
-            .get(&n.key())
+            .get(key(n).as_ref())
             .copied()
             .ok_or_else(|| GroundError::Unknown {
                 context: ctx.into(),
@@ -369,12 +400,29 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
                     .iter()
                     .map(|t| obj(&it, t.name(), "init"))
                     .collect::<Result<_, _>>()?;
-                numeric.insert((n.function.function.key(), args), n.value);
+                // Only ground actions have costs.
+                if keep {
+                    numeric.insert((n.function.function.key(), args), n.value);
+                }
             }
         }
     }
 
-    // Semi-naive relaxed fixpoint.
+    if !keep {
+        let (layers, instantiations) = relaxed_fixpoint(&schemas, &mut it);
+        let reached = (0..it.fact_list.len() as FactId).collect();
+        return finish(
+            problem,
+            it,
+            init,
+            Vec::new(),
+            reached,
+            layers,
+            instantiations,
+        );
+    }
+
+    // Semi-naive relaxed fixpoint, with every ground action.
     let mut reached: FxHashSet<FactId> = init.iter().copied().collect();
     let mut by_pred: FxHashMap<u32, Vec<FactId>> = FxHashMap::default();
     let mut by_arg: FxHashMap<(u32, usize, u32), Vec<FactId>> = FxHashMap::default();
@@ -389,8 +437,9 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
         }
     };
     let mut delta: Vec<FactId> = Vec::new();
+    let mut in_delta: FxHashSet<FactId> = FxHashSet::default();
     for &f in &init {
-        if !delta.contains(&f) {
+        if in_delta.insert(f) {
             delta.push(f);
         }
     }
@@ -401,14 +450,6 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
     let mut actions: Vec<GroundAction> = Vec::new();
     let mut layers = 0usize;
     let mut instantiations = 0usize;
-    let mut expanded: FxHashSet<(usize, Vec<Option<u32>>)> = FxHashSet::default();
-    let relaxed: Vec<Schema> = schemas
-        .iter()
-        .map(|s| Schema {
-            neq: Vec::new(),
-            ..s.clone()
-        })
-        .collect();
     let mut first = true;
     loop {
         let delta_set: FxHashSet<FactId> = delta.iter().copied().collect();
@@ -433,25 +474,6 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
                     }
                 }
             }
-            // Relaxed-only mode: a binding whose add-effect variables take
-            // values already expanded adds nothing new (inequalities are
-            // ignored there: an over-approximation, sound for proving a
-            // goal unreachable).
-            let add_vars: Vec<usize> = {
-                let mut v: Vec<usize> = s
-                    .add
-                    .iter()
-                    .flat_map(|p| p.args.iter())
-                    .filter_map(|a| match a {
-                        Arg::Var(i) => Some(*i),
-                        Arg::Obj(_) => None,
-                    })
-                    .collect();
-                v.sort_unstable();
-                v.dedup();
-                v
-            };
-            let memo_ok = !keep && s.eq.is_empty();
             for (pi, mut seed) in seeds {
                 let mut remaining: Vec<usize> =
                     (0..s.pre.len()).filter(|&i| Some(i) != pi).collect();
@@ -463,18 +485,9 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
                     &by_pred,
                     &by_arg,
                     &mut |b: &[Option<u32>]| {
-                        let key: Vec<Option<u32>> = add_vars.iter().map(|&v| b[v]).collect();
-                        if memo_ok && expanded.contains(&(si, key.clone())) {
-                            return;
-                        }
-                        let before = bindings.len();
-                        let schema = if memo_ok { &relaxed[si] } else { s };
-                        complete(schema, 0, b.to_vec(), &mut |full: Vec<u32>| {
+                        complete(s, 0, b.to_vec(), &mut |full: Vec<u32>| {
                             bindings.push((si, full))
                         });
-                        if memo_ok && bindings.len() > before {
-                            expanded.insert((si, key));
-                        }
                     },
                 );
             }
@@ -482,24 +495,6 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
         first = false;
         let mut new_delta = Vec::new();
         for (si, full) in bindings {
-            if !keep {
-                instantiations += 1;
-                for p in &schemas[si].add {
-                    let args = p
-                        .args
-                        .iter()
-                        .map(|a| match a {
-                            Arg::Var(v) => full[*v],
-                            Arg::Obj(o) => *o,
-                        })
-                        .collect();
-                    let f = it.fact(p.pred, args);
-                    if reached.insert(f) {
-                        new_delta.push(f);
-                    }
-                }
-                continue;
-            }
             if !seen_actions.insert((si, full.clone())) {
                 continue;
             }
@@ -579,8 +574,19 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
         }
         delta = new_delta;
     }
+    finish(problem, it, init, actions, reached, layers, instantiations)
+}
 
-    // Goal.
+/// The goal and the fact texts of a grounded task.
+fn finish(
+    problem: &Problem,
+    mut it: Interner,
+    init: Vec<FactId>,
+    actions: Vec<GroundAction>,
+    reached: FxHashSet<FactId>,
+    layers: usize,
+    instantiations: usize,
+) -> Result<GroundTask, GroundError> {
     let mut goal = Vec::new();
     let mut goal_text = Vec::new();
     let mut stack: Vec<&Formula> = vec![&problem.goal];
@@ -596,11 +602,7 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
                     .map(|t| it.objs.get(&t.name().key()).copied())
                     .collect();
                 let id = match (p, args) {
-                    (Some(p), Some(args)) => it
-                        .facts
-                        .get(&(p, args))
-                        .copied()
-                        .filter(|f| reached.contains(f)),
+                    (Some(p), Some(args)) => it.lookup(p, &args).filter(|f| reached.contains(f)),
                     _ => None,
                 };
                 goal.push(id);
@@ -627,6 +629,322 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
         instantiations,
     };
     Ok(task)
+}
+
+/// A parameter not bound yet (relaxed fixpoint).
+const FREE: u32 = u32::MAX;
+
+/// The facts of the relaxed fixpoint, indexed.
+#[derive(Default)]
+struct FactIndex {
+    /// Facts by predicate.
+    by_pred: Vec<Vec<FactId>>,
+    /// Facts by (predicate, argument position, object).
+    by_arg: FxHashMap<(u32, u32, u32), Vec<FactId>>,
+}
+
+impl FactIndex {
+    fn add(&mut self, f: FactId, pred: u32, args: &[u32]) {
+        let p = pred as usize;
+        if self.by_pred.len() <= p {
+            self.by_pred.resize_with(p + 1, Vec::new);
+        }
+        self.by_pred[p].push(f);
+        for (i, &a) in args.iter().enumerate() {
+            self.by_arg.entry((pred, i as u32, a)).or_default().push(f);
+        }
+    }
+    fn pred(&self, pred: u32) -> &[FactId] {
+        self.by_pred.get(pred as usize).map_or(&[], Vec::as_slice)
+    }
+}
+
+/// One join of the relaxed fixpoint: a schema's preconditions seeded by a
+/// new fact for atom `seed`; the atoms before `seed` match old facts only
+/// (ids below `old_end`), so a binding is found from its first new fact
+/// and never twice.
+struct Join<'a> {
+    s: &'a Schema,
+    facts: &'a [(u32, Vec<u32>)],
+    index: &'a FactIndex,
+    seed: usize,
+    old_end: FactId,
+}
+
+impl Join<'_> {
+    /// Binds the arguments of atom `ai` to fact `f` (types checked); the
+    /// variables it binds go on `trail`.
+    fn bind(&self, ai: usize, f: FactId, b: &mut [u32], trail: &mut Vec<usize>) -> bool {
+        let pat = &self.s.pre[ai];
+        for (a, &o) in pat.args.iter().zip(&self.facts[f as usize].1) {
+            match *a {
+                Arg::Obj(x) if x != o => return false,
+                Arg::Obj(_) => {}
+                Arg::Var(v) if b[v] == FREE => {
+                    if self.s.param_types[v].binary_search(&o).is_err() {
+                        return false;
+                    }
+                    b[v] = o;
+                    trail.push(v);
+                }
+                Arg::Var(v) if b[v] != o => return false,
+                Arg::Var(_) => {}
+            }
+        }
+        true
+    }
+
+    /// The candidate facts of atom `ai` under binding `b`.
+    fn candidates(&self, ai: usize, b: &[u32]) -> &[FactId] {
+        let pat = &self.s.pre[ai];
+        let mut best: Option<&[FactId]> = None;
+        for (pos, a) in pat.args.iter().enumerate() {
+            let o = match *a {
+                Arg::Obj(o) => o,
+                Arg::Var(v) => b[v],
+            };
+            if o != FREE {
+                let c = self
+                    .index
+                    .by_arg
+                    .get(&(pat.pred, pos as u32, o))
+                    .map_or(&[][..], Vec::as_slice);
+                if best.is_none_or(|old| c.len() < old.len()) {
+                    best = Some(c);
+                }
+            }
+        }
+        let c = best.unwrap_or_else(|| self.index.pred(pat.pred));
+        if ai < self.seed {
+            // Lists are in id order: the old facts are a prefix.
+            &c[..c.partition_point(|&f| f < self.old_end)]
+        } else {
+            c
+        }
+    }
+
+    /// Extends `b` over the `remaining` atoms, most selective first, and
+    /// calls `out` with each complete binding of the precondition.
+    fn run(
+        &self,
+        remaining: &mut Vec<usize>,
+        b: &mut [u32],
+        trail: &mut Vec<usize>,
+        out: &mut dyn FnMut(&[u32]),
+    ) {
+        if remaining.is_empty() {
+            out(b);
+            return;
+        }
+        let mut best: Option<(usize, &[FactId])> = None;
+        for (k, &ai) in remaining.iter().enumerate() {
+            let c = self.candidates(ai, b);
+            if best.is_none_or(|(_, old)| c.len() < old.len()) {
+                best = Some((k, c));
+                if c.is_empty() {
+                    return;
+                }
+            }
+        }
+        let Some((k, cands)) = best else { return };
+        let ai = remaining.swap_remove(k);
+        for &f in cands {
+            let mark = trail.len();
+            if self.bind(ai, f, b, trail) {
+                self.run(remaining, b, trail, out);
+            }
+            for v in trail.drain(mark..) {
+                b[v] = FREE;
+            }
+        }
+        remaining.push(ai);
+        let last = remaining.len() - 1;
+        remaining.swap(k, last);
+    }
+}
+
+/// What a schema needs in the relaxed fixpoint.
+struct RelaxedSchema {
+    /// Parameters no precondition atom binds.
+    free: Vec<usize>,
+    /// Parameters of the add effects.
+    add_vars: Vec<usize>,
+    /// Whether projections onto `add_vars` may be memoized (no `=`
+    /// precondition; inequalities are then ignored: an over-approximation,
+    /// sound for proving a goal unreachable).
+    memo: bool,
+    /// Projections already expanded.
+    expanded: FxHashSet<Box<[u32]>>,
+}
+
+/// The delete-relaxed fixpoint without ground actions, by semi-naive
+/// evaluation: every layer joins each schema once per new fact matching
+/// one of its precondition atoms (see [`Join`]), and a binding whose
+/// projection onto the add-effect variables was expanded before adds
+/// nothing new. Every interned fact is reached: new facts get the next
+/// ids. Returns the layers and the action instances applied.
+fn relaxed_fixpoint(schemas: &[Schema], it: &mut Interner) -> (usize, usize) {
+    let mut rs: Vec<RelaxedSchema> = schemas
+        .iter()
+        .map(|s| {
+            let n = s.param_types.len();
+            let mut bound = vec![false; n];
+            for a in s.pre.iter().flat_map(|p| &p.args) {
+                if let Arg::Var(v) = a {
+                    bound[*v] = true;
+                }
+            }
+            let mut add_vars: Vec<usize> = s
+                .add
+                .iter()
+                .flat_map(|p| &p.args)
+                .filter_map(|a| match a {
+                    Arg::Var(i) => Some(*i),
+                    Arg::Obj(_) => None,
+                })
+                .collect();
+            add_vars.sort_unstable();
+            add_vars.dedup();
+            RelaxedSchema {
+                free: (0..n).filter(|&v| !bound[v]).collect(),
+                add_vars,
+                memo: s.eq.is_empty(),
+                expanded: FxHashSet::default(),
+            }
+        })
+        .collect();
+    let mut index = FactIndex::default();
+    let (mut start, mut end) = (0 as FactId, it.fact_list.len() as FactId);
+    let mut layers = 0usize;
+    let mut instantiations = 0usize;
+    let mut delta_by_pred: Vec<Vec<FactId>> = Vec::new();
+    // Add facts of the expanded bindings, flat: pred, arity, args.
+    let mut pending: Vec<u32> = Vec::new();
+    let mut key: Vec<u32> = Vec::new();
+    let mut trail: Vec<usize> = Vec::new();
+    loop {
+        for v in &mut delta_by_pred {
+            v.clear();
+        }
+        for f in start..end {
+            let (p, args) = &it.fact_list[f as usize];
+            index.add(f, *p, args);
+            let p = *p as usize;
+            if delta_by_pred.len() <= p {
+                delta_by_pred.resize_with(p + 1, Vec::new);
+            }
+            delta_by_pred[p].push(f);
+        }
+        for (s, r) in schemas.iter().zip(rs.iter_mut()) {
+            let n = s.param_types.len();
+            let mut expand = |b: &[u32]| {
+                if r.memo {
+                    key.clear();
+                    key.extend(r.add_vars.iter().map(|&v| b[v]));
+                    if r.expanded.contains(key.as_slice()) {
+                        return;
+                    }
+                }
+                let mut full = b.to_vec();
+                let before = instantiations;
+                complete_free(s, &r.free, 0, !r.memo, &mut full, &mut |full| {
+                    instantiations += 1;
+                    for p in &s.add {
+                        pending.push(p.pred);
+                        pending.push(p.args.len() as u32);
+                        pending.extend(p.args.iter().map(|a| match *a {
+                            Arg::Var(v) => full[v],
+                            Arg::Obj(o) => o,
+                        }));
+                    }
+                });
+                if r.memo && instantiations > before {
+                    r.expanded.insert(key.as_slice().into());
+                }
+            };
+            if s.pre.is_empty() {
+                if layers == 0 {
+                    expand(&vec![FREE; n]);
+                }
+                continue;
+            }
+            let mut b = vec![FREE; n];
+            for seed in 0..s.pre.len() {
+                if seed > 0 && start == 0 {
+                    // No old facts yet: seed 0 finds every binding.
+                    break;
+                }
+                let j = Join {
+                    s,
+                    facts: &it.fact_list,
+                    index: &index,
+                    seed,
+                    old_end: start,
+                };
+                let Some(delta) = delta_by_pred.get(s.pre[seed].pred as usize) else {
+                    continue;
+                };
+                let mut remaining: Vec<usize> = (0..s.pre.len()).filter(|&i| i != seed).collect();
+                for &f in delta {
+                    trail.clear();
+                    if j.bind(seed, f, &mut b, &mut trail) {
+                        j.run(&mut remaining, &mut b, &mut trail, &mut expand);
+                    }
+                    for &v in &trail {
+                        b[v] = FREE;
+                    }
+                }
+            }
+        }
+        let mut k = 0;
+        while k < pending.len() {
+            let (pred, arity) = (pending[k], pending[k + 1] as usize);
+            let args = &pending[k + 2..k + 2 + arity];
+            if it.lookup(pred, args).is_none() {
+                it.insert_new(pred, args.to_vec());
+            }
+            k += 2 + arity;
+        }
+        pending.clear();
+        let next = it.fact_list.len() as FactId;
+        if next == end {
+            break;
+        }
+        layers += 1;
+        (start, end) = (end, next);
+    }
+    (layers, instantiations)
+}
+
+/// Binds the `free` parameters from `k` on over their types and calls
+/// `out` with each full binding that passes the `=` (and, with `neq`,
+/// the `not =`) preconditions.
+fn complete_free(
+    s: &Schema,
+    free: &[usize],
+    k: usize,
+    neq: bool,
+    b: &mut [u32],
+    out: &mut dyn FnMut(&[u32]),
+) {
+    let Some(&v) = free.get(k) else {
+        let val = |a: &Arg| match *a {
+            Arg::Var(i) => b[i],
+            Arg::Obj(o) => o,
+        };
+        if (neq && s.neq.iter().any(|(x, y)| val(x) == val(y)))
+            || s.eq.iter().any(|(x, y)| val(x) != val(y))
+        {
+            return;
+        }
+        out(b);
+        return;
+    };
+    for &o in &s.param_types[v] {
+        b[v] = o;
+        complete_free(s, free, k + 1, neq, b, out);
+    }
+    b[v] = FREE;
 }
 
 fn unify(pat: &Pat, args: &[u32], b: &mut [Option<u32>]) -> bool {
@@ -732,5 +1050,111 @@ impl GroundTask {
     /// Whether every goal atom is relaxed reachable.
     pub fn goal_reachable(&self) -> bool {
         self.goal.iter().all(Option::is_some)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pddl::{parse_domain, parse_problem};
+
+    /// Reachable facts as sorted texts.
+    fn reached(g: &GroundTask) -> Vec<String> {
+        let mut v: Vec<String> = g
+            .reachable
+            .iter()
+            .map(|&f| g.facts[f as usize].clone())
+            .collect();
+        v.sort();
+        v
+    }
+
+    const DOMAIN: &str = "(define (domain keys)
+      (:requirements :strips :typing :equality)
+      (:types place key door)
+      (:predicates (at ?p - place) (conn ?a ?b - place) (key-at ?k - key ?p - place)
+                   (have ?k - key) (door-at ?d - door ?p - place) (opens ?k - key ?d - door)
+                   (open ?d - door) (visited ?p - place) (ready))
+      (:action move :parameters (?a ?b - place)
+        :precondition (and (at ?a) (conn ?a ?b)) :effect (and (at ?b) (not (at ?a))))
+      (:action pick :parameters (?k - key ?p - place)
+        :precondition (and (at ?p) (key-at ?k ?p)) :effect (have ?k))
+      (:action unlock :parameters (?d - door ?k - key ?p - place)
+        :precondition (and (opens ?k ?d) (door-at ?d ?p) (have ?k) (at ?p))
+        :effect (open ?d))
+      (:action mark :parameters (?a ?b - place)
+        :precondition (and (at ?a) (= ?a ?b)) :effect (visited ?b))
+      (:action wake :parameters () :precondition (and) :effect (ready)))";
+
+    // The key for d1 lies at p3 beside d1, so `unlock d1` joins two facts
+    // that are new in the same layer; d2's key is behind a missing link.
+    const PROBLEM: &str = "(define (problem keys-1) (:domain keys)
+      (:objects p1 p2 p3 p4 - place k1 k2 - key d1 d2 - door)
+      (:init (at p1) (conn p1 p2) (conn p2 p3) (conn p4 p1)
+             (key-at k1 p3) (key-at k2 p4) (door-at d1 p3) (door-at d2 p3)
+             (opens k1 d1) (opens k2 d2))
+      (:goal (and (open d1) (open d2) (visited p3) (ready))))";
+
+    #[test]
+    fn relaxed_fixpoint_reaches_what_the_full_grounder_reaches() {
+        let d = parse_domain(DOMAIN).expect("domain");
+        let p = parse_problem(PROBLEM).expect("problem");
+        let full = ground(&d, &p).expect("ground");
+        let relaxed = relaxed_reachability(&d, &p).expect("relaxed");
+        assert_eq!(reached(&relaxed), reached(&full));
+        assert_eq!(relaxed.layers, full.layers);
+        assert!(relaxed.actions.is_empty());
+        let texts = reached(&relaxed);
+        for f in [
+            "(at p3)",
+            "(have k1)",
+            "(open d1)",
+            "(visited p3)",
+            "(ready)",
+        ] {
+            assert!(texts.iter().any(|t| t == f), "{f} not reached: {texts:?}");
+        }
+        for f in ["(at p4)", "(have k2)", "(open d2)", "(visited p4)"] {
+            assert!(!texts.iter().any(|t| t == f), "{f} reached: {texts:?}");
+        }
+        // open d1, open d2, visited p3, ready: only d2 is unreachable.
+        let found: Vec<bool> = relaxed.goal.iter().map(Option::is_some).collect();
+        assert_eq!(found, [true, false, true, true]);
+        assert_eq!(
+            found,
+            full.goal.iter().map(Option::is_some).collect::<Vec<_>>()
+        );
+        // Layers: p2, then p3, then k1 (and the marks), then d1.
+        assert_eq!(relaxed.layers, 4);
+    }
+
+    #[test]
+    fn relaxed_fixpoint_reaches_the_full_grounders_facts_on_compiled_examples() {
+        let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/graphs");
+        let mut files: Vec<_> = std::fs::read_dir(&dir)
+            .expect("examples/graphs")
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .collect();
+        files.sort();
+        let mut compared = 0;
+        for f in &files {
+            let g = momagraph_graph::json::load_graph(f).expect("graph");
+            let Ok(c) = crate::compile::compile(&g) else {
+                continue;
+            };
+            let view = crate::compile::adl::strips_relaxation(&c.domain, &c.problem);
+            let d = view.as_ref().unwrap_or(&c.domain);
+            let (Ok(full), Ok(relaxed)) =
+                (ground(d, &c.problem), relaxed_reachability(d, &c.problem))
+            else {
+                continue;
+            };
+            assert_eq!(reached(&relaxed), reached(&full), "{}", f.display());
+            // Ignoring inequalities may reach a fact a layer earlier.
+            assert!(relaxed.layers <= full.layers, "{}", f.display());
+            compared += 1;
+        }
+        assert!(compared >= 40, "compared only {compared} example tasks");
     }
 }
