@@ -79,12 +79,22 @@ pub fn explain_plan(compiled: &Compiled, plan: &Plan) -> Result<Vec<StepMeaning>
         .enumerate()
         .map(|(i, step)| {
             let args: Vec<&str> = step.args.iter().map(|a| a.as_str()).collect();
-            map_back(&compiled.trace, step.action.as_str(), &args).map_err(|e| {
+            let mut m = map_back(&compiled.trace, step.action.as_str(), &args).map_err(|e| {
                 format!(
                     "internal: plan step {} {step} does not map back: {e}",
                     i + 1
                 )
-            })
+            })?;
+            // A knob turned to a setting level: say which level.
+            let level = |p: &str| {
+                let (_, obj) = m.bindings.iter().find(|(q, _)| q == p)?;
+                let o = compiled.trace.object(obj)?;
+                (o.pddl_type == "level").then(|| o.label.clone().unwrap_or_else(|| o.name.clone()))
+            };
+            if let (Some(from), Some(to)) = (level("from"), level("to")) {
+                m.text.push_str(&format!(" from {from} to {to}"));
+            }
+            Ok(m)
         })
         .collect()
 }
