@@ -238,6 +238,7 @@ pub(crate) fn key(c: f64) -> u64 {
 #[derive(Debug, Clone)]
 pub struct RelaxedHeuristic {
     kind: RelaxedKind,
+    unit_cost: bool,
     rt: RelaxedTask,
     fact_cost: Vec<f64>,
     supporter: Vec<u32>,
@@ -258,6 +259,7 @@ impl RelaxedHeuristic {
         let no = rt.ops.len();
         RelaxedHeuristic {
             kind,
+            unit_cost: false,
             fact_cost: vec![f64::INFINITY; nf],
             supporter: vec![NONE; nf],
             unsat: vec![0; no],
@@ -269,6 +271,19 @@ impl RelaxedHeuristic {
             marked_fact: vec![false; nf],
             rt,
         }
+    }
+
+    /// The same heuristic with every operator costing 1 (Fast Downward's
+    /// `adapt_costs(one)`, as lama-first uses it): it estimates plan length.
+    pub fn with_unit_costs(task: &Task, kind: RelaxedKind) -> Self {
+        let mut h = Self::new(task, kind);
+        for r in &mut h.rt.ops {
+            r.cost = 1.0;
+        }
+        h.rt.integral = true;
+        h.heap = CostQueue::new(true);
+        h.unit_cost = true;
+        h
     }
 
     fn explore(&mut self, state: &[u64]) -> bool {
@@ -378,7 +393,11 @@ impl Heuristic for RelaxedHeuristic {
                     let r = &self.rt.ops[s as usize];
                     if !self.marked_op[r.op as usize] {
                         self.marked_op[r.op as usize] = true;
-                        h += task.ops[r.op as usize].cost;
+                        h += if self.unit_cost {
+                            1.0
+                        } else {
+                            task.ops[r.op as usize].cost
+                        };
                         if r.pre.iter().all(|&p| self.rt.holds(state, p))
                             && applicable(&task.ops[r.op as usize], state)
                         {
