@@ -400,6 +400,7 @@ fn set_bit(set: &mut [u64], i: usize) {
 pub struct LandmarkCount {
     graph: LandmarkGraph,
     words: usize,
+    preferred: bool,
 }
 
 impl LandmarkCount {
@@ -411,7 +412,17 @@ impl LandmarkCount {
     /// The heuristic over a given landmark graph.
     pub fn with_graph(graph: LandmarkGraph) -> Self {
         let words = graph.len().div_ceil(64).max(1);
-        LandmarkCount { graph, words }
+        LandmarkCount {
+            graph,
+            words,
+            preferred: true,
+        }
+    }
+
+    /// Whether [`LandmarkCount::evaluate`] computes preferred operators
+    /// (on by default; a search that ignores them saves the work).
+    pub fn set_preferred(&mut self, on: bool) {
+        self.preferred = on;
     }
 
     /// The landmark graph.
@@ -495,7 +506,7 @@ impl LandmarkCount {
             } else {
                 false
             };
-            if interesting {
+            if interesting && self.preferred {
                 preferred.extend(
                     g.landmarks[i]
                         .achievers

@@ -1,5 +1,5 @@
 //! LAMA-first-style lazy greedy best-first search with several heuristics:
-//! h_FF and the landmark count h_LM each order a regular queue and a queue
+//! h_FF (unit costs) and the landmark count h_LM (unit costs) each order a regular queue and a queue
 //! of successors by preferred operators (h_FF's helpful actions, plus
 //! h_LM's preferred operators when asked for); the search takes from the queues in turn (the one
 //! taken from least often first) and boosts the preferred queues whenever
@@ -56,8 +56,14 @@ pub fn alternation_search(
         ff: p.ff || !p.landmarks,
         ..p
     };
-    let mut ff = RelaxedHeuristic::new(task, RelaxedKind::FF);
-    let lm = p.landmarks.then(|| LandmarkCount::new(task, deadline));
+    // Unit costs, as in lama-first: on barman (action costs) h_FF with the
+    // real costs expanded 7x more states for a 23% costlier plan.
+    let mut ff = RelaxedHeuristic::with_unit_costs(task, RelaxedKind::FF);
+    let lm = p.landmarks.then(|| {
+        let mut lm = LandmarkCount::new(task, deadline);
+        lm.set_preferred(p.preferred && p.landmark_preferred);
+        lm
+    });
     let mut sp = Space::new(task, &mut ff, deadline, memory);
     sp.heuristic_bytes += lm.as_ref().map_or(0, |l| l.bytes());
     let words = lm.as_ref().map_or(0, |l| l.words());
