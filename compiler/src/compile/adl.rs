@@ -247,3 +247,80 @@ fn expand(vars: &[Typed], s: &Atom, p: &Atom, problem: &Problem) -> Vec<Vec<Form
     out.push(others);
     out
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    use super::*;
+    use crate::compile::ground::relaxed_reachability;
+
+    const DOMAIN: &str = "(define (domain d)
+      (:requirements :strips :typing :disjunctive-preconditions :universal-preconditions :conditional-effects)
+      (:types item)
+      (:predicates (needs ?d ?x - item) (paired ?x - item) (pairs ?x - item)
+                   (off ?d - item) (on ?d - item) (plugged ?x - item) (powered ?x - item))
+      (:action pair :parameters (?x - item) :precondition (pairs ?x) :effect (paired ?x))
+      (:action start :parameters (?d - item)
+        :precondition (and (off ?d) (forall (?x - item) (imply (needs ?d ?x) (paired ?x))))
+        :effect (and (on ?d) (forall (?x - item) (when (plugged ?x) (powered ?x))))))";
+
+    fn reachable(init: &str, goal: &str) -> bool {
+        let d = crate::pddl::parse_domain(DOMAIN).unwrap();
+        let p = crate::pddl::parse_problem(&format!(
+            "(define (problem p) (:domain d) (:objects m t cup lamp - item)
+               (:init (off m) (off t) (needs m cup) {init}) (:goal {goal}))"
+        ))
+        .unwrap();
+        let view = strips_relaxation(&d, &p).expect("ADL");
+        relaxed_reachability(&view, &p).unwrap().goal_reachable()
+    }
+
+    #[test]
+    fn a_universal_precondition_is_expanded_per_device_from_the_static_facts() {
+        // The machine needs the cup, which can be paired; the toaster needs nothing.
+        assert!(reachable("(pairs cup)", "(on m)"));
+        assert!(reachable("", "(on t)"));
+        // The copy for the machine asks for the cup; the copy for every
+        // other device has the inequality (which the relaxed fixpoint may
+        // ignore: an over-approximation).
+        let d = crate::pddl::parse_domain(DOMAIN).unwrap();
+        let p = crate::pddl::parse_problem(
+            "(define (problem p) (:domain d) (:objects m t cup - item)
+               (:init (off m) (off t) (needs m cup)) (:goal (on m)))",
+        )
+        .unwrap();
+        let view = strips_relaxation(&d, &p).unwrap();
+        let starts: Vec<String> = view
+            .actions
+            .iter()
+            .filter(|a| a.name.is("start") && a.params.len() == 1)
+            .map(|a| a.precondition.as_ref().unwrap().to_string())
+            .collect();
+        assert_eq!(
+            starts,
+            [
+                "(and (off ?d) (= ?d m) (paired cup))",
+                "(and (off ?d) (not (= ?d m)))"
+            ]
+        );
+    }
+
+    #[test]
+    fn a_conditional_effect_becomes_a_schema_with_its_condition() {
+        assert!(reachable("(plugged lamp)", "(powered lamp)"));
+        assert!(!reachable("", "(powered lamp)"));
+    }
+
+    #[test]
+    fn a_strips_domain_has_no_view() {
+        let d = crate::pddl::parse_domain(
+            "(define (domain s) (:predicates (a) (b)) (:action x :parameters () :precondition (a) :effect (b)))",
+        )
+        .unwrap();
+        let p =
+            crate::pddl::parse_problem("(define (problem p) (:domain s) (:init (a)) (:goal (b)))")
+                .unwrap();
+        assert!(strips_relaxation(&d, &p).is_none());
+    }
+}
