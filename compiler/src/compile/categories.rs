@@ -152,11 +152,18 @@ pub fn categorize(table: &CategoryTable, graph: &TaskGraph) -> Vec<Categorized> 
             by_node.entry(e.object2.id.as_str()).or_default().push(i);
         }
     }
+    // Homes repeat labels: look each one up once.
+    let mut canonical: rustc_hash::FxHashMap<&str, Option<String>> =
+        rustc_hash::FxHashMap::default();
     graph
         .nodes
         .iter()
         .map(|node| {
-            if let Some(canon) = table.canonical(&node.label) {
+            let canon = canonical
+                .entry(node.label.as_str())
+                .or_insert_with_key(|l| table.canonical(l))
+                .clone();
+            if let Some(canon) = canon {
                 return Categorized {
                     categories: table.labels.get(&canon).cloned().unwrap_or_default(),
                     canonical: Some(canon),

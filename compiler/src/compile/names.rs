@@ -8,7 +8,7 @@
 //! never given to a node.
 
 use indexmap::IndexMap;
-use rustc_hash::FxHashSet;
+use rustc_hash::{FxBuildHasher, FxHashSet};
 
 /// Names no node may take: PDDL keywords, our type names and constants.
 pub const RESERVED: &[&str] = &[
@@ -44,8 +44,10 @@ pub const RESERVED: &[&str] = &[
 /// A bijection between source identifiers and PDDL names.
 #[derive(Debug, Clone, Default)]
 pub struct NameTable {
-    to_pddl: IndexMap<String, String>,
-    to_source: IndexMap<String, String>,
+    to_pddl: IndexMap<String, String, FxBuildHasher>,
+    to_source: IndexMap<String, String, FxBuildHasher>,
+    /// Names taken without a source: reserved words and [`NameTable::reserve`]
+    /// (the names in `to_source` are taken too).
     taken: FxHashSet<String>,
 }
 
@@ -91,16 +93,31 @@ impl NameTable {
             return n.clone();
         }
         let base = sanitize(stem);
-        let mut name = base.clone();
-        let mut k = 2usize;
-        while self.taken.contains(&name) {
-            name = format!("{base}-{k}");
-            k += 1;
+        let mut name = base;
+        if self.is_taken(&name) {
+            let base = std::mem::take(&mut name);
+            let mut k = 2usize;
+            loop {
+                name = format!("{base}-{k}");
+                if !self.is_taken(&name) {
+                    break;
+                }
+                k += 1;
+            }
         }
-        self.taken.insert(name.clone());
         self.to_pddl.insert(source.to_string(), name.clone());
         self.to_source.insert(name.clone(), source.to_string());
         name
+    }
+
+    fn is_taken(&self, name: &str) -> bool {
+        self.taken.contains(name) || self.to_source.contains_key(name)
+    }
+
+    /// Takes `name` (as [`sanitize`] leaves it) without a source: no later
+    /// [`NameTable::intern`] gives it out.
+    pub fn reserve(&mut self, name: &str) {
+        self.taken.insert(name.to_string());
     }
 
     /// The PDDL name of a source id.
@@ -153,5 +170,9 @@ mod tests {
         assert_eq!(t.pddl("Fridge"), Some("fridge"));
         assert_eq!(t.intern("Fridge", "other"), "fridge");
         assert_eq!(t.len(), 4);
+        t.reserve("near-fridge");
+        assert_eq!(t.intern("place:0", "near fridge"), "near-fridge-2");
+        assert_eq!(t.source("near-fridge"), None);
+        assert_eq!(t.len(), 5);
     }
 }

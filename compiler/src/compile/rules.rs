@@ -392,7 +392,7 @@ fn relation_of(a: &Action) -> Option<(String, Vec<String>)> {
 /// A growing init section with a trace entry per fact.
 #[derive(Default)]
 struct InitBuilder {
-    seen: IndexSet<String>,
+    seen: rustc_hash::FxHashSet<String>,
     elems: Vec<InitElem>,
     trace: Vec<TraceFact>,
 }
@@ -652,9 +652,10 @@ pub fn build(
     // task, so the cup and the water go in before the coffee machine
     // starts. Per device, the static `(needs-paired D A B)`; the start
     // schema asks for `(paired A B)` of every need of its device.
+    let pair_uses: Vec<&Use> = uses.iter().filter(|u| u.group == Group::Pair).collect();
     let needs_of = |d: usize| -> Vec<(usize, usize, usize)> {
-        uses.iter()
-            .filter(|u| u.group == Group::Pair)
+        pair_uses
+            .iter()
             .filter(|u| {
                 u.target == d
                     || graph.nodes[u.target].part_of.as_deref() == Some(graph.nodes[d].id.as_str())
@@ -744,9 +745,13 @@ pub fn build(
         }
     }
     let mut omitted = Vec::new();
+    let mut touched = vec![false; graph.nodes.len()];
+    for t in uses.iter().filter_map(|u| u.touched) {
+        touched[t] = true;
+    }
     for (i, n) in graph.nodes.iter().enumerate() {
         if !is_object[i] {
-            let used_by_lift = uses.iter().any(|u| u.touched == Some(i));
+            let used_by_lift = touched[i];
             omitted.push(OmittedNode {
                 node: n.id.clone(),
                 reason: if used_by_lift {
@@ -757,14 +762,19 @@ pub fn build(
             });
         }
     }
-    let pn = |i: usize| names.pddl(&graph.nodes[i].id).unwrap_or("?").to_string();
+    let pnames: Vec<&str> = graph
+        .nodes
+        .iter()
+        .map(|n| names.pddl(&n.id).unwrap_or("?"))
+        .collect();
+    let pn = |i: usize| pnames[i].to_string();
 
     // Places.
     let part: Partition = places::partition(graph, &index);
     let mut place_of_comp: IndexMap<usize, String> = IndexMap::new();
     let mut place_names = NameTable::new();
     for (_, pddl) in names.iter() {
-        place_names.intern(&format!("node:{pddl}"), pddl);
+        place_names.reserve(pddl);
     }
     // Components in order of their first object node; named after their
     // first whole object.
@@ -1144,11 +1154,15 @@ pub fn build(
         }
     }
     // States.
+    // Power uses by the device they end at, in use order.
+    let mut power_in: FxHashMap<usize, Vec<&Use>> = FxHashMap::default();
+    for u in uses.iter().filter(|u| u.group == Group::Power) {
+        power_in.entry(u.target).or_default().push(u);
+    }
     let power_edge_touching = |d: usize| {
-        uses.iter().any(|u| {
-            u.group == Group::Power
-                && u.target == d
-                && graph.edges[u.edge].is_touching == Some(true)
+        power_in.get(&d).is_some_and(|v| {
+            v.iter()
+                .any(|u| graph.edges[u.edge].is_touching == Some(true))
         })
     };
     for i in 0..graph.nodes.len() {
@@ -1225,20 +1239,17 @@ pub fn build(
             }
             // Powered: no power_by edge (on mains), or plugged into an
             // outlet that has power from the start.
-            let upstream_live = uses
-                .iter()
-                .filter(|u| u.group == Group::Power && u.target == i)
-                .any(|u| {
-                    let o = u.trigger;
-                    let o_has_edge = fluents.get(&o).is_some_and(|v| v.contains(&Fluent::Power));
-                    let o_plugged = graph.nodes[o]
-                        .state
-                        .plugged
-                        .unwrap_or_else(|| power_edge_touching(o));
-                    let o_on = !fluents.get(&o).is_some_and(|v| v.contains(&Fluent::OnOff))
-                        || graph.nodes[o].state.power == Some(OnOff::On);
-                    (!o_has_edge || o_plugged) && o_on
-                });
+            let upstream_live = power_in.get(&i).into_iter().flatten().any(|u| {
+                let o = u.trigger;
+                let o_has_edge = fluents.get(&o).is_some_and(|v| v.contains(&Fluent::Power));
+                let o_plugged = graph.nodes[o]
+                    .state
+                    .plugged
+                    .unwrap_or_else(|| power_edge_touching(o));
+                let o_on = !fluents.get(&o).is_some_and(|v| v.contains(&Fluent::OnOff))
+                    || graph.nodes[o].state.power == Some(OnOff::On);
+                (!o_has_edge || o_plugged) && o_on
+            });
             let needs_powered = fl.contains(&Fluent::OnOff) || outlets.contains(&i);
             if !has_power_edge && needs_powered {
                 init.add(

@@ -119,10 +119,13 @@ pub fn verify(c: &Compiled) -> Result<VerifyReport, VerifyError> {
         }
     }
     let traced: FxHashSet<&str> = t.init.iter().map(|f| f.fact.as_str()).collect();
+    let mut text = String::new();
     for el in &c.problem.init {
-        let text = match el {
-            InitElem::Atom(a) => a.to_string(),
-            InitElem::Numeric(n) => n.to_string(),
+        use std::fmt::Write as _;
+        text.clear();
+        let _ = match el {
+            InitElem::Atom(a) => write!(text, "{a}"),
+            InitElem::Numeric(n) => write!(text, "{n}"),
         };
         if !traced.contains(text.as_str()) {
             return Err(VerifyError::Untraced(format!(

@@ -47,7 +47,7 @@ fn write_typed(out: &mut impl fmt::Write, items: &[Typed], vars: bool) -> fmt::R
         if vars {
             out.write_char('?')?;
         }
-        write!(out, "{}", t.name)?;
+        out.write_str(t.name.as_str())?;
         let last_of_group = items.get(k + 1).is_none_or(|n| n.ty != t.ty);
         // `- object` may be omitted only at the very end of the list.
         if last_of_group && (k + 1 < items.len() || !t.ty.is_object()) {
@@ -109,17 +109,25 @@ impl Display for Typed {
 
 impl Display for Term {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Term::Var(n) => write!(f, "?{n}"),
-            Term::Const(n) => write!(f, "{n}"),
-        }
+        write_term(f, self)
     }
 }
 
+// Plain `write_str` calls rather than `write!`: init sections of big tasks
+// print tens of thousands of atoms.
+fn write_term(f: &mut impl fmt::Write, t: &Term) -> fmt::Result {
+    if let Term::Var(_) = t {
+        f.write_char('?')?;
+    }
+    f.write_str(t.name().as_str())
+}
+
 fn write_app(f: &mut impl fmt::Write, head: &Name, args: &[Term]) -> fmt::Result {
-    write!(f, "({head}")?;
+    f.write_char('(')?;
+    f.write_str(head.as_str())?;
     for a in args {
-        write!(f, " {a}")?;
+        f.write_char(' ')?;
+        write_term(f, a)?;
     }
     f.write_char(')')
 }
