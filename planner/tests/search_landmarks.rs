@@ -332,12 +332,30 @@ fn landmark_count_is_zero_exactly_in_goal_states() {
     }
 }
 
-#[test]
-fn landmark_searches_give_validated_plans() {
+fn solve_and_check(dir: &str, prob: &str, search: &str, secs: u64) {
     let limits = Limits {
-        time: Some(Duration::from_secs(20)),
+        time: Some(Duration::from_secs(secs)),
         memory_bytes: Some(1 << 30),
     };
+    let (domain, problem) = peers::load_task(
+        &format!("ipc/{dir}/domain.pddl"),
+        &format!("ipc/{dir}/{prob}"),
+    );
+    let config = find_search(search).expect("registered");
+    let outcome = plan(&domain, &problem, config, limits).expect("plans");
+    let Outcome::Solved { plan, cost, .. } = outcome else {
+        panic!("{search} did not solve {dir}/{prob}: {outcome:?}");
+    };
+    let valid = validate_plan(&domain, &problem, &plan)
+        .unwrap_or_else(|e| panic!("{search} on {dir}/{prob}: invalid plan: {e}"));
+    assert!((valid.cost - cost).abs() < 1e-6);
+    let task = ground_task(&domain, &problem, None).expect("grounds").task;
+    let ops = ops_of_plan(&task, &plan).expect("ground operators");
+    assert_eq!(task.simulate(&ops), Ok(()));
+}
+
+#[test]
+fn landmark_searches_give_validated_plans() {
     for (dir, prob) in [
         ("gripper", "prob01.pddl"),
         ("blocks", "probBLOCKS-5-0.pddl"),
@@ -346,22 +364,22 @@ fn landmark_searches_give_validated_plans() {
         ("openstacks-sat08-adl", "p01.pddl"),
         ("miconic-fulladl", "f1-0.pddl"),
     ] {
-        let (domain, problem) = peers::load_task(
-            &format!("ipc/{dir}/domain.pddl"),
-            &format!("ipc/{dir}/{prob}"),
-        );
         for search in ["lama", "lazy-ff-lm", "lazy-lm"] {
-            let config = find_search(search).expect("registered");
-            let outcome = plan(&domain, &problem, config, limits).expect("plans");
-            let Outcome::Solved { plan, cost, .. } = outcome else {
-                panic!("{search} did not solve {dir}/{prob}: {outcome:?}");
-            };
-            let valid = validate_plan(&domain, &problem, &plan)
-                .unwrap_or_else(|e| panic!("{search} on {dir}/{prob}: invalid plan: {e}"));
-            assert!((valid.cost - cost).abs() < 1e-6);
-            let task = ground_task(&domain, &problem, None).expect("grounds").task;
-            let ops = ops_of_plan(&task, &plan).expect("ground operators");
-            assert_eq!(task.simulate(&ops), Ok(()));
+            solve_and_check(dir, prob, search, 20);
         }
+    }
+}
+
+#[test]
+fn lama_solves_the_ipc_problems_it_used_to_miss() {
+    // Issue 5: the old lama (EHC, then lazy h_FF) timed out at 30 s on
+    // these; lama-first with landmarks solves them in seconds (release:
+    // barman 0.7 s, childsnack 0.1 s of search, visitall 0.3 s).
+    for (dir, prob) in [
+        ("barman-sat11-strips", "pfile06-021.pddl"),
+        ("childsnack-sat14-strips", "child-snack_pfile05-2.pddl"),
+        ("visitall-sat11-strips", "problem12.pddl"),
+    ] {
+        solve_and_check(dir, prob, "lama", 25);
     }
 }
