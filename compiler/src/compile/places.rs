@@ -2,6 +2,7 @@
 //! `is_touching`, `part_of` or boxes within reach share a place (the
 //! connected components of those links); `far` keeps places apart.
 
+use momagraph_graph::geometry::surface_gap;
 use momagraph_graph::{SpatialRelation, TaskGraph};
 use rustc_hash::FxHashMap;
 
@@ -53,17 +54,6 @@ pub struct Partition {
     pub position: Vec<Option<[f64; 3]>>,
 }
 
-fn box_gap(a: &momagraph_graph::BBox, b: &momagraph_graph::BBox) -> f64 {
-    let mut sq = 0.0;
-    for i in 0..3 {
-        let d = (a.center[i] - b.center[i]).abs() - (a.size[i] + b.size[i]) / 2.0;
-        if d > 0.0 {
-            sq += d * d;
-        }
-    }
-    sq.sqrt()
-}
-
 /// Partitions the nodes of `graph` into places. `index` maps node ids to
 /// node indices.
 pub fn partition(graph: &TaskGraph, index: &FxHashMap<&str, usize>) -> Partition {
@@ -113,7 +103,7 @@ pub fn partition(graph: &TaskGraph, index: &FxHashMap<&str, usize>) -> Partition
             if lo(bj) > hi(bi) + REACH_M {
                 break;
             }
-            if !far_set.contains(&(i, j)) && box_gap(bi, bj) <= REACH_M {
+            if !far_set.contains(&(i, j)) && surface_gap(bi, bj) <= REACH_M {
                 dsu.union(i, j);
                 why.push((
                     i,
@@ -173,5 +163,72 @@ pub fn distance_dm(a: Option<[f64; 3]>, b: Option<[f64; 3]>, default_dm: u32) ->
             ((d * 10.0).ceil() as u32).max(1)
         }
         _ => default_dm,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use momagraph_graph::{BBox, Edge, Extra, Node, NodeKind, NodeRef, NodeState};
+
+    fn node(id: &str, x: f64) -> Node {
+        Node {
+            id: id.into(),
+            label: "box".into(),
+            kind: NodeKind::Object,
+            part_of: None,
+            state: NodeState::default(),
+            bbox: Some(BBox {
+                center: [x, 0.0, 0.5],
+                size: [1.0, 1.0, 1.0],
+            }),
+            extra: Extra::default(),
+        }
+    }
+
+    fn end(id: &str) -> NodeRef {
+        NodeRef {
+            id: id.into(),
+            label: String::new(),
+        }
+    }
+
+    fn components(graph: &TaskGraph) -> Vec<usize> {
+        let index: FxHashMap<&str, usize> = graph
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.id.as_str(), i))
+            .collect();
+        partition(graph, &index).component
+    }
+
+    #[test]
+    fn boxes_within_reach_share_a_place_unless_far() {
+        // Surface gaps: a-b 0.4 m (within reach), b-c 0.6 m (not).
+        let mut g = TaskGraph {
+            task_instruction: String::new(),
+            action_type: None,
+            function_type: None,
+            nodes: vec![node("a", 0.0), node("b", 1.4), node("c", 3.0)],
+            edges: vec![],
+            goal: None,
+            subgraph_id: None,
+            scene_id: None,
+            extra: Extra::default(),
+        };
+        assert_eq!(components(&g), [0, 0, 1]);
+        g.edges.push(Edge {
+            relation_id: "r1".into(),
+            functional: None,
+            object1: end("a"),
+            object2: end("b"),
+            spatial: vec![SpatialRelation::Far],
+            is_touching: None,
+            confidence: None,
+            hypothesis: false,
+            extra: Extra::default(),
+        });
+        assert_eq!(components(&g), [0, 1, 2]);
     }
 }
