@@ -33,8 +33,8 @@ pub struct GroundAction {
 /// The relaxed-reachable ground task.
 #[derive(Debug, Clone)]
 pub struct GroundTask {
-    /// Fact texts, `(pred a b)`, by id.
-    pub facts: Vec<String>,
+    /// The interned facts ([`GroundTask::fact_text`]).
+    facts: Interner,
     /// Initial facts.
     pub init: Vec<FactId>,
     /// Goal facts; `None` for a goal atom that no reachable fact matches.
@@ -113,6 +113,7 @@ struct Schema {
     cost: CostPat,
 }
 
+#[derive(Debug, Clone)]
 struct Interner {
     preds: FxHashMap<String, u32>,
     pred_names: Vec<String>,
@@ -615,11 +616,8 @@ fn finish(
             }
         }
     }
-    let facts = (0..it.fact_list.len() as FactId)
-        .map(|f| it.text(f))
-        .collect();
     let task = GroundTask {
-        facts,
+        facts: it,
         init,
         goal,
         goal_text,
@@ -1047,6 +1045,16 @@ fn complete(s: &Schema, v: usize, mut b: Vec<Option<u32>>, out: &mut dyn FnMut(V
 }
 
 impl GroundTask {
+    /// The text of a fact, `(pred a b)`.
+    pub fn fact_text(&self, f: FactId) -> String {
+        self.facts.text(f)
+    }
+
+    /// The number of facts (ids are `0..fact_count()`).
+    pub fn fact_count(&self) -> usize {
+        self.facts.fact_list.len()
+    }
+
     /// Whether every goal atom is relaxed reachable.
     pub fn goal_reachable(&self) -> bool {
         self.goal.iter().all(Option::is_some)
@@ -1060,11 +1068,7 @@ mod tests {
 
     /// Reachable facts as sorted texts.
     fn reached(g: &GroundTask) -> Vec<String> {
-        let mut v: Vec<String> = g
-            .reachable
-            .iter()
-            .map(|&f| g.facts[f as usize].clone())
-            .collect();
+        let mut v: Vec<String> = g.reachable.iter().map(|&f| g.fact_text(f)).collect();
         v.sort();
         v
     }

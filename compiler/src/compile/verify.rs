@@ -189,7 +189,7 @@ fn missing_link(domain: &Domain, g: &GroundTask, goal: &str) -> String {
     let reach: Vec<(String, Vec<String>)> = g
         .reachable
         .iter()
-        .map(|&f| split_fact(&g.facts[f as usize]))
+        .map(|&f| split_fact(&g.fact_text(f)))
         .collect();
     let mut parts = Vec::new();
     for a in &domain.actions {
@@ -294,4 +294,35 @@ fn static_checks(domain: &Domain, problem: &pddl::Problem) -> Result<(), VerifyE
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unreachable_goal_names_the_precondition_no_reachable_fact_gives() {
+        let d = pddl::parse_domain(
+            "(define (domain walk) (:requirements :strips)
+               (:predicates (at ?p) (conn ?a ?b))
+               (:action move :parameters (?a ?b)
+                 :precondition (and (at ?a) (conn ?a ?b))
+                 :effect (and (at ?b) (not (at ?a)))))",
+        )
+        .expect("domain");
+        let p = pddl::parse_problem(
+            "(define (problem walk-1) (:domain walk) (:objects p1 p2 p3)
+               (:init (at p1) (conn p1 p2) (conn p3 p1))
+               (:goal (and (at p2) (at p3))))",
+        )
+        .expect("problem");
+        let g = ground::relaxed_reachability(&d, &p).expect("grounds");
+        assert!(g.goal[0].is_some());
+        assert!(g.goal[1].is_none());
+        assert_eq!(g.goal_text[1], "(at p3)");
+        assert_eq!(
+            missing_link(&d, &g, &g.goal_text[1]),
+            "move needs (conn ?a p3)"
+        );
+    }
 }
