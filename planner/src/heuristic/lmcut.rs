@@ -1,7 +1,9 @@
 //! The LM-cut heuristic (Helmert and Domshlak 2009): repeatedly computes
 //! h_max with a precondition choice function, finds a cut of operators
 //! between the initial facts and the goal zone, adds its minimum cost and
-//! reduces the cut's costs. Admissible.
+//! reduces the cut's costs. Admissible. Operators that h^2 proves never
+//! applicable (two preconditions never true together) are left out of the
+//! relaxation, as Fast Downward's translator drops them.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -36,6 +38,86 @@ pub struct LmCut {
     interrupted: bool,
 }
 
+/// Above this many operators times facts the pair analysis is skipped.
+const H2_MAX_WORK: usize = 1_000_000;
+
+/// Which operators can be applicable in some reachable state, by h^2
+/// reachability (Haslum and Geffner 2000) on the task from its initial
+/// state: an operator two of whose preconditions are never true together is
+/// never applicable. Negative preconditions are ignored and conditional
+/// effects make the analysis give up (`None`), so every answer `false` is
+/// a proof. `None` too on tasks too large for the quadratic analysis.
+pub(crate) fn applicable_ops_h2(task: &Task) -> Option<Vec<bool>> {
+    let n = task.num_facts();
+    if n.saturating_mul(task.num_ops()) > H2_MAX_WORK || task.ops.iter().any(|o| !o.cond.is_empty())
+    {
+        return None;
+    }
+    let mut pair = vec![false; n * n];
+    let mut one = vec![false; n];
+    let set = |pair: &mut Vec<bool>, a: usize, b: usize| {
+        let new = !pair[a * n + b];
+        pair[a * n + b] = true;
+        pair[b * n + a] = true;
+        new
+    };
+    for &a in &task.init {
+        one[a.index()] = true;
+        for &b in &task.init {
+            set(&mut pair, a.index(), b.index());
+        }
+    }
+    let mut applicable = vec![false; task.num_ops()];
+    let mut del = vec![false; n];
+    loop {
+        let mut changed = false;
+        for (i, o) in task.ops.iter().enumerate() {
+            let pre = &o.pre.pos;
+            if !applicable[i] {
+                let ok = pre.iter().all(|p| one[p.index()])
+                    && pre
+                        .iter()
+                        .all(|p| pre.iter().all(|q| pair[p.index() * n + q.index()]));
+                if !ok {
+                    continue;
+                }
+                applicable[i] = true;
+                changed = true;
+            }
+            for &a in &o.add {
+                if !one[a.index()] {
+                    one[a.index()] = true;
+                    changed = true;
+                }
+                for &b in &o.add {
+                    changed |= set(&mut pair, a.index(), b.index());
+                }
+            }
+            for &d in &o.del {
+                del[d.index()] = true;
+            }
+            for &a in &o.add {
+                del[a.index()] = true; // added facts are paired above
+            }
+            for q in 0..n {
+                if !one[q] || del[q] || !pre.iter().all(|p| pair[p.index() * n + q]) {
+                    continue;
+                }
+                for &a in &o.add {
+                    changed |= set(&mut pair, a.index(), q);
+                }
+            }
+            for &d in o.del.iter().chain(&o.add) {
+                del[d.index()] = false;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    Some(applicable)
+}
+
 impl LmCut {
     /// LM-cut for `task`.
     pub fn new(task: &Task) -> Self {
@@ -46,7 +128,13 @@ impl LmCut {
         let mut pre = Vec::new();
         let mut eff = Vec::new();
         let mut base_cost = Vec::new();
+        let possible = applicable_ops_h2(task);
         for r in &rt.ops {
+            if possible.as_ref().is_some_and(|p| !p[r.op as usize]) {
+                // Never applicable in a reachable state: leaving it out of the
+                // relaxation keeps LM-cut admissible and makes it stronger.
+                continue;
+            }
             pre.push(if r.pre.is_empty() {
                 vec![init]
             } else {
@@ -203,17 +291,19 @@ impl Heuristic for LmCut {
                     if self.pcf[o] != f || self.unsat[o] != 0 {
                         continue;
                     }
-                    let mut hits_zone = false;
+                    // An operator reaching the zone is in the cut; its other
+                    // effects are not reached through it (the part before the
+                    // zone ends at the cut), as in Helmert and Domshlak's
+                    // definition: smaller cuts, stronger estimates.
+                    if self.eff[o].iter().any(|&e| self.in_zone[e as usize]) {
+                        cut.push(oi);
+                        continue;
+                    }
                     for &e in &self.eff[o] {
-                        if self.in_zone[e as usize] {
-                            hits_zone = true;
-                        } else if !self.reached[e as usize] {
+                        if !self.reached[e as usize] {
                             self.reached[e as usize] = true;
                             stack.push(e);
                         }
-                    }
-                    if hits_zone {
-                        cut.push(oi);
                     }
                 }
             }
@@ -251,5 +341,74 @@ impl Heuristic for LmCut {
 
     fn interrupted(&self) -> bool {
         self.interrupted
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is the failure report
+
+    use super::*;
+    use crate::state::initial_state;
+    use momagraph_compiler::pddl::{parse_domain, parse_problem};
+
+    // One object moves between a and b. `cheat` needs it at both places at
+    // once, which no reachable state has; without it the cheapest plan is
+    // go-ab, finish, go-ba (cost 3) and h+ of the initial state is 2.
+    const DOMAIN: &str = "
+(define (domain two-places)
+  (:requirements :strips :typing :action-costs)
+  (:types thing place)
+  (:constants a b - place)
+  (:predicates (at ?x - thing ?p - place) (done))
+  (:functions (total-cost))
+  (:action go-ab :parameters (?x - thing)
+    :precondition (at ?x a)
+    :effect (and (at ?x b) (not (at ?x a)) (increase (total-cost) 1)))
+  (:action go-ba :parameters (?x - thing)
+    :precondition (at ?x b)
+    :effect (and (at ?x a) (not (at ?x b)) (increase (total-cost) 1)))
+  (:action finish :parameters (?x - thing)
+    :precondition (at ?x b)
+    :effect (and (done) (increase (total-cost) 1)))
+  (:action cheat :parameters (?x - thing)
+    :precondition (and (at ?x a) (at ?x b))
+    :effect (and (done))))";
+    const PROBLEM: &str = "
+(define (problem p) (:domain two-places)
+  (:objects o - thing)
+  (:init (at o a) (= (total-cost) 0))
+  (:goal (and (done) (at o a)))
+  (:metric minimize (total-cost)))";
+
+    fn task() -> Task {
+        let d = parse_domain(DOMAIN).unwrap();
+        let p = parse_problem(PROBLEM).unwrap();
+        crate::api::ground_task(&d, &p, None).unwrap().task
+    }
+
+    #[test]
+    fn h2_finds_the_operator_with_mutex_preconditions() {
+        let t = task();
+        let possible = applicable_ops_h2(&t).expect("small task without conditional effects");
+        for (o, ok) in t.ops.iter().zip(&possible) {
+            assert_eq!(*ok, !o.step.action.is("cheat"), "{}", o.step);
+        }
+        assert!(
+            t.ops.iter().any(|o| o.step.action.is("cheat")),
+            "cheat was grounded"
+        );
+    }
+
+    #[test]
+    fn lmcut_ignores_never_applicable_operators() {
+        // With `cheat` in the relaxation the estimate would be 1 (go-ab, cheat).
+        let t = task();
+        let mut h = LmCut::new(&t);
+        let mut pref = Vec::new();
+        assert_eq!(
+            h.evaluate(&t, &initial_state(&t), &mut pref),
+            Estimate::Value(2.0)
+        );
     }
 }
