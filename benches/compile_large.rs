@@ -1,6 +1,7 @@
 //! Benchmark: compile a generated 10,000-node household task scene graph
 //! (500 areas of 20 nodes: lamps with switches, cabinets with handles, a
-//! burner with its knob, a TV with its remote or power button, furniture) into PDDL, with
+//! burner with its knob, a TV with its remote or power button, a toaster
+//! with its button plugged into an outlet or not, a table) into PDDL, with
 //! and without verification (round trip, static checks, traceability,
 //! relaxed reachability). Target: compile < 100 ms (release).
 //!
@@ -9,7 +10,10 @@
 //! emit: the ratio says how our whole graph → verified PDDL step compares
 //! with a planner's own parse-and-ground front end on the result.
 //!
-//! Run: `cargo bench --bench compile_large`.
+//! Run: `cargo bench --bench compile_large`. `MG_AREAS=N` changes the
+//! number of areas, `MG_WRITE=DIR` writes the compiled task to DIR, and
+//! `MOMAGRAPH_VENV=/nonexistent` skips the peer (its translator takes
+//! minutes on this task).
 
 #![allow(clippy::expect_used)] // a benchmark binary: a failure should stop it
 
@@ -17,7 +21,7 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use momagraph::compiler::compile::{CompileOptions, compile_with};
+use momagraph::compiler::compile::{CompileOptions, compile_with, verify};
 use momagraph::graph::model::{
     Edge, Extra, FunctionalRelation, GoalSpec, Node, NodeKind, NodeRef, NodeState, OnOff,
     OpenClosed, SpatialRelation, TaskGraph,
@@ -142,18 +146,38 @@ fn generate() -> TaskGraph {
             e(Some(FunctionalRelation::Control), &pb, &tv, &mut edges);
         }
         e(None, &tv, &anchor, &mut edges);
-        for label in ["table", "sofa", "shelf", "painting"] {
-            let f = format!("{label}{a}");
-            nodes.push(node(f.clone(), label, None, NodeState::default()));
-            e(None, &f, &anchor, &mut edges);
+        // A toaster with its button, plugged into an outlet in half the
+        // areas (power_by: the start needs the plug in).
+        let (ts, tb, out) = (
+            format!("toaster{a}"),
+            format!("toaster_button{a}"),
+            format!("outlet{a}"),
+        );
+        nodes.push(node(ts.clone(), "toaster", None, off.clone()));
+        nodes.push(node(
+            tb.clone(),
+            "button",
+            Some(ts.clone()),
+            NodeState::default(),
+        ));
+        nodes.push(node(out.clone(), "outlet", None, NodeState::default()));
+        e(Some(FunctionalRelation::Control), &tb, &ts, &mut edges);
+        e(Some(FunctionalRelation::PowerBy), &out, &ts, &mut edges);
+        if let Some(last) = edges.last_mut() {
+            last.is_touching = Some(a % 2 == 0);
         }
+        e(None, &ts, &anchor, &mut edges);
+        e(None, &out, &anchor, &mut edges);
+        let f = format!("table{a}");
+        nodes.push(node(f.clone(), "table", None, NodeState::default()));
+        e(None, &f, &anchor, &mut edges);
     }
     let want = |n: &str, state: NodeState| GoalSpec {
         node: n.to_string(),
         state,
     };
     TaskGraph {
-        task_instruction: "Turn on a lamp and the TV, open a cabinet.".into(),
+        task_instruction: "Turn on a lamp, the TV and a toaster, open a cabinet.".into(),
         action_type: None,
         function_type: None,
         nodes,
@@ -168,6 +192,14 @@ fn generate() -> TaskGraph {
             ),
             want(
                 &format!("tv{}", areas() / 2),
+                NodeState {
+                    power: Some(OnOff::On),
+                    ..NodeState::default()
+                },
+            ),
+            // Area 1's toaster is not plugged in.
+            want(
+                "toaster1",
                 NodeState {
                     power: Some(OnOff::On),
                     ..NodeState::default()
@@ -190,6 +222,13 @@ fn generate() -> TaskGraph {
 fn median(mut v: Vec<Duration>) -> Duration {
     v.sort();
     v[v.len() / 2]
+}
+
+/// CPU time of the calling thread (Linux: `/proc/thread-self/schedstat`).
+fn thread_cpu() -> Option<Duration> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(Duration::from_nanos(ns))
 }
 
 fn ms(d: Duration) -> f64 {
@@ -219,30 +258,51 @@ fn main() {
         c.problem.init.len(),
         report.ground_actions
     );
+    if let Some(dir) = std::env::var_os("MG_WRITE") {
+        c.write_to(std::path::Path::new(&dir))
+            .expect("write the task");
+    }
     let rounds = 9;
-    let time = |opts: &CompileOptions| {
-        median(
-            (0..rounds)
-                .map(|_| {
-                    let t = Instant::now();
-                    let c = compile_with(&g, opts).expect("compiles");
-                    let d = t.elapsed();
-                    std::hint::black_box(c);
-                    d
-                })
-                .collect(),
-        )
+    // Wall time, and the CPU time of this thread (on a shared machine the
+    // wall time also counts the waits for a core).
+    let measure = |f: &dyn Fn()| -> (Duration, Option<Duration>) {
+        let mut wall = Vec::new();
+        let mut cpu = Vec::new();
+        for _ in 0..rounds {
+            let (t, c) = (Instant::now(), thread_cpu());
+            f();
+            wall.push(t.elapsed());
+            if let (Some(a), Some(b)) = (c, thread_cpu()) {
+                cpu.push(b.saturating_sub(a));
+            }
+        }
+        let cpu = (cpu.len() == rounds).then(|| median(cpu));
+        (median(wall), cpu)
     };
-    let t_compile = time(&quick);
-    let t_full = time(&full);
-    println!(
-        "compile (no verification): {:.1} ms (median of {rounds}; target < 100 ms)",
-        ms(t_compile)
+    let run = |opts: &CompileOptions| {
+        let c = compile_with(&g, opts).expect("compiles");
+        std::hint::black_box(c);
+    };
+    let (t_compile, cpu_compile) = measure(&|| run(&quick));
+    let (t_full, cpu_full) = measure(&|| run(&full));
+    let (t_verify, cpu_verify) = measure(&|| {
+        std::hint::black_box(verify(&c).expect("verifies"));
+    });
+    let show = |what: &str, wall: Duration, cpu: Option<Duration>, target: &str| {
+        let cpu = cpu.map_or(String::new(), |c| format!(", {:.1} ms CPU", ms(c)));
+        println!(
+            "{what:<27}{:.1} ms wall{cpu} (medians of {rounds}){target}",
+            ms(wall)
+        );
+    };
+    show(
+        "compile (no verification): ",
+        t_compile,
+        cpu_compile,
+        "; target < 100 ms",
     );
-    println!(
-        "compile + verify:          {:.1} ms (median of {rounds})",
-        ms(t_full)
-    );
+    show("compile + verify:", t_full, cpu_full, "");
+    show("verify alone:", t_verify, cpu_verify, "");
 
     // Peer: Fast Downward's translator on the emitted PDDL.
     let venv = std::env::var_os("MOMAGRAPH_VENV")
