@@ -121,7 +121,13 @@ struct Interner {
     obj_names: Vec<String>,
     /// Fact key `[pred, args...]` → id.
     facts: FxHashMap<Box<[u32]>, FactId>,
-    fact_list: Vec<(u32, Vec<u32>)>,
+    /// Predicate of each fact.
+    fact_pred: Vec<u32>,
+    /// Where each fact's arguments start in `fact_args` (one more entry
+    /// than facts).
+    fact_start: Vec<u32>,
+    /// The arguments of all facts, one after the other.
+    fact_args: Vec<u32>,
     /// Scratch space for a key.
     key: Vec<u32>,
 }
@@ -131,7 +137,16 @@ impl Interner {
         if let Some(f) = self.lookup(pred, &args) {
             return f;
         }
-        self.insert_new(pred, args)
+        self.insert_new(pred, &args)
+    }
+    /// The number of facts.
+    fn len(&self) -> usize {
+        self.fact_pred.len()
+    }
+    /// The arguments of fact `f`.
+    fn args(&self, f: FactId) -> &[u32] {
+        let f = f as usize;
+        &self.fact_args[self.fact_start[f] as usize..self.fact_start[f + 1] as usize]
     }
     /// The id of a fact, if interned.
     fn lookup(&mut self, pred: u32, args: &[u32]) -> Option<FactId> {
@@ -141,15 +156,17 @@ impl Interner {
         self.facts.get(self.key.as_slice()).copied()
     }
     /// Interns a fact [`Interner::lookup`] just missed (its key is in `key`).
-    fn insert_new(&mut self, pred: u32, args: Vec<u32>) -> FactId {
-        let id = self.fact_list.len() as FactId;
-        self.fact_list.push((pred, args));
+    fn insert_new(&mut self, pred: u32, args: &[u32]) -> FactId {
+        let id = self.len() as FactId;
+        self.fact_pred.push(pred);
+        self.fact_args.extend_from_slice(args);
+        self.fact_start.push(self.fact_args.len() as u32);
         self.facts.insert(self.key.as_slice().into(), id);
         id
     }
     fn text(&self, f: FactId) -> String {
-        let (p, args) = &self.fact_list[f as usize];
-        let mut s = format!("({}", self.pred_names[*p as usize]);
+        let (p, args) = (self.fact_pred[f as usize], self.args(f));
+        let mut s = format!("({}", self.pred_names[p as usize]);
         for a in args {
             s.push(' ');
             s.push_str(&self.obj_names[*a as usize]);
@@ -218,7 +235,9 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
         objs: FxHashMap::default(),
         obj_names: vec![],
         facts: FxHashMap::default(),
-        fact_list: vec![],
+        fact_pred: vec![],
+        fact_start: vec![0],
+        fact_args: vec![],
         key: vec![],
     };
     for p in &domain.predicates {
@@ -411,7 +430,7 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
 
     if !keep {
         let (layers, instantiations) = relaxed_fixpoint(&schemas, &mut it);
-        let reached = (0..it.fact_list.len() as FactId).collect();
+        let reached = (0..it.len() as FactId).collect();
         return finish(
             problem,
             it,
@@ -431,7 +450,7 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
                       it: &Interner,
                       by_pred: &mut FxHashMap<u32, Vec<FactId>>,
                       by_arg: &mut FxHashMap<(u32, usize, u32), Vec<FactId>>| {
-        let (p, args) = &it.fact_list[f as usize];
+        let (p, args) = (&it.fact_pred[f as usize], it.args(f));
         by_pred.entry(*p).or_default().push(f);
         for (i, a) in args.iter().enumerate() {
             by_arg.entry((*p, i, *a)).or_default().push(f);
@@ -469,7 +488,7 @@ fn ground_impl(domain: &Domain, problem: &Problem, keep: bool) -> Result<GroundT
                             continue;
                         }
                         let mut b = vec![None; n];
-                        if unify(pat, &it.fact_list[f as usize].1, &mut b) {
+                        if unify(pat, it.args(f), &mut b) {
                             seeds.push((Some(pi), b));
                         }
                     }
@@ -663,7 +682,7 @@ impl FactIndex {
 /// and never twice.
 struct Join<'a> {
     s: &'a Schema,
-    facts: &'a [(u32, Vec<u32>)],
+    facts: &'a Interner,
     index: &'a FactIndex,
     seed: usize,
     old_end: FactId,
@@ -674,7 +693,7 @@ impl Join<'_> {
     /// variables it binds go on `trail`.
     fn bind(&self, ai: usize, f: FactId, b: &mut [u32], trail: &mut Vec<usize>) -> bool {
         let pat = &self.s.pre[ai];
-        for (a, &o) in pat.args.iter().zip(&self.facts[f as usize].1) {
+        for (a, &o) in pat.args.iter().zip(self.facts.args(f)) {
             match *a {
                 Arg::Obj(x) if x != o => return false,
                 Arg::Obj(_) => {}
@@ -812,7 +831,7 @@ fn relaxed_fixpoint(schemas: &[Schema], it: &mut Interner) -> (usize, usize) {
         })
         .collect();
     let mut index = FactIndex::default();
-    let (mut start, mut end) = (0 as FactId, it.fact_list.len() as FactId);
+    let (mut start, mut end) = (0 as FactId, it.len() as FactId);
     let mut layers = 0usize;
     let mut instantiations = 0usize;
     let mut delta_by_pred: Vec<Vec<FactId>> = Vec::new();
@@ -825,9 +844,9 @@ fn relaxed_fixpoint(schemas: &[Schema], it: &mut Interner) -> (usize, usize) {
             v.clear();
         }
         for f in start..end {
-            let (p, args) = &it.fact_list[f as usize];
-            index.add(f, *p, args);
-            let p = *p as usize;
+            let p = it.fact_pred[f as usize];
+            index.add(f, p, it.args(f));
+            let p = p as usize;
             if delta_by_pred.len() <= p {
                 delta_by_pred.resize_with(p + 1, Vec::new);
             }
@@ -874,7 +893,7 @@ fn relaxed_fixpoint(schemas: &[Schema], it: &mut Interner) -> (usize, usize) {
                 }
                 let j = Join {
                     s,
-                    facts: &it.fact_list,
+                    facts: &*it,
                     index: &index,
                     seed,
                     old_end: start,
@@ -899,12 +918,12 @@ fn relaxed_fixpoint(schemas: &[Schema], it: &mut Interner) -> (usize, usize) {
             let (pred, arity) = (pending[k], pending[k + 1] as usize);
             let args = &pending[k + 2..k + 2 + arity];
             if it.lookup(pred, args).is_none() {
-                it.insert_new(pred, args.to_vec());
+                it.insert_new(pred, args);
             }
             k += 2 + arity;
         }
         pending.clear();
-        let next = it.fact_list.len() as FactId;
+        let next = it.len() as FactId;
         if next == end {
             break;
         }
@@ -1003,7 +1022,7 @@ fn join(
     let pat = &s.pre[ai];
     for &f in cands {
         let saved = b.clone();
-        if unify(pat, &it.fact_list[f as usize].1, b) {
+        if unify(pat, it.args(f), b) {
             join(s, remaining, b, it, by_pred, by_arg, out);
         }
         *b = saved;
@@ -1052,7 +1071,7 @@ impl GroundTask {
 
     /// The number of facts (ids are `0..fact_count()`).
     pub fn fact_count(&self) -> usize {
-        self.facts.fact_list.len()
+        self.facts.len()
     }
 
     /// Whether every goal atom is relaxed reachable.

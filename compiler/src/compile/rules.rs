@@ -1038,17 +1038,24 @@ pub fn build(
             "the robot starts with a free hand".into(),
         );
     }
+    // Why a place's nodes share it: one text per place.
+    let mut why_of: FxHashMap<usize, String> = FxHashMap::default();
     for i in 0..graph.nodes.len() {
         if !is_object[i] {
             continue;
         }
         if let Some(p) = place_of(i) {
             let c = part.component[i];
-            let why = if part.reasons[c].is_empty() {
-                "its own place (no close or touching link)".to_string()
-            } else {
-                part.reasons[c].join("; ")
-            };
+            let why = why_of
+                .entry(c)
+                .or_insert_with(|| {
+                    if part.reasons[c].is_empty() {
+                        "its own place (no close or touching link)".to_string()
+                    } else {
+                        part.reasons[c].join("; ")
+                    }
+                })
+                .clone();
             init.add(
                 atom("located", &[&pn(i), &p]),
                 "place",
