@@ -14,7 +14,10 @@ use std::time::Duration;
 use momagraph_compiler::pddl::{Domain, Problem, parse_domain, parse_problem};
 use momagraph_planner::{Limits, Outcome, find_search, plan, validate_plan};
 
-const LIMIT: Duration = Duration::from_secs(30);
+/// A safety net against a hang, not a timing check: on a loaded 2-core CI
+/// runner in the test profile, elevators p01 has taken 7 s alone and hit a
+/// 30 s limit with other test binaries running; the costs are what is tested.
+const LIMIT: Duration = Duration::from_secs(600);
 
 /// Runs our `astar-lmcut`; returns (cost, expansions) of the validated plan,
 /// or `None` when the task is proven unsolvable.

@@ -332,6 +332,8 @@ fn landmark_count_is_zero_exactly_in_goal_states() {
     }
 }
 
+/// Solves with a generous limit (a hang guard: timing belongs to benches/),
+/// then checks the plan with the lifted validator and by simulation.
 fn solve_and_check(dir: &str, prob: &str, search: &str, secs: u64) {
     let limits = Limits {
         time: Some(Duration::from_secs(secs)),
@@ -365,7 +367,7 @@ fn landmark_searches_give_validated_plans() {
         ("miconic-fulladl", "f1-0.pddl"),
     ] {
         for search in ["lama", "lazy-ff-lm", "lazy-lm"] {
-            solve_and_check(dir, prob, search, 20);
+            solve_and_check(dir, prob, search, 120);
         }
     }
 }
@@ -380,6 +382,6 @@ fn lama_solves_the_ipc_problems_it_used_to_miss() {
         ("childsnack-sat14-strips", "child-snack_pfile05-2.pddl"),
         ("visitall-sat11-strips", "problem12.pddl"),
     ] {
-        solve_and_check(dir, prob, "lama", 25);
+        solve_and_check(dir, prob, "lama", 120);
     }
 }
