@@ -338,9 +338,11 @@ fn main() {
                     ms(t_fd)
                 );
                 println!(
-                    "ratio: compile / fd-translate = {:.3}; compile+verify / fd-translate = {:.3}",
+                    "ratio: compile / fd-translate = {:.5}; compile+verify / fd-translate = {:.5} \
+                     (fd-translate takes {:.0}x our compile + verify)",
                     t_compile.as_secs_f64() / t_fd.as_secs_f64(),
-                    t_full.as_secs_f64() / t_fd.as_secs_f64()
+                    t_full.as_secs_f64() / t_fd.as_secs_f64(),
+                    t_fd.as_secs_f64() / t_full.as_secs_f64()
                 );
             } else {
                 println!(
