@@ -21,9 +21,12 @@
 //! - [`state`]: packed bitset states, the visited-state registry, the
 //!   successor generator (precondition index).
 //! - [`heuristic`]: the [`heuristic::Heuristic`] trait and goal count,
-//!   blind, h_max, h_add, h_FF (helpful actions), LM-cut.
+//!   blind, h_max, h_add, h_FF (helpful actions), LM-cut, and fact and
+//!   disjunctive landmarks with LAMA's landmark count
+//!   ([`heuristic::landmarks`]).
 //! - [`search`]: A*, weighted A*, eager and lazy GBFS with preferred-operator
-//!   queues, enforced hill-climbing; limits.
+//!   queues, lama-first's lazy search alternating h_FF and h_LM queues,
+//!   enforced hill-climbing; limits.
 //! - [`registry`]: the one table of named configurations.
 //! - [`session`]: re-planning on a kept ground task.
 //! - [`validate`]: the independent lifted plan validator.
