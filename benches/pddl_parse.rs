@@ -12,7 +12,7 @@
 //! as many passes over the set as fit in about two seconds; Python makes one
 //! pass (it is slow). Throughput = bytes parsed / wall-clock seconds.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, ExitCode};
 use std::time::{Duration, Instant};
 
@@ -42,8 +42,10 @@ struct Opts {
 }
 
 fn opts() -> Result<Opts, String> {
-    let mut dir =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/benchmarks/taskography/v2/medium10");
+    let mut dir = std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    )
+    .join("../shared/benchmarks/taskography/v2/medium10");
     let mut python = None;
     let mut python_files = None;
     let mut args = std::env::args().skip(1);

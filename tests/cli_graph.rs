@@ -10,8 +10,10 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_momagraph"))
 }
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+fn root() -> std::path::PathBuf {
+    std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    )
 }
 
 fn invalid(name: &str) -> PathBuf {

@@ -3,13 +3,15 @@
 
 #![allow(clippy::unwrap_used)] // helpers of a test binary: a failure should panic
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
 fn example(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("examples/graphs")
-        .join(name)
+    std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    )
+    .join("examples/graphs")
+    .join(name)
 }
 
 fn run(args: &[&str]) -> (i32, String, String) {
@@ -68,8 +70,10 @@ fn plan_graph_json_maps_steps_to_graph_nodes_and_skills() {
 
 #[test]
 fn plan_graph_refuses_an_invalid_graph_naming_the_json_path() {
-    let bad = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/graphs/invalid/ambiguous_label.json");
+    let bad = std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    )
+    .join("tests/data/graphs/invalid/ambiguous_label.json");
     let (code, out, err) = run(&["plan", bad.to_str().unwrap()]);
     assert_eq!(code, 1, "{out}");
     assert!(out.is_empty(), "nothing may be printed as a plan: {out}");

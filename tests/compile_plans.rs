@@ -21,9 +21,11 @@ use momagraph::graph::json::{load_graph, parse_graph};
 use momagraph::graph::*;
 
 fn example(name: &str) -> TaskGraph {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("examples/graphs")
-        .join(name);
+    let p = std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    )
+    .join("examples/graphs")
+    .join(name);
     load_graph(&p).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
@@ -655,7 +657,10 @@ fn unit_cost_without_boxes_and_distances_with_them() {
 
 /// The example graphs, sorted.
 fn example_files() -> Vec<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/graphs");
+    let dir = std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    )
+    .join("examples/graphs");
     let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("examples/graphs")
         .filter_map(|e| e.ok().map(|e| e.path()))

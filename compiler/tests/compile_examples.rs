@@ -9,7 +9,10 @@ use momagraph_compiler::compile::compile;
 use momagraph_graph::json::load_graph;
 
 fn example_files() -> Vec<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/graphs");
+    let dir = std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    )
+    .join("../examples/graphs");
     let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("examples/graphs")
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -73,9 +76,12 @@ const SNAPSHOTS: &[&str] = &[
 #[test]
 fn compiled_pddl_of_representative_graphs_matches_the_reviewed_snapshots() {
     for name in SNAPSHOTS {
-        let f = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("../examples/graphs")
-            .join(format!("{name}.json"));
+        let f = std::path::PathBuf::from(
+            std::env::var_os("CARGO_MANIFEST_DIR")
+                .unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+        )
+        .join("../examples/graphs")
+        .join(format!("{name}.json"));
         let c = compile(&load_graph(&f).unwrap()).unwrap();
         let text = format!(
             "{}\n{}\n; goal ({}): {}\n",

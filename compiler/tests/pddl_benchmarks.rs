@@ -33,7 +33,9 @@ fn manifest(path: &Path) -> Vec<(PathBuf, PathBuf)> {
 
 /// The pairs, and how many there must be at least (a guard against an empty sweep).
 fn benchmark_pairs() -> (Vec<(PathBuf, PathBuf)>, usize) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    );
     let shared = root.join("../../shared/benchmarks");
     let shared = if shared.is_dir() {
         shared

@@ -49,8 +49,10 @@ fn expectation(bytes: &[u8], name: &str) -> (u32, u32, String) {
 
 #[test]
 fn malformed_files_are_rejected_where_announced() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let domains = ok_domains(root);
+    let root = std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    );
+    let domains = ok_domains(&root);
     let blocks = domains.iter().find(|d| d.name.is("blocks")).unwrap();
     let mut files: Vec<_> = std::fs::read_dir(root.join("tests/data/pddl/err"))
         .unwrap()
@@ -150,7 +152,10 @@ fn hundred_thousand_parentheses_give_an_error_not_a_stack_overflow() {
 
 #[test]
 fn display_is_message_at_line_column() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/pddl/err");
+    let root = std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    )
+    .join("tests/data/pddl/err");
     let src = std::fs::read_to_string(root.join("10_durative_action.pddl")).unwrap();
     let e = parse_domain(&src).unwrap_err();
     assert_eq!(e.to_string(), "unsupported: durative actions at 4:4");

@@ -4,14 +4,14 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a test failure
 
-use std::path::Path;
-
 use momagraph_compiler::pddl::{PddlFile, parse_file};
 
 fn fmt(rel: &str) -> String {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/pddl/ok")
-        .join(rel);
+    let path = std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    )
+    .join("tests/data/pddl/ok")
+    .join(rel);
     let src = std::fs::read_to_string(&path).unwrap();
     let printed = parse_file(&src).unwrap().to_string();
     let again = parse_file(&printed).unwrap().to_string();

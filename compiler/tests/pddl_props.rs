@@ -297,7 +297,7 @@ proptest! {
         byte in any::<u8>(),
         delete in any::<bool>(),
     ) {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/pddl/ok");
+        let root = std::path::PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into())).join("tests/data/pddl/ok");
         let file = ["blocks/domain.pddl", "airport-adl/domain.pddl", "elevators-sat08-strips/p01.pddl"][which];
         let mut bytes = std::fs::read(root.join(file)).unwrap();
         let i = at.index(bytes.len());

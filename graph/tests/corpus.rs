@@ -9,7 +9,10 @@ use momagraph_graph::validate::{Diagnostic, Severity, has_errors, validate};
 use serde_json::Value;
 
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    )
+    .join("..")
 }
 
 fn diagnostics_of(path: &Path, geometry: bool) -> Vec<Diagnostic> {

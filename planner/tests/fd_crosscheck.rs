@@ -54,7 +54,10 @@ fn load_files(domain: &Path, problem: &Path) -> (Domain, Problem) {
 #[test]
 fn stored_fd_optimal_costs_are_reproduced() {
     let root = peers::benchmarks();
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/plans/manifest.csv");
+    let manifest = std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    )
+    .join("tests/data/plans/manifest.csv");
     let text = std::fs::read_to_string(manifest).unwrap();
     let mut checked = 0;
     for line in text.lines().skip(1) {

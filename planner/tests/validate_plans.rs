@@ -8,8 +8,6 @@
 
 mod peers;
 
-use std::path::Path;
-
 use momagraph_compiler::pddl::{Domain, Problem, parse_domain, parse_problem};
 use momagraph_planner::{Plan, PlanStep, ValidationError, validate_plan};
 
@@ -32,7 +30,10 @@ struct Fixture {
 }
 
 fn fixtures() -> Vec<Fixture> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/plans");
+    let dir = std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    )
+    .join("tests/data/plans");
     let text = std::fs::read_to_string(dir.join("manifest.csv")).unwrap();
     text.lines()
         .skip(1)
@@ -58,7 +59,10 @@ fn fixture(name: &str) -> (Domain, Problem, Plan) {
 }
 
 fn fixture_plan(name: &str) -> Plan {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/data/plans/{name}.plan"));
+    let path = std::path::PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    )
+    .join(format!("tests/data/plans/{name}.plan"));
     Plan::parse_ipc(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 

@@ -329,9 +329,12 @@ mod tests {
     use super::*;
 
     fn data(rel: &str) -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("compiler/tests/data/pddl")
-            .join(rel)
+        std::path::PathBuf::from(
+            std::env::var_os("CARGO_MANIFEST_DIR")
+                .unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+        )
+        .join("compiler/tests/data/pddl")
+        .join(rel)
     }
 
     #[test]

@@ -1153,7 +1153,11 @@ mod tests {
 
     #[test]
     fn relaxed_fixpoint_reaches_the_full_grounders_facts_on_compiled_examples() {
-        let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/graphs");
+        let dir = std::path::PathBuf::from(
+            std::env::var_os("CARGO_MANIFEST_DIR")
+                .unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+        )
+        .join("../examples/graphs");
         let mut files: Vec<_> = std::fs::read_dir(&dir)
             .expect("examples/graphs")
             .filter_map(|e| e.ok().map(|e| e.path()))

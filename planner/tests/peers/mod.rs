@@ -16,7 +16,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 pub fn benchmarks() -> PathBuf {
     let dir = match std::env::var_os("MOMAGRAPH_BENCHMARKS") {
         Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/benchmarks"),
+        None => std::path::PathBuf::from(
+            std::env::var_os("CARGO_MANIFEST_DIR")
+                .unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+        )
+        .join("../../shared/benchmarks"),
     };
     assert!(
         dir.join("README.md").is_file(),
