@@ -78,27 +78,9 @@ fn fill_schema(a: &mut Action) {
         Formula::Atom(mk("fills", vec![var("w"), var("d")])),
         Formula::Atom(mk("drain-closed", vec![var("d")])),
     ];
-    a.precondition = Some(match a.precondition.take() {
-        Some(Formula::And(mut v)) => {
-            v.extend(extra);
-            Formula::And(v)
-        }
-        Some(f) => {
-            let mut v = vec![f];
-            v.extend(extra);
-            Formula::And(v)
-        }
-        None => Formula::And(extra.to_vec()),
-    });
+    push_preconditions(a, extra);
     let filled = Effect::Add(mk("filled", vec![var("d")]));
-    a.effect = Some(match a.effect.take() {
-        Some(Effect::And(mut v)) => {
-            v.push(filled);
-            Effect::And(v)
-        }
-        Some(e) => Effect::And(vec![e, filled]),
-        None => filled,
-    });
+    push_effect(a, filled);
 }
 
 /// A device and the pairings its start needs: (portable A, target B, edge
@@ -124,14 +106,7 @@ fn needs_schema(a: &mut Action) {
             Box::new(mk("paired", vec![var("x"), var("y")])),
         )),
     );
-    a.precondition = Some(match a.precondition.take() {
-        Some(Formula::And(mut v)) => {
-            v.push(need);
-            Formula::And(v)
-        }
-        Some(f) => Formula::And(vec![f, need]),
-        None => need,
-    });
+    push_preconditions(a, [need]);
 }
 
 fn var_atom(p: &str, vars: &[&str]) -> Atom {
@@ -141,6 +116,24 @@ fn var_atom(p: &str, vars: &[&str]) -> Atom {
     }
 }
 
+/// Conjoins preconditions to a schema's precondition (a lone one stays bare).
+fn push_preconditions<const N: usize>(a: &mut Action, extra: [Formula; N]) {
+    a.precondition = match a.precondition.take() {
+        Some(Formula::And(mut v)) => {
+            v.extend(extra);
+            Some(Formula::And(v))
+        }
+        Some(f) => {
+            let mut v = vec![f];
+            v.extend(extra);
+            Some(Formula::And(v))
+        }
+        None if N == 1 => extra.into_iter().next(),
+        None => Some(Formula::And(extra.into())),
+    };
+}
+
+/// Conjoins an effect to a schema's effect.
 fn push_effect(a: &mut Action, e: Effect) {
     a.effect = Some(match a.effect.take() {
         Some(Effect::And(mut v)) => {
@@ -166,18 +159,7 @@ fn level_schema(a: &mut Action, keep: bool) {
         Formula::Atom(var_atom("setting", &["x", "from"])),
         Formula::Atom(var_atom("level-of", &["x", "to"])),
     ];
-    a.precondition = Some(match a.precondition.take() {
-        Some(Formula::And(mut v)) => {
-            v.extend(extra);
-            Formula::And(v)
-        }
-        Some(f) => {
-            let mut v = vec![f];
-            v.extend(extra);
-            Formula::And(v)
-        }
-        None => Formula::And(extra.to_vec()),
-    });
+    push_preconditions(a, extra);
     if !keep {
         a.effect = a.effect.take().and_then(|e| strip_effect(e, "adjusted"));
     }
@@ -961,27 +943,13 @@ pub fn build(
                 },
                 amount,
             );
-            a.effect = Some(match a.effect.take() {
-                Some(Effect::And(mut v)) => {
-                    v.push(inc);
-                    Effect::And(v)
-                }
-                Some(e) => Effect::And(vec![e, inc]),
-                None => inc,
-            });
+            push_effect(&mut a, inc);
             if a.name.is("navigate") {
                 let ne = Formula::Not(Box::new(Formula::Eq(
                     Term::Var(Name::new("from")),
                     Term::Var(Name::new("to")),
                 )));
-                a.precondition = Some(match a.precondition.take() {
-                    Some(Formula::And(mut v)) => {
-                        v.push(ne);
-                        Formula::And(v)
-                    }
-                    Some(f) => Formula::And(vec![f, ne]),
-                    None => ne,
-                });
+                push_preconditions(&mut a, [ne]);
             }
         }
         let rule = match *t {
