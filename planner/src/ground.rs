@@ -127,6 +127,27 @@ struct Schema {
     bindings: Vec<Key>,
 }
 
+/// Keeps a schema's new bindings and queues the facts they add that are new.
+fn record(
+    s: &mut Schema,
+    found: &mut Vec<Key>,
+    adds: &mut Vec<Key>,
+    store: &mut FactStore,
+    queue: &mut Vec<u32>,
+) {
+    for f in found.drain(..) {
+        if s.seen.insert(f.clone()) {
+            s.bindings.push(f);
+        }
+    }
+    for k in adds.drain(..) {
+        let (id, new) = store.insert(k, true);
+        if new {
+            queue.push(id);
+        }
+    }
+}
+
 fn flatten_core(f: &LForm, out: &mut Vec<LAtom>) {
     match f {
         LForm::And(fs) => fs.iter().for_each(|g| flatten_core(g, out)),
@@ -680,17 +701,7 @@ pub fn ground_with(
             b[..f.len()].copy_from_slice(f);
             ctx.collect_adds(&s.action.eff, &mut b, &mut adds);
         }
-        for f in found.drain(..) {
-            if s.seen.insert(f.clone()) {
-                s.bindings.push(f);
-            }
-        }
-        for k in adds.drain(..) {
-            let (id, new) = store.insert(k, true);
-            if new {
-                queue.push(id);
-            }
-        }
+        record(s, &mut found, &mut adds, &mut store, &mut queue);
     }
     let mut qi = 0;
     while qi < queue.len() {
@@ -747,17 +758,7 @@ pub fn ground_with(
                 }
             }
             let s = &mut schemas[si];
-            for f in found.drain(..) {
-                if s.seen.insert(f.clone()) {
-                    s.bindings.push(f);
-                }
-            }
-            for k in adds.drain(..) {
-                let (id, new) = store.insert(k, true);
-                if new {
-                    queue.push(id);
-                }
-            }
+            record(s, &mut found, &mut adds, &mut store, &mut queue);
         }
     }
 
