@@ -286,6 +286,29 @@ impl RelaxedHeuristic {
         h
     }
 
+    /// Replaces the goal this heuristic estimates (the task's operators
+    /// stay). `false`, and the goal unchanged, when a negative goal literal
+    /// has no complement fact in the relaxed task (it was built without it).
+    pub fn set_goal(&mut self, goal: &crate::task::Condition) -> bool {
+        let mut lits: Vec<u32> = goal.pos.iter().map(|f| f.0).collect();
+        for f in &goal.neg {
+            match self.rt.comp_of.iter().position(|&c| c == f.0) {
+                Some(k) => lits.push((self.rt.base_facts + k) as u32),
+                None => return false,
+            }
+        }
+        lits.sort_unstable();
+        lits.dedup();
+        for &g in &self.rt.goal {
+            self.rt.goal_mask[g as usize] = false;
+        }
+        for &g in &lits {
+            self.rt.goal_mask[g as usize] = true;
+        }
+        self.rt.goal = lits;
+        true
+    }
+
     fn explore(&mut self, state: &[u64]) -> bool {
         let rt = &self.rt;
         self.fact_cost.fill(f64::INFINITY);
