@@ -141,7 +141,7 @@ pub fn plan(
     while i < levels.len() {
         let t0 = Instant::now();
         let focused = levels[i].is_some();
-        let prepared = match ground_task_until(domain, problem, levels[i].clone(), deadline) {
+        let mut prepared = match ground_task_until(domain, problem, levels[i].clone(), deadline) {
             Ok(p) => p,
             Err(PlannerError::TimeLimit) => {
                 stats.ground_time_s += t0.elapsed().as_secs_f64();
@@ -178,25 +178,12 @@ pub fn plan(
                 let ops = if config.admissible {
                     ops
                 } else {
-                    // Polishing stops at the deadline with the (valid) plan so far.
-                    let polish = |ops: &[OpId]| {
-                        let ops = crate::postprocess::shortcut(&prepared.task, ops, 2, deadline);
-                        crate::postprocess::eliminate_actions(&prepared.task, &ops, deadline)
-                    };
-                    let mut best = polish(&ops);
-                    if config.improve > 0 {
-                        let t2 = Instant::now();
-                        let (r, s2) = improve(&prepared.task, config, &s, deadline, limits);
-                        stats.search_time_s += t2.elapsed().as_secs_f64();
-                        add_stats(&mut stats.search, &s2);
-                        if let SearchResult::Solved(other) = r {
-                            let other = polish(&other);
-                            if prepared.task.cost_of(&other) < prepared.task.cost_of(&best) {
-                                best = other;
-                            }
-                        }
-                    }
-                    best
+                    let t2 = Instant::now();
+                    let (ops, s2) =
+                        post_optimize(&mut prepared.task, ops, config, &s, deadline, limits);
+                    stats.search_time_s += t2.elapsed().as_secs_f64();
+                    add_counts(&mut stats.search, &s2);
+                    ops
                 };
                 let cost = prepared.task.cost_of(&ops);
                 return Ok(Outcome::Solved {
@@ -213,23 +200,72 @@ pub fn plan(
     Ok(Outcome::Unsolvable { stats })
 }
 
-/// The improvement phase: weighted A* with h_FF under an evaluation budget.
-fn improve(
-    task: &Task,
+/// How many times the first search's heuristic evaluations (plus
+/// [`AGENDA_EXTRA_EVALUATIONS`]) the goal agenda may spend.
+const AGENDA_EVALUATIONS_PER_FIRST: u64 = 2;
+/// The goal agenda's evaluations on top of its share of the first search's.
+const AGENDA_EXTRA_EVALUATIONS: u64 = 1000;
+
+/// The steps after a satisficing search's first plan, each kept only if
+/// its plan is cheaper: polishing (plan-neighbourhood shortcuts, then
+/// action elimination), the goal agenda ([`crate::agenda`]) on a budget of
+/// the first search's evaluations, and for configurations with `improve`,
+/// weighted A*. Every step stops at the deadline with the plan so far, so
+/// the result is always a valid plan no costlier than `first`. Returns the
+/// plan and the statistics of the extra searches.
+fn post_optimize(
+    task: &mut Task,
+    first: Vec<OpId>,
     config: &SearchConfig,
-    first: &SearchStats,
+    first_stats: &SearchStats,
     deadline: Option<Instant>,
     limits: Limits,
-) -> (SearchResult, SearchStats) {
-    let mut h = HeuristicKind::FF.build(task);
-    let params = EagerParams {
-        weight_g: 1.0,
-        weight_h: 3.0,
-        reopen: false,
-        preferred: true,
-        max_evaluations: Some(first.evaluated.saturating_mul(u64::from(config.improve))),
+) -> (Vec<OpId>, SearchStats) {
+    let polish = |task: &Task, ops: &[OpId]| {
+        let ops = crate::postprocess::shortcut(task, ops, 2, deadline);
+        crate::postprocess::eliminate_actions(task, &ops, deadline)
     };
-    eager_search(task, h.as_mut(), params, deadline, limits.memory_bytes)
+    let mut extra = SearchStats::default();
+    let mut best = polish(task, &first);
+    let agenda_limits = crate::agenda::AgendaLimits {
+        max_evaluations: first_stats
+            .evaluated
+            .saturating_mul(AGENDA_EVALUATIONS_PER_FIRST)
+            .saturating_add(AGENDA_EXTRA_EVALUATIONS),
+        deadline,
+        memory_bytes: limits.memory_bytes,
+    };
+    let (other, s) = crate::agenda::improve_by_agenda(task, &best, agenda_limits);
+    add_counts(&mut extra, &s);
+    if let Some(other) = other {
+        let other = polish(task, &other);
+        if task.cost_of(&other) < task.cost_of(&best) {
+            best = other;
+        }
+    }
+    if config.improve > 0 {
+        let mut h = HeuristicKind::FF.build(task);
+        let params = EagerParams {
+            weight_g: 1.0,
+            weight_h: 3.0,
+            reopen: false,
+            preferred: true,
+            max_evaluations: Some(
+                first_stats
+                    .evaluated
+                    .saturating_mul(u64::from(config.improve)),
+            ),
+        };
+        let (r, s) = eager_search(task, h.as_mut(), params, deadline, limits.memory_bytes);
+        add_counts(&mut extra, &s);
+        if let SearchResult::Solved(other) = r {
+            let other = polish(task, &other);
+            if task.cost_of(&other) < task.cost_of(&best) {
+                best = other;
+            }
+        }
+    }
+    (best, extra)
 }
 
 /// Runs a configuration's search on a ground task.
@@ -249,13 +285,22 @@ pub fn search_task(
     )
 }
 
-fn add_stats(a: &mut SearchStats, b: &SearchStats) {
+/// Adds the counts of a later search of the same task (an improvement
+/// step); the initial state's heuristic value stays the main search's.
+fn add_counts(a: &mut SearchStats, b: &SearchStats) {
     a.expanded += b.expanded;
     a.generated += b.generated;
     a.evaluated += b.evaluated;
     a.dead_ends += b.dead_ends;
     a.states += b.states;
     a.memory_bytes = a.memory_bytes.max(b.memory_bytes);
+}
+
+/// Adds the statistics of the search of another focus level: its initial
+/// heuristic value replaces the earlier one (the last level is the one
+/// that solved or proved the task).
+fn add_stats(a: &mut SearchStats, b: &SearchStats) {
+    add_counts(a, b);
     a.initial_h = b.initial_h;
 }
 

@@ -27,6 +27,9 @@
 //! - [`search`]: A*, weighted A*, eager and lazy GBFS with preferred-operator
 //!   queues, lama-first's lazy search alternating h_FF and h_LM queues,
 //!   enforced hill-climbing; limits.
+//! - [`postprocess`], [`agenda`]: post-optimization of satisficing plans
+//!   (shortcuts and action elimination; a goal agenda that reaches the goal
+//!   facts one at a time, kept when cheaper).
 //! - [`registry`]: the one table of named configurations.
 //! - [`session`]: re-planning on a kept ground task.
 //! - [`validate`]: the independent lifted plan validator.
@@ -35,6 +38,7 @@
 //! ground [`task::Task`], never the AST; the validator sees only the AST.
 //! **Architecture invariant:** the planner does no I/O.
 
+pub mod agenda;
 pub mod api;
 pub mod error;
 pub mod focus;

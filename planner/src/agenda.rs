@@ -1,0 +1,144 @@
+//! Plan improvement by a goal agenda (Koehler and Hoffmann's goal agenda,
+//! used here after a first plan): the goal facts are ordered, then reached
+//! one more at a time, each stage a small search from the state the last
+//! stage ended in to "every goal so far". A satisficing search's first plan
+//! often parks an object half way to free a resource and fetches it again
+//! much later (in Taskography: an item put down to free the hand); the
+//! stages never do, because each one ends as soon as its goal holds.
+//!
+//! The result is an alternative plan: the caller keeps whichever of the two
+//! is cheaper. The agenda gives up (returns `None`) when a stage fails or
+//! the evaluation budget or deadline is reached, so it never costs more than
+//! its budget.
+
+use std::time::Instant;
+
+use crate::heuristic::{RelaxedHeuristic, RelaxedKind};
+use crate::search::{EagerParams, SearchResult, SearchStats, eager_search};
+use crate::state::{apply, initial_state, test, true_facts};
+use crate::task::{Condition, FactId, OpId, Task};
+
+/// The order of the positive goal facts in which `plan` reaches them for
+/// the last time (facts true from the start and never deleted come first).
+fn goal_order(task: &Task, plan: &[OpId]) -> Vec<FactId> {
+    let mut state = initial_state(task);
+    let mut reached: Vec<usize> = task
+        .goal
+        .pos
+        .iter()
+        .map(|&g| if test(&state, g) { 0 } else { usize::MAX })
+        .collect();
+    let mut next = Vec::new();
+    for (i, &o) in plan.iter().enumerate() {
+        apply(task.op(o), &state, &mut next);
+        std::mem::swap(&mut state, &mut next);
+        for (k, &g) in task.goal.pos.iter().enumerate() {
+            let now = test(&state, g);
+            let before = test(&next, g);
+            if now && !before {
+                reached[k] = i + 1;
+            }
+        }
+    }
+    let mut order: Vec<(usize, FactId)> = reached
+        .into_iter()
+        .zip(task.goal.pos.iter().copied())
+        .collect();
+    order.sort_by_key(|&(t, g)| (t, g));
+    order.into_iter().map(|(_, g)| g).collect()
+}
+
+/// The limits of one goal-agenda run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AgendaLimits {
+    /// Give up after this many heuristic evaluations over all stages.
+    pub max_evaluations: u64,
+    /// Give up at this instant.
+    pub deadline: Option<Instant>,
+    /// The approximate memory limit of each stage's search, in bytes.
+    pub memory_bytes: Option<usize>,
+}
+
+/// Runs the goal agenda in the goal order of `plan` (the first plan): a
+/// plan for `task`, or `None` when a stage failed or a limit was reached,
+/// and the stages' search statistics summed. Each stage is A* with h_FF and
+/// its helpful actions in a second queue (the helpful actions cut the
+/// evaluations of long stages by an order of magnitude at the same plan
+/// lengths on Taskography). `task` is borrowed mutably to swap its initial
+/// state and goal per stage; both are restored.
+pub fn improve_by_agenda(
+    task: &mut Task,
+    plan: &[OpId],
+    limits: AgendaLimits,
+) -> (Option<Vec<OpId>>, SearchStats) {
+    let mut stats = SearchStats::default();
+    if task.goal.pos.len() < 2 {
+        return (None, stats);
+    }
+    let order = goal_order(task, plan);
+    let mut h = RelaxedHeuristic::new(task, RelaxedKind::FF);
+    let init = std::mem::take(&mut task.init);
+    let goal = std::mem::take(&mut task.goal);
+    let result = stages(task, &mut h, (&init, &goal), &order, limits, &mut stats);
+    task.init = init;
+    task.goal = goal;
+    (result, stats)
+}
+
+/// The stages, from the task's real initial state and toward its real goal
+/// (`start`), the goal's positive facts reached in `order`.
+fn stages(
+    task: &mut Task,
+    h: &mut RelaxedHeuristic,
+    start: (&[FactId], &Condition),
+    order: &[FactId],
+    limits: AgendaLimits,
+    total: &mut SearchStats,
+) -> Option<Vec<OpId>> {
+    let (init, goal) = start;
+    task.init = init.to_vec();
+    let mut state = initial_state(task);
+    let mut out = Vec::new();
+    let mut next = Vec::new();
+    for k in 1..=order.len() {
+        let stage_goal = Condition {
+            pos: order[..k].to_vec(),
+            neg: if k == order.len() {
+                goal.neg.clone()
+            } else {
+                Vec::new()
+            },
+        };
+        if stage_goal.holds(|f| test(&state, f)) {
+            continue;
+        }
+        if !h.set_goal(&stage_goal) {
+            return None;
+        }
+        task.init = true_facts(&state).collect();
+        task.goal = stage_goal;
+        let params = EagerParams {
+            weight_g: 1.0,
+            weight_h: 1.0,
+            reopen: false,
+            preferred: true,
+            max_evaluations: Some(limits.max_evaluations.saturating_sub(total.evaluated)),
+        };
+        let (r, stats) = eager_search(task, &mut *h, params, limits.deadline, limits.memory_bytes);
+        total.expanded += stats.expanded;
+        total.generated += stats.generated;
+        total.evaluated += stats.evaluated;
+        total.dead_ends += stats.dead_ends;
+        total.states += stats.states;
+        total.memory_bytes = total.memory_bytes.max(stats.memory_bytes);
+        let SearchResult::Solved(segment) = r else {
+            return None;
+        };
+        for &o in &segment {
+            apply(task.op(o), &state, &mut next);
+            std::mem::swap(&mut state, &mut next);
+        }
+        out.extend(segment);
+    }
+    goal.holds(|f| test(&state, f)).then_some(out)
+}
