@@ -3,13 +3,15 @@
 //! between the initial facts and the goal zone, adds its minimum cost and
 //! reduces the cut's costs. Admissible. Operators that h^2 proves never
 //! applicable (two preconditions never true together) are left out of the
-//! relaxation, as Fast Downward's translator drops them.
+//! relaxation, as Fast Downward's translator drops them. After the first
+//! round h_max is updated incrementally, and zero-cost operators in the goal
+//! zone prefer border and in-zone preconditions, both as in Fast Downward's
+//! `lmcut()`: without that tie-breaking scanalyzer p02 got h = 19 where FD
+//! gets 20, and A* expanded 4.3 times as many states.
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 use std::time::Instant;
 
-use super::relaxed::{RelaxedTask, key};
+use super::relaxed::{CostQueue, RelaxedTask};
 use super::{Estimate, Heuristic};
 use crate::task::{OpId, Task};
 
@@ -29,9 +31,15 @@ pub struct LmCut {
     h: Vec<f64>,
     unsat: Vec<u32>,
     pcf: Vec<u32>,
+    /// Per operator, the h_max value of its chosen precondition.
+    supp_cost: Vec<f64>,
     in_zone: Vec<bool>,
+    /// Per fact, how many operators adding it cost zero now.
+    zero_adders: Vec<u32>,
+    base_zero_adders: Vec<u32>,
+    zone_stack: Vec<(u32, u32)>,
     reached: Vec<bool>,
-    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    heap: CostQueue,
     rt: RelaxedTask,
     state_facts: Vec<u32>,
     deadline: Option<Instant>,
@@ -161,6 +169,14 @@ impl LmCut {
                 adders[e as usize].push(i as u32);
             }
         }
+        let mut base_zero_adders = vec![0u32; nf];
+        for i in 0..no {
+            if base_cost[i] < EPS {
+                for &e in &eff[i] {
+                    base_zero_adders[e as usize] += 1;
+                }
+            }
+        }
         LmCut {
             pre,
             eff,
@@ -172,9 +188,13 @@ impl LmCut {
             h: vec![f64::INFINITY; nf],
             unsat: vec![0; no],
             pcf: vec![NONE; no],
+            supp_cost: vec![f64::INFINITY; no],
             in_zone: vec![false; nf],
+            zero_adders: base_zero_adders.clone(),
+            base_zero_adders,
+            zone_stack: Vec::new(),
             reached: vec![false; nf],
-            heap: BinaryHeap::new(),
+            heap: CostQueue::new(rt.integral),
             rt,
             state_facts: Vec::new(),
             deadline: None,
@@ -189,17 +209,19 @@ impl LmCut {
             self.unsat[i] = p.len() as u32;
             self.pcf[i] = NONE;
         }
-        let init = (self.nf - 2) as u32;
-        self.h[init as usize] = 0.0;
-        self.heap.push(Reverse((key(0.0), init)));
+        // The queue pops equal costs last in, first out; with the artificial
+        // precondition pushed last, its operators are seen first.
         self.rt.true_in(state, &mut self.state_facts);
         for &f in &self.state_facts {
             self.h[f as usize] = 0.0;
-            self.heap.push(Reverse((key(0.0), f)));
+            self.heap.push(0.0, f);
         }
-        while let Some(Reverse((k, f))) = self.heap.pop() {
+        let init = (self.nf - 2) as u32;
+        self.h[init as usize] = 0.0;
+        self.heap.push(0.0, init);
+        while let Some((k, f)) = self.heap.pop() {
             let c = self.h[f as usize];
-            if key(c) != k {
+            if c != k {
                 continue;
             }
             for &oi in &self.pre_of[f as usize] {
@@ -208,14 +230,118 @@ impl LmCut {
                 if self.unsat[oi] == 0 {
                     // Facts pop in cost order: the last precondition is an argmax.
                     self.pcf[oi] = f;
+                    self.supp_cost[oi] = c;
                     let nc = c + self.cost[oi];
                     for &e in &self.eff[oi] {
                         if nc < self.h[e as usize] {
                             self.h[e as usize] = nc;
-                            self.heap.push(Reverse((key(nc), e)));
+                            self.heap.push(nc, e);
                         }
                     }
                 }
+            }
+        }
+    }
+
+    /// Brings h_max up to date after the costs of the operators in `cut`
+    /// went down, touching only the facts whose value drops (Fast Downward's
+    /// incremental exploration). An operator keeps its precondition choice
+    /// unless that precondition got cheaper; then the choice moves to the
+    /// first precondition costlier than it, if any.
+    fn hmax_incremental(&mut self, cut: &[u32]) {
+        self.heap.clear();
+        for &o in cut {
+            let o = o as usize;
+            let nc = self.supp_cost[o] + self.cost[o];
+            for &e in &self.eff[o] {
+                if nc < self.h[e as usize] {
+                    self.h[e as usize] = nc;
+                    self.heap.push(nc, e);
+                }
+            }
+        }
+        while let Some((k, f)) = self.heap.pop() {
+            let c = self.h[f as usize];
+            if c != k {
+                continue;
+            }
+            for &oi in &self.pre_of[f as usize] {
+                let o = oi as usize;
+                if self.pcf[o] != f || self.supp_cost[o] <= c {
+                    continue;
+                }
+                let old = self.supp_cost[o];
+                let mut p = f;
+                for &q in &self.pre[o] {
+                    if self.h[q as usize] > self.h[p as usize] {
+                        p = q;
+                    }
+                }
+                let new = self.h[p as usize];
+                self.pcf[o] = p;
+                self.supp_cost[o] = new;
+                if new < old {
+                    let nc = new + self.cost[o];
+                    for &e in &self.eff[o] {
+                        if nc < self.h[e as usize] {
+                            self.h[e as usize] = nc;
+                            self.heap.push(nc, e);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Test check: the incrementally updated h_max values equal those of
+    /// a fresh exploration under the current costs.
+    #[cfg(test)]
+    fn assert_incremental_hmax(&self, state: &[u64]) {
+        let mut fresh = self.clone();
+        fresh.hmax(state);
+        for (f, (a, b)) in self.h.iter().zip(&fresh.h).enumerate() {
+            assert!(
+                a == b || (a - b).abs() < EPS,
+                "fact {f}: incremental h_max {a}, fresh {b}"
+            );
+        }
+    }
+
+    /// Marks the goal zone: the facts from which the goal is reached
+    /// through zero-cost operators along their precondition choices, depth
+    /// first from the artificial goal. A zero-cost operator's choice among
+    /// its equally expensive preconditions is moved to the first that no
+    /// zero-cost operator adds (the zone's border) or that is in the zone
+    /// already (the tie-breaking of Fickert, HSDIP 2020, Fast Downward's
+    /// `lmcut()` defaults): the zone then stays small and the cut in front of
+    /// it does not merge what separate cuts would count separately.
+    fn mark_goal_zone(&mut self, goal: u32) {
+        self.in_zone.fill(false);
+        self.in_zone[goal as usize] = true;
+        self.zone_stack.clear();
+        self.zone_stack.push((goal, 0));
+        while let Some(top) = self.zone_stack.last_mut() {
+            let (f, next) = *top;
+            let Some(&oi) = self.adders[f as usize].get(next as usize) else {
+                self.zone_stack.pop();
+                continue;
+            };
+            top.1 += 1;
+            let o = oi as usize;
+            if self.unsat[o] != 0 || self.cost[o] >= EPS {
+                continue;
+            }
+            let supp = self.pcf[o];
+            let hs = self.h[supp as usize];
+            let better = self.pre[o].iter().copied().find(|&p| {
+                (self.h[p as usize] - hs).abs() < EPS
+                    && (self.zero_adders[p as usize] == 0 || self.in_zone[p as usize])
+            });
+            let p = better.unwrap_or(supp);
+            self.pcf[o] = p;
+            if !self.in_zone[p as usize] {
+                self.in_zone[p as usize] = true;
+                self.zone_stack.push((p, 0));
             }
         }
     }
@@ -226,6 +352,7 @@ impl Heuristic for LmCut {
         preferred.clear();
         self.interrupted = false;
         self.cost.copy_from_slice(&self.base_cost);
+        self.zero_adders.copy_from_slice(&self.base_zero_adders);
         let goal = (self.nf - 1) as u32;
         let init = (self.nf - 2) as u32;
         let mut total = 0.0;
@@ -243,7 +370,13 @@ impl Heuristic for LmCut {
                 self.interrupted = true;
                 return Estimate::Value(total);
             }
-            self.hmax(state);
+            if first {
+                self.hmax(state);
+            } else {
+                self.hmax_incremental(&cut);
+                #[cfg(test)]
+                self.assert_incremental_hmax(state);
+            }
             let hg = self.h[goal as usize];
             if hg.is_infinite() {
                 return if first {
@@ -256,23 +389,7 @@ impl Heuristic for LmCut {
             if hg < EPS {
                 break;
             }
-            // Goal zone: facts reaching the goal through zero-cost operators.
-            self.in_zone.fill(false);
-            self.in_zone[goal as usize] = true;
-            stack.clear();
-            stack.push(goal);
-            while let Some(f) = stack.pop() {
-                for &oi in &self.adders[f as usize] {
-                    let oi = oi as usize;
-                    if self.unsat[oi] == 0 && self.cost[oi] < EPS {
-                        let p = self.pcf[oi];
-                        if p != NONE && !self.in_zone[p as usize] {
-                            self.in_zone[p as usize] = true;
-                            stack.push(p);
-                        }
-                    }
-                }
-            }
+            self.mark_goal_zone(goal);
             // Forward from the state without entering the zone; collect the cut.
             self.reached.fill(false);
             stack.clear();
@@ -319,7 +436,13 @@ impl Heuristic for LmCut {
             }
             total += m;
             for &o in &cut {
-                self.cost[o as usize] -= m;
+                let o = o as usize;
+                self.cost[o] -= m;
+                if self.cost[o] < EPS {
+                    for &e in &self.eff[o] {
+                        self.zero_adders[e as usize] += 1;
+                    }
+                }
             }
         }
         Estimate::Value(total)
@@ -398,6 +521,46 @@ mod tests {
             t.ops.iter().any(|o| o.step.action.is("cheat")),
             "cheat was grounded"
         );
+    }
+
+    /// Evaluates LM-cut on the initial state and its successors of IPC
+    /// tasks with unit and with other costs; `evaluate` checks every
+    /// incremental h_max round against a fresh exploration.
+    #[test]
+    fn incremental_hmax_equals_a_fresh_exploration() {
+        let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../shared/benchmarks/ipc");
+        for (dom, prob) in [
+            (
+                "scanalyzer-08-strips/domain.pddl",
+                "scanalyzer-08-strips/p02.pddl",
+            ),
+            (
+                "elevators-sat08-strips/domain.pddl",
+                "elevators-sat08-strips/p01.pddl",
+            ),
+            ("driverlog/domain.pddl", "driverlog/p02.pddl"),
+        ] {
+            let read = |f: &str| std::fs::read_to_string(root.join(f)).unwrap();
+            let d = parse_domain(&read(dom)).unwrap();
+            let p = parse_problem(&read(prob)).unwrap();
+            let t = crate::api::ground_task(&d, &p, None).unwrap().task;
+            let mut h = LmCut::new(&t);
+            let s0 = initial_state(&t);
+            let mut pref = Vec::new();
+            let mut next = Vec::new();
+            let mut rounds = 0;
+            assert!(matches!(h.evaluate(&t, &s0, &mut pref), Estimate::Value(v) if v > 1.0));
+            for o in t.ops.iter().filter(|o| crate::state::applicable(o, &s0)) {
+                crate::state::apply(o, &s0, &mut next);
+                assert!(
+                    matches!(h.evaluate(&t, &next, &mut pref), Estimate::Value(_)),
+                    "{prob}"
+                );
+                rounds += 1;
+            }
+            assert!(rounds > 0, "{prob}: no successor");
+        }
     }
 
     #[test]

@@ -1,0 +1,72 @@
+//! LM-cut values of initial states of IPC tasks against the values Fast
+//! Downward reports for them.
+//!
+//! The reference numbers were measured here with the pinned peer (PyPI
+//! `up-fast-downward` 1.0.0): `fast-downward.py DOMAIN PROBLEM --search
+//! "astar(lmcut())"`, its line "Initial heuristic value for lmcut: N", and the
+//! plan cost of the same run (an optimal cost). On scanalyzer p02, FD reports
+//! 20 with its default precondition tie-breaking and 19 with
+//! `lmcut(goal_zone_detection=false, border_detection=false)`; momagraph
+//! computed 19 before it broke ties the same way, and expanded 4.3 times as
+//! many states as FD.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is the failure report
+
+mod peers;
+
+use momagraph_planner::heuristic::{Estimate, Heuristic, LmCut};
+use momagraph_planner::{ground_task, state::initial_state};
+
+fn h0(domain: &str, problem: &str) -> f64 {
+    let (d, p) = peers::load_task(domain, problem);
+    let t = ground_task(&d, &p, None).unwrap().task;
+    let mut h = LmCut::new(&t);
+    match h.evaluate(&t, &initial_state(&t), &mut Vec::new()) {
+        Estimate::Value(v) => v,
+        other => panic!("{problem}: {other:?}"),
+    }
+}
+
+#[test]
+fn scanalyzer_p02_initial_value_is_fast_downwards() {
+    let v = h0(
+        "ipc/scanalyzer-08-strips/domain.pddl",
+        "ipc/scanalyzer-08-strips/p02.pddl",
+    );
+    assert_eq!(v, 20.0);
+}
+
+/// (domain folder, problem, FD's initial LM-cut value, optimal cost).
+const FD: &[(&str, &str, f64, f64)] = &[
+    ("blocks", "probBLOCKS-4-1", 6.0, 10.0),
+    ("depot", "p01", 9.0, 10.0),
+    ("depot", "p02", 12.0, 15.0),
+    ("driverlog", "p02", 13.0, 19.0),
+    ("elevators-sat08-strips", "p01", 25.0, 52.0),
+    ("gripper", "prob02", 13.0, 17.0),
+    ("logistics00", "probLOGISTICS-4-0", 19.0, 20.0),
+    ("logistics00", "probLOGISTICS-4-1", 17.0, 19.0),
+    ("miconic", "s1-0", 3.0, 4.0),
+    ("rovers", "p01", 8.0, 10.0),
+    ("rovers", "p02", 7.0, 8.0),
+    ("satellite", "p02-pfile2", 12.0, 13.0),
+    ("scanalyzer-08-strips", "p01", 18.0, 18.0),
+    ("visitall-sat11-strips", "problem12", 143.0, 143.0),
+    ("zenotravel", "p02", 4.0, 6.0),
+];
+
+/// At least FD's value (ours also drops operators h^2 proves inapplicable,
+/// so it may be higher: rovers p01 gives 9) and at most the optimal cost.
+#[test]
+fn initial_values_are_at_least_fast_downwards_and_admissible() {
+    for &(dom, prob, fd, opt) in FD {
+        let v = h0(
+            &format!("ipc/{dom}/domain.pddl"),
+            &format!("ipc/{dom}/{prob}.pddl"),
+        );
+        assert!(
+            fd <= v && v <= opt,
+            "{dom}/{prob}: h0 {v}, FD {fd}, optimal {opt}"
+        );
+    }
+}
