@@ -213,7 +213,7 @@ const AGENDA_EXTRA_EVALUATIONS: u64 = 1000;
 /// weighted A*. Every step stops at the deadline with the plan so far, so
 /// the result is always a valid plan no costlier than `first`. Returns the
 /// plan and the statistics of the extra searches.
-fn post_optimize(
+pub(crate) fn post_optimize(
     task: &mut Task,
     first: Vec<OpId>,
     config: &SearchConfig,
@@ -287,7 +287,7 @@ pub fn search_task(
 
 /// Adds the counts of a later search of the same task (an improvement
 /// step); the initial state's heuristic value stays the main search's.
-fn add_counts(a: &mut SearchStats, b: &SearchStats) {
+pub(crate) fn add_counts(a: &mut SearchStats, b: &SearchStats) {
     a.expanded += b.expanded;
     a.generated += b.generated;
     a.evaluated += b.evaluated;

@@ -65,14 +65,83 @@ fn touches(c: &CondEffect, m: &Marks) -> bool {
     c.add.iter().chain(&c.del).any(|&f| m.any(f))
 }
 
+/// Which operators can ever apply from `init` (relaxed reachability over
+/// the operators `keep` marks: positive preconditions only, every effect
+/// counted, so the result over-approximates; an operator it leaves out can
+/// never apply). A re-planning session runs it from each new state, as the
+/// grounder does from the initial one.
+pub fn reachable_ops(task: &Task, keep: &[bool], init: &[FactId]) -> Vec<bool> {
+    let nf = task.num_facts();
+    let mut pre_of: Vec<Vec<u32>> = vec![Vec::new(); nf];
+    let mut missing: Vec<u32> = vec![0; task.num_ops()];
+    let mut reached = vec![false; nf];
+    let mut ops = vec![false; task.num_ops()];
+    let mut queue: Vec<FactId> = Vec::new();
+    let fire = |o: usize, reached: &mut Vec<bool>, queue: &mut Vec<FactId>, ops: &mut Vec<bool>| {
+        ops[o] = true;
+        let op = &task.ops[o];
+        for &f in op.add.iter().chain(op.cond.iter().flat_map(|c| &c.add)) {
+            if !reached[f.index()] {
+                reached[f.index()] = true;
+                queue.push(f);
+            }
+        }
+    };
+    for &f in init {
+        if !reached[f.index()] {
+            reached[f.index()] = true;
+            queue.push(f);
+        }
+    }
+    for (i, o) in task.ops.iter().enumerate() {
+        if !keep[i] {
+            continue;
+        }
+        // A repeated precondition is counted and listed once per
+        // occurrence, so the count still reaches zero.
+        missing[i] = o.pre.pos.len() as u32;
+        for f in &o.pre.pos {
+            pre_of[f.index()].push(i as u32);
+        }
+        if missing[i] == 0 {
+            fire(i, &mut reached, &mut queue, &mut ops);
+        }
+    }
+    while let Some(f) = queue.pop() {
+        for &o in &pre_of[f.index()] {
+            let o = o as usize;
+            missing[o] -= 1;
+            if missing[o] == 0 {
+                fire(o, &mut reached, &mut queue, &mut ops);
+            }
+        }
+    }
+    ops
+}
+
 /// Removes irrelevant operators and facts; returns the smaller task and a
 /// map from new fact ids to old ones.
 pub fn prune(task: &Task) -> (Task, Vec<FactId>, RelevanceStats) {
+    prune_subset(task, None, &task.init)
+}
+
+/// [`prune`] of the task with only the operators `keep` marks (all when
+/// `None`) and `init` as its initial state, without copying the task first
+/// (a re-planning session cuts focused tasks out of a large kept one).
+pub fn prune_subset(
+    task: &Task,
+    keep: Option<&[bool]>,
+    init: &[FactId],
+) -> (Task, Vec<FactId>, RelevanceStats) {
     let nf = task.num_facts();
     let mut adders: Vec<Vec<u32>> = vec![Vec::new(); nf];
     let mut deleters: Vec<Vec<u32>> = vec![Vec::new(); nf];
     let mut cond_touch: Vec<Vec<(u32, u32)>> = vec![Vec::new(); nf];
+    let kept = |i: usize| keep.is_none_or(|k| k[i]);
     for (i, o) in task.ops.iter().enumerate() {
+        if !kept(i) {
+            continue;
+        }
         let i = i as u32;
         for &a in &o.add {
             adders[a.index()].push(i);
@@ -181,7 +250,7 @@ pub fn prune(task: &Task) -> (Task, Vec<FactId>, RelevanceStats) {
             .iter()
             .map(|f| task.facts[f.index()].clone())
             .collect(),
-        init: map(&task.init),
+        init: map(init),
         goal: map_cond(&task.goal),
         unit_cost: task.unit_cost,
         ops,
@@ -189,7 +258,7 @@ pub fn prune(task: &Task) -> (Task, Vec<FactId>, RelevanceStats) {
     let stats = RelevanceStats {
         facts_before: nf,
         facts_after: out.num_facts(),
-        ops_before: task.num_ops(),
+        ops_before: (0..task.num_ops()).filter(|&i| kept(i)).count(),
         ops_after: out.num_ops(),
     };
     (out, old_of, stats)

@@ -8,12 +8,13 @@ use std::time::{Duration, Instant};
 use momagraph_compiler::pddl::{Atom, Domain, InitElem, Name, Problem, Term};
 use rustc_hash::FxHashSet;
 
-use crate::api::{Outcome, Stats, search_task};
+use crate::api::{Outcome, Stats, add_counts, post_optimize, search_task};
 use crate::error::PlannerError;
+use crate::focus::focus_levels;
 use crate::ground::ground;
 use crate::plan::PlanStep;
 use crate::registry::SearchConfig;
-use crate::relevance::prune;
+use crate::relevance::{prune_subset, reachable_ops};
 use crate::search::{Limits, SearchResult};
 use crate::task::{FactId, FactName, Task};
 
@@ -26,7 +27,14 @@ pub struct Session {
     state: Vec<bool>,
     disabled: FxHashSet<PlanStep>,
     config: &'static SearchConfig,
-    /// Latency of the last [`Session::replan`] (pruning and search).
+    /// Whether some condition is universally quantified (focusing is then
+    /// unsound and skipped, as in [`crate::plan`]).
+    universal_conditions: bool,
+    /// Each operator's objects, as indices into the domain's constants
+    /// followed by the problem's objects (the order focusing numbers them).
+    op_objects: Vec<Vec<u32>>,
+    /// Latency of the last [`Session::replan`] (focusing, pruning, search
+    /// and post-optimization).
     pub last_latency: Duration,
 }
 
@@ -42,6 +50,7 @@ impl Session {
         for f in &g.task.init {
             state[f.index()] = true;
         }
+        let op_objects = op_objects(domain, problem, &g.task);
         Ok(Session {
             domain: domain.clone(),
             problem: problem.clone(),
@@ -49,6 +58,8 @@ impl Session {
             state,
             disabled: FxHashSet::default(),
             config,
+            universal_conditions: g.universal_conditions,
+            op_objects,
             last_latency: Duration::ZERO,
         })
     }
@@ -127,7 +138,14 @@ impl Session {
         }
     }
 
-    fn reground(&mut self, facts: &[FactName]) -> Result<(), PlannerError> {
+    /// The PDDL problem with the current state as its initial state (static
+    /// and numeric initial facts kept): what planning from scratch now
+    /// would start from.
+    pub fn current_problem(&self) -> Problem {
+        self.problem_with(&self.current_state())
+    }
+
+    fn problem_with(&self, facts: &[FactName]) -> Problem {
         let fluent: FxHashSet<Name> = self
             .task
             .facts
@@ -146,6 +164,11 @@ impl Session {
                 args: f.args.iter().cloned().map(Term::Const).collect(),
             }));
         }
+        p
+    }
+
+    fn reground(&mut self, facts: &[FactName]) -> Result<(), PlannerError> {
+        let p = self.problem_with(facts);
         let g = ground(&self.domain, &p)?;
         let mut state = vec![false; g.task.num_facts()];
         for f in &g.task.init {
@@ -159,38 +182,108 @@ impl Session {
         self.problem = p;
         self.task = g.task;
         self.state = state;
+        self.universal_conditions = g.universal_conditions;
+        self.op_objects = op_objects(&self.domain, &self.problem, &self.task);
         Ok(())
     }
 
     /// Plans from the current state; the latency is kept in `last_latency`.
+    ///
+    /// Like [`crate::plan`], configurations with focusing first search the
+    /// actions over the objects related to the goal in the current state
+    /// (cut out of the kept ground task, not re-grounded), widening until
+    /// solved; only the whole task proves unsolvability. Satisficing plans
+    /// are post-optimized as [`crate::plan`] does.
     pub fn replan(&mut self, limits: Limits) -> Outcome {
         let start = Instant::now();
-        let mut t = self.task.clone();
-        t.init = (0..t.num_facts())
+        let deadline = limits.time.map(|d| start + d);
+        let init: Vec<FactId> = (0..self.task.num_facts())
             .filter(|&i| self.state[i])
             .map(|i| FactId(i as u32))
             .collect();
-        if !self.disabled.is_empty() {
-            t.ops.retain(|o| !self.disabled.contains(&o.step));
+        let mut levels: Vec<Option<Vec<bool>>> = Vec::new();
+        if self.config.focus && !self.universal_conditions {
+            levels.extend(
+                focus_levels(&self.domain, &self.current_problem())
+                    .into_iter()
+                    .map(Some),
+            );
         }
-        let (pruned, _, relevance) = prune(&t);
-        let deadline = limits.time.map(|d| start + d);
-        let (result, search) = search_task(&pruned, self.config, deadline, limits.memory_bytes);
-        let stats = Stats {
-            search,
-            relevance,
-            search_time_s: start.elapsed().as_secs_f64(),
-            ..Stats::default()
-        };
+        levels.push(None);
+        let mut stats = Stats::default();
+        let mut end = SearchResult::Unsolvable;
+        for allowed in &levels {
+            let keep: Vec<bool> = self
+                .task
+                .ops
+                .iter()
+                .zip(&self.op_objects)
+                .map(|(o, objs)| {
+                    allowed
+                        .as_ref()
+                        .is_none_or(|a| objs.iter().all(|&x| a[x as usize]))
+                        && (self.disabled.is_empty() || !self.disabled.contains(&o.step))
+                })
+                .collect();
+            let keep = reachable_ops(&self.task, &keep, &init);
+            let (mut pruned, _, relevance) = prune_subset(&self.task, Some(&keep), &init);
+            stats.relevance = relevance;
+            stats.focus_levels += usize::from(allowed.is_some());
+            let (result, search) = search_task(&pruned, self.config, deadline, limits.memory_bytes);
+            add_counts(&mut stats.search, &search);
+            stats.search.initial_h = search.initial_h;
+            match result {
+                SearchResult::Solved(ops) => {
+                    let ops = if self.config.admissible {
+                        ops
+                    } else {
+                        let (ops, extra) =
+                            post_optimize(&mut pruned, ops, self.config, &search, deadline, limits);
+                        add_counts(&mut stats.search, &extra);
+                        ops
+                    };
+                    stats.search_time_s = start.elapsed().as_secs_f64();
+                    self.last_latency = start.elapsed();
+                    return Outcome::Solved {
+                        plan: pruned.plan_of(&ops),
+                        cost: pruned.cost_of(&ops),
+                        stats,
+                    };
+                }
+                SearchResult::Unsolvable if allowed.is_some() => {}
+                other => {
+                    end = other;
+                    break;
+                }
+            }
+        }
+        stats.search_time_s = start.elapsed().as_secs_f64();
         self.last_latency = start.elapsed();
-        match result {
-            SearchResult::Solved(ops) => Outcome::Solved {
-                plan: pruned.plan_of(&ops),
-                cost: pruned.cost_of(&ops),
-                stats,
-            },
-            SearchResult::Unsolvable => Outcome::Unsolvable { stats },
+        match end {
             SearchResult::Limit(which) => Outcome::LimitReached { which, stats },
+            _ => Outcome::Unsolvable { stats },
         }
     }
+}
+
+/// Each operator's objects as indices into the domain's constants followed
+/// by the problem's objects (an argument that is neither is left out).
+fn op_objects(domain: &Domain, problem: &Problem, task: &Task) -> Vec<Vec<u32>> {
+    let index: rustc_hash::FxHashMap<&Name, u32> = domain
+        .constants
+        .iter()
+        .chain(&problem.objects)
+        .enumerate()
+        .map(|(i, t)| (&t.name, i as u32))
+        .collect();
+    task.ops
+        .iter()
+        .map(|o| {
+            o.step
+                .args
+                .iter()
+                .filter_map(|a| index.get(a).copied())
+                .collect()
+        })
+        .collect()
 }

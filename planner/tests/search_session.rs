@@ -105,3 +105,101 @@ fn unknown_actions_and_facts_are_errors() {
     // A fact over an undeclared object.
     assert!(s.set_state(&[fact("at", &["kitchen"])]).is_err());
 }
+
+const LINE: &str = "(define (problem line6) (:domain rooms)
+  (:objects r1 r2 r3 r4 r5 r6 - room)
+  (:init (at r1) (door r1 r2) (door r2 r3) (door r3 r4) (door r4 r5) (door r5 r6))
+  (:goal (at r6)))";
+
+fn focus_levels_tried(out: &Outcome) -> usize {
+    out.stats().focus_levels
+}
+
+#[test]
+fn a_focused_session_widens_until_solved_and_proves_unsolvability_on_the_whole_task() {
+    // Focusing keeps the goal's room and its neighbours by `door` atoms
+    // (level 1: r5 r6; level 2: r4 r5 r6); from r1 neither has a plan, the
+    // whole task has.
+    let d = parse_domain(DOMAIN).unwrap();
+    let p = parse_problem(LINE).unwrap();
+    let mut s = Session::new(&d, &p, find_search("lama").unwrap()).unwrap();
+    let out = s.replan(Limits::default());
+    assert_eq!(solved_len(&out), 5);
+    assert_eq!(focus_levels_tried(&out), 2);
+    if let Outcome::Solved { plan, .. } = &out {
+        validate_plan(&d, &s.current_problem(), plan).unwrap();
+    }
+    // From r5 the first level suffices.
+    s.set_state(&[fact("at", &["r5"])]).unwrap();
+    let out = s.replan(Limits::default());
+    assert_eq!(solved_len(&out), 1);
+    assert_eq!(focus_levels_tried(&out), 1);
+    if let Outcome::Solved { plan, .. } = &out {
+        validate_plan(&d, &s.current_problem(), plan).unwrap();
+        assert_eq!(plan.steps[0], step("move", &["r5", "r6"]));
+    }
+    // The last door is locked: every level fails, and only the whole task
+    // says unsolvable.
+    s.remove_action(&step("move", &["r5", "r6"])).unwrap();
+    let out = s.replan(Limits::default());
+    assert!(matches!(out, Outcome::Unsolvable { .. }), "{out:?}");
+    assert_eq!(
+        focus_levels_tried(&out),
+        2,
+        "both focused levels were tried"
+    );
+    s.set_state(&[fact("at", &["r1"])]).unwrap();
+    let out = s.replan(Limits::default());
+    assert!(matches!(out, Outcome::Unsolvable { .. }), "{out:?}");
+    assert_eq!(focus_levels_tried(&out), 2);
+}
+
+#[test]
+fn a_session_on_a_taskography_task_replans_mid_way_and_its_plan_validates() {
+    let root = std::path::PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").unwrap())
+        .join("../../shared/benchmarks/taskography/v2");
+    let d = parse_domain(&std::fs::read_to_string(root.join("domain.pddl")).unwrap()).unwrap();
+    let p = parse_problem(
+        &std::fs::read_to_string(root.join("tiny10/BenevolenceTaskographyv2Rearrangement80.pddl"))
+            .unwrap(),
+    )
+    .unwrap();
+    let mut s = Session::new(&d, &p, find_search("lama").unwrap()).unwrap();
+    let Outcome::Solved { plan, .. } = s.replan(Limits::default()) else {
+        panic!("no first plan");
+    };
+    validate_plan(&d, &p, &plan).unwrap();
+    // Execute the first half on the kept task, then re-plan from there.
+    let task = s.task();
+    let half = momagraph_planner::Plan {
+        steps: plan.steps[..plan.steps.len() / 2].to_vec(),
+    };
+    let ops = momagraph_planner::api::ops_of_plan(task, &half).unwrap();
+    let mut state = vec![false; task.num_facts()];
+    for f in &task.init {
+        state[f.index()] = true;
+    }
+    for &o in &ops {
+        task.apply_to_bools(o, &mut state);
+    }
+    let facts: Vec<FactName> = task
+        .facts
+        .iter()
+        .zip(&state)
+        .filter(|(_, t)| **t)
+        .map(|(f, _)| f.clone())
+        .collect();
+    s.set_state(&facts).unwrap();
+    let out = s.replan(Limits::default());
+    assert_eq!(focus_levels_tried(&out), 1);
+    let Outcome::Solved { plan: rest, .. } = &out else {
+        panic!("no plan from mid-way: {out:?}");
+    };
+    validate_plan(&d, &s.current_problem(), rest).unwrap();
+    assert!(
+        rest.steps.len() < plan.steps.len(),
+        "{} steps from mid-way, {} from the start",
+        rest.steps.len(),
+        plan.steps.len()
+    );
+}
