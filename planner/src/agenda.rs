@@ -48,6 +48,9 @@ fn goal_order(task: &Task, plan: &[OpId]) -> Vec<FactId> {
     order.into_iter().map(|(_, g)| g).collect()
 }
 
+/// Evaluations every stage may spend on top of its share of the budget.
+const STAGE_EXTRA_EVALUATIONS: u64 = 100;
+
 /// The limits of one goal-agenda run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AgendaLimits {
@@ -57,10 +60,13 @@ pub struct AgendaLimits {
     pub deadline: Option<Instant>,
     /// The approximate memory limit of each stage's search, in bytes.
     pub memory_bytes: Option<usize>,
+    /// Give up once the plan so far costs this much (the plan to beat).
+    pub max_cost: f64,
 }
 
 /// Runs the goal agenda in the goal order of `plan` (the first plan): a
-/// plan for `task`, or `None` when a stage failed or a limit was reached,
+/// plan for `task` cheaper than `limits.max_cost`, or `None` when a stage
+/// failed, a limit was reached or the stages so far cost too much,
 /// and the stages' search statistics summed. Each stage is A* with h_FF and
 /// its helpful actions in a second queue (the helpful actions cut the
 /// evaluations of long stages by an order of magnitude at the same plan
@@ -100,6 +106,10 @@ fn stages(
     let mut state = initial_state(task);
     let mut out = Vec::new();
     let mut next = Vec::new();
+    // No stage may take more than four times its share of the budget: when the
+    // first stages are hard the agenda is a poor fit and gives up early.
+    let stage_budget = limits.max_evaluations.saturating_mul(4) / order.len().max(1) as u64
+        + STAGE_EXTRA_EVALUATIONS;
     for k in 1..=order.len() {
         let stage_goal = Condition {
             pos: order[..k].to_vec(),
@@ -122,7 +132,12 @@ fn stages(
             weight_h: 1.0,
             reopen: false,
             preferred: true,
-            max_evaluations: Some(limits.max_evaluations.saturating_sub(total.evaluated)),
+            max_evaluations: Some(
+                limits
+                    .max_evaluations
+                    .saturating_sub(total.evaluated)
+                    .min(stage_budget),
+            ),
         };
         let (r, stats) = eager_search(task, &mut *h, params, limits.deadline, limits.memory_bytes);
         total.expanded += stats.expanded;
@@ -139,6 +154,9 @@ fn stages(
             std::mem::swap(&mut state, &mut next);
         }
         out.extend(segment);
+        if task.cost_of(&out) >= limits.max_cost {
+            return None;
+        }
     }
     goal.holds(|f| test(&state, f)).then_some(out)
 }

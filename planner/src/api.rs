@@ -234,6 +234,7 @@ pub(crate) fn post_optimize(
             .saturating_add(AGENDA_EXTRA_EVALUATIONS),
         deadline,
         memory_bytes: limits.memory_bytes,
+        max_cost: task.cost_of(&best),
     };
     let (other, s) = crate::agenda::improve_by_agenda(task, &best, agenda_limits);
     add_counts(&mut extra, &s);

@@ -38,6 +38,7 @@ fn limits(max_evaluations: u64) -> AgendaLimits {
         max_evaluations,
         deadline: None,
         memory_bytes: None,
+        max_cost: f64::INFINITY,
     }
 }
 
