@@ -32,7 +32,7 @@ pub struct SearchConfig {
 pub static SEARCHES: &[SearchConfig] = &[
     SearchConfig {
         name: "lama",
-        doc: "enforced hill-climbing with h_FF helpful actions, then lazy-ff-lm (lama-first: h_FF and landmark-count queues) if stuck; focused grounding; plans post-optimized (default)",
+        doc: "enforced hill-climbing with h_FF helpful actions, then lazy-portfolio (lama-first's lazy-ff-lm in turns with lazy-lm) if stuck; focused grounding; plans post-optimized (default)",
         admissible: false,
         engine: Engine::HillClimbingThenLazyFfLandmarks,
         heuristic: HeuristicKind::FF,
@@ -105,6 +105,16 @@ pub static SEARCHES: &[SearchConfig] = &[
         doc: "lama-first: lazy greedy search alternating h_FF and landmark-count (h_LM) queues, each with a boosted queue of h_FF's helpful actions",
         admissible: false,
         engine: Engine::LazyFfLandmarks,
+        heuristic: HeuristicKind::FF,
+        preferred: true,
+        focus: true,
+        improve: 0,
+    },
+    SearchConfig {
+        name: "lazy-portfolio",
+        doc: "lazy-ff-lm and lazy-lm run in turns (evaluation slices: 32k each, then doubling), each resumed where it stopped; the first plan wins",
+        admissible: false,
+        engine: Engine::LazyPortfolio,
         heuristic: HeuristicKind::FF,
         preferred: true,
         focus: true,

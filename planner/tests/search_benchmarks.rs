@@ -83,8 +83,11 @@ fn ipc_first_problems_give_valid_plans() {
         }
     }
     assert_eq!(total, 20);
+    // All 20 within 4 s each in the test profile on a loaded 2-core machine
+    // (EHC budgeted, lazy-ff-lm/lazy-lm portfolio); one spare for slower
+    // machines.
     assert!(
-        solved >= 17,
+        solved >= 19,
         "lama solved only {solved}/{total} first IPC problems"
     );
 }

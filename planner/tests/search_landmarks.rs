@@ -385,3 +385,84 @@ fn lama_solves_the_ipc_problems_it_used_to_miss() {
         solve_and_check(dir, prob, "lama", 120);
     }
 }
+
+#[test]
+fn portfolio_resumes_its_searches_where_they_stopped() {
+    use momagraph_planner::search::{
+        AlternationParams, SearchResult, alternation_search, portfolio_search,
+    };
+    // depot p03: lazy-lm needs a tenth of lazy-ff-lm's evaluations.
+    let task = ipc("depot", "p03.pddl");
+    let ff_lm = AlternationParams {
+        ff: true,
+        landmarks: true,
+        preferred: true,
+        landmark_preferred: false,
+    };
+    let lm_only = AlternationParams {
+        ff: false,
+        landmarks: true,
+        preferred: true,
+        landmark_preferred: true,
+    };
+    let (r_ff, s_ff) = alternation_search(&task, ff_lm, None, None);
+    let (r_lm, s_lm) = alternation_search(&task, lm_only, None, None);
+    assert!(matches!(r_ff, SearchResult::Solved(_)), "{r_ff:?}");
+    assert!(matches!(r_lm, SearchResult::Solved(_)), "{r_lm:?}");
+    assert!(
+        s_lm.evaluated * 4 < s_ff.evaluated,
+        "lazy-lm {} vs lazy-ff-lm {} evaluations",
+        s_lm.evaluated,
+        s_ff.evaluated
+    );
+    // Slices of an eighth of lazy-lm's evaluations: both members run in
+    // turns with the same cumulative budgets s, 3s, 7s, 15s, ...; lazy-lm,
+    // stopped and resumed three times, must find exactly the plan of its
+    // uninterrupted run with the same evaluations, after lazy-ff-lm used
+    // its whole budget of the same turn.
+    let slice = (s_lm.evaluated / 8).max(1);
+    let (r, s) = portfolio_search(&task, slice, None, None);
+    assert_eq!(r, r_lm);
+    let mut budget = slice;
+    let mut turn = slice;
+    while budget < s_lm.evaluated {
+        turn *= 2;
+        budget += turn;
+    }
+    assert!(budget < s_ff.evaluated);
+    assert_eq!(s.evaluated, budget + s_lm.evaluated);
+    // A first slice that lazy-ff-lm needs no more than: its own plan.
+    let (r, s) = portfolio_search(&task, s_ff.evaluated, None, None);
+    assert_eq!(r, r_ff);
+    assert_eq!(s.evaluated, s_ff.evaluated);
+}
+
+#[test]
+fn hill_climbing_gives_up_within_its_budgets() {
+    use momagraph_planner::heuristic::{RelaxedHeuristic, RelaxedKind};
+    use momagraph_planner::search::{
+        EHC_MAX_EVALUATIONS, EHC_MAX_STEP_STATES, SearchResult, ehc_search,
+    };
+    // openstacks p04: one step, then a plateau that no helpful action
+    // leaves (2003 evaluations with the earlier limit of 2000 states).
+    let task = ipc("openstacks-sat08-adl", "p04.pddl");
+    let mut h = RelaxedHeuristic::new(&task, RelaxedKind::FF);
+    let (r, s) = ehc_search(&task, &mut h, None, None);
+    assert_eq!(r, SearchResult::Unsolvable);
+    assert!(
+        s.evaluated <= EHC_MAX_STEP_STATES as u64 + 50,
+        "{} evaluations",
+        s.evaluated
+    );
+    // visitall problem16: many steps through plateaus of up to 1.9k states
+    // (11.7k evaluations with the earlier limits) before it is stuck.
+    let task = ipc("visitall-sat11-strips", "problem16.pddl");
+    let mut h = RelaxedHeuristic::new(&task, RelaxedKind::FF);
+    let (r, s) = ehc_search(&task, &mut h, None, None);
+    assert_eq!(r, SearchResult::Unsolvable);
+    assert!(
+        s.evaluated <= EHC_MAX_EVALUATIONS + 50,
+        "{} evaluations",
+        s.evaluated
+    );
+}

@@ -52,163 +52,341 @@ pub fn alternation_search(
     deadline: Option<Instant>,
     memory: Option<usize>,
 ) -> (SearchResult, SearchStats) {
-    let p = AlternationParams {
-        ff: p.ff || !p.landmarks,
-        ..p
+    let lm = p.landmarks.then(|| LandmarkCount::new(task, deadline));
+    let mut s = Alternation::new(task, p, lm, deadline, memory);
+    let r = s.run(None, 0);
+    (r.unwrap_or(SearchResult::Unsolvable), s.sp.stats)
+}
+
+/// Evaluations the `lazy-ff-lm` member of [`portfolio_search`] gets before
+/// the `lazy-lm` member first runs; each later turn doubles the slice.
+/// Every IPC-subset problem `lazy-ff-lm` solves within 60 s takes at most
+/// 27k evaluations (depot p05); most take a few thousand.
+pub const PORTFOLIO_FIRST_SLICE: u64 = 32_000;
+
+/// `lazy-ff-lm` and `lazy-lm` (landmark queues with h_LM's preferred
+/// operators) as two independent searches run in turns, each resumed where
+/// it stopped: `lazy-ff-lm` first for `first_slice` evaluations
+/// ([`PORTFOLIO_FIRST_SLICE`] in the registry), then `lazy-lm` for as many,
+/// then each again for twice the last slice. The first plan found wins; either search exhausting its
+/// queues proves the task unsolvable. Slices count evaluations, not time,
+/// so the result is deterministic. Neither member dominates: on depot
+/// `lazy-lm` needs 3-10x fewer evaluations (p06: 9k, where `lazy-ff-lm`
+/// finds nothing in 120 s), on barman, assembly and childsnack it fails
+/// where `lazy-ff-lm` needs a few hundred to 21k.
+pub fn portfolio_search(
+    task: &Task,
+    first_slice: u64,
+    deadline: Option<Instant>,
+    memory: Option<usize>,
+) -> (SearchResult, SearchStats) {
+    let graph = LandmarkCount::new(task, deadline);
+    let ff_lm = AlternationParams {
+        ff: true,
+        landmarks: true,
+        preferred: true,
+        landmark_preferred: false,
     };
-    // Unit costs, as in lama-first: on barman (action costs) h_FF with the
-    // real costs expanded 7x more states for a 23% costlier plan.
-    let mut ff = RelaxedHeuristic::with_unit_costs(task, RelaxedKind::FF);
-    let lm = p.landmarks.then(|| {
-        let mut lm = LandmarkCount::new(task, deadline);
-        lm.set_preferred(p.preferred && p.landmark_preferred);
-        lm
-    });
-    let mut sp = Space::new(task, &mut ff, deadline, memory);
-    sp.heuristic_bytes += lm.as_ref().map_or(0, |l| l.bytes());
-    let words = lm.as_ref().map_or(0, |l| l.words());
-    let mut ff_pref = Vec::new();
-    let mut lm_pref = Vec::new();
-    let (root, s0, hff0) = match sp.evaluate_root(&mut ff, &mut ff_pref) {
-        Ok(r) => r,
-        Err(result) => return (result, sp.stats),
+    let lm_only = AlternationParams {
+        ff: false,
+        landmarks: true,
+        preferred: true,
+        landmark_preferred: true,
     };
-    if sp.is_goal(&s0) {
-        sp.finish(0);
-        return (SearchResult::Solved(Vec::new()), sp.stats);
+    let mut a = Alternation::new(task, ff_lm, Some(graph.clone()), deadline, memory);
+    let mut b: Option<Alternation<'_>> = None;
+    let mut slice = first_slice.max(1);
+    let mut a_budget = slice;
+    let mut b_budget = 0;
+    loop {
+        let b_bytes = b.as_ref().map_or(0, Alternation::bytes);
+        if let Some(r) = a.run(Some(a_budget), b_bytes) {
+            return (r, sum_stats(&a, b.as_ref()));
+        }
+        b_budget += slice;
+        let bs = b.get_or_insert_with(|| {
+            Alternation::new(task, lm_only, Some(graph.clone()), deadline, memory)
+        });
+        if let Some(r) = bs.run(Some(b_budget), a.bytes()) {
+            return (r, sum_stats(&a, b.as_ref()));
+        }
+        slice *= 2;
+        a_budget += slice;
     }
-    // accepted[id * words ..][..words]: the landmarks accepted in state id.
-    let mut accepted: Vec<u64> = Vec::new();
-    let mut acc = Vec::new();
-    let mut hlm0 = 0.0;
-    if let Some(lm) = &lm {
-        lm.initial_accepted(&s0, &mut acc);
-        accepted.extend_from_slice(&acc);
-        hlm0 = lm
-            .evaluate(task, &acc, &s0, &mut lm_pref)
-            .value()
-            .unwrap_or(0.0);
+}
+
+/// The statistics of the portfolio's members, summed.
+fn sum_stats(a: &Alternation<'_>, b: Option<&Alternation<'_>>) -> SearchStats {
+    let mut s = a.sp.stats;
+    if let Some(b) = b {
+        let t = &b.sp.stats;
+        s.expanded += t.expanded;
+        s.generated += t.generated;
+        s.evaluated += t.evaluated;
+        s.dead_ends += t.dead_ends;
+        s.states += t.states;
+        s.memory_bytes += t.memory_bytes;
     }
-    let active = [
-        p.ff,
-        p.ff && p.preferred,
-        p.landmarks,
-        p.landmarks && p.preferred,
-    ];
-    let mut open: [BinaryHeap<Entry>; 4] = Default::default();
-    let mut prio = [0i64; 4];
-    let mut seq = 0u64;
-    let mut ops: Vec<OpId> = Vec::new();
-    let mut pref: Vec<OpId> = Vec::new();
-    let mut push = |sp: &mut Space<'_>,
-                    open: &mut [BinaryHeap<Entry>; 4],
-                    id: StateId,
-                    state: &[u64],
-                    hff: f64,
-                    hlm: f64,
-                    pref: &[OpId]| {
-        sp.succ.applicable(task, state, &mut ops);
-        sp.stats.expanded += 1;
-        for &o in &ops {
-            seq += 1;
+    s
+}
+
+/// One alternating lazy search that can stop after an evaluation budget
+/// and be resumed.
+struct Alternation<'t> {
+    task: &'t Task,
+    p: AlternationParams,
+    ff: RelaxedHeuristic,
+    lm: Option<LandmarkCount>,
+    sp: Space<'t>,
+    /// The heuristics' own bytes (without another search's).
+    own_heuristic_bytes: usize,
+    words: usize,
+    /// accepted[id * words ..][..words]: the landmarks accepted in state id.
+    accepted: Vec<u64>,
+    active: [bool; 4],
+    open: [BinaryHeap<Entry>; 4],
+    prio: [i64; 4],
+    seq: u64,
+    best_ff: f64,
+    best_lm: f64,
+    /// The result once the search has ended.
+    done: Option<SearchResult>,
+}
+
+impl<'t> Alternation<'t> {
+    /// Sets the search up and evaluates and expands the initial state.
+    fn new(
+        task: &'t Task,
+        p: AlternationParams,
+        lm: Option<LandmarkCount>,
+        deadline: Option<Instant>,
+        memory: Option<usize>,
+    ) -> Self {
+        let p = AlternationParams {
+            ff: p.ff || !p.landmarks,
+            ..p
+        };
+        // Unit costs, as in lama-first: on barman (action costs) h_FF with the
+        // real costs expanded 7x more states for a 23% costlier plan.
+        let mut ff = RelaxedHeuristic::with_unit_costs(task, RelaxedKind::FF);
+        let lm = lm.filter(|_| p.landmarks).map(|mut lm| {
+            lm.set_preferred(p.preferred && p.landmark_preferred);
+            lm
+        });
+        let mut sp = Space::new(task, &mut ff, deadline, memory);
+        sp.heuristic_bytes += lm.as_ref().map_or(0, |l| l.bytes());
+        let own_heuristic_bytes = sp.heuristic_bytes;
+        let words = lm.as_ref().map_or(0, |l| l.words());
+        let active = [
+            p.ff,
+            p.ff && p.preferred,
+            p.landmarks,
+            p.landmarks && p.preferred,
+        ];
+        let mut s = Alternation {
+            task,
+            p,
+            ff,
+            lm,
+            sp,
+            own_heuristic_bytes,
+            words,
+            accepted: Vec::new(),
+            active,
+            open: Default::default(),
+            prio: [0; 4],
+            seq: 0,
+            best_ff: 0.0,
+            best_lm: 0.0,
+            done: None,
+        };
+        s.start();
+        s
+    }
+
+    /// Evaluates and expands the initial state (or ends the search).
+    fn start(&mut self) {
+        let task = self.task;
+        let mut ff_pref = Vec::new();
+        let mut lm_pref = Vec::new();
+        let (root, s0, hff0) = match self.sp.evaluate_root(&mut self.ff, &mut ff_pref) {
+            Ok(r) => r,
+            Err(result) => {
+                self.done = Some(result);
+                return;
+            }
+        };
+        if self.sp.is_goal(&s0) {
+            self.sp.finish(0);
+            self.done = Some(SearchResult::Solved(Vec::new()));
+            return;
+        }
+        let mut acc = Vec::new();
+        let mut hlm0 = 0.0;
+        if let Some(lm) = &self.lm {
+            lm.initial_accepted(&s0, &mut acc);
+            self.accepted.extend_from_slice(&acc);
+            hlm0 = lm
+                .evaluate(task, &acc, &s0, &mut lm_pref)
+                .value()
+                .unwrap_or(0.0);
+        }
+        let mut pref = Vec::new();
+        union(&ff_pref, &lm_pref, &mut pref);
+        self.push(root, &s0, hff0, hlm0, &pref, &mut Vec::new());
+        (self.best_ff, self.best_lm) = (hff0, hlm0);
+    }
+
+    /// Approximate bytes of this search's space, queues and heuristics.
+    fn bytes(&self) -> usize {
+        self.sp.bytes(self.open_len()) - self.sp.heuristic_bytes + self.own_heuristic_bytes
+    }
+
+    /// Open entries, plus the accepted sets counted as entries of 32 bytes.
+    fn open_len(&self) -> usize {
+        self.open.iter().map(BinaryHeap::len).sum::<usize>() + self.accepted.len() / 4
+    }
+
+    /// Expands `state` (`id`): one entry per applicable operator in each
+    /// regular queue, and in each preferred queue for preferred ones.
+    #[allow(clippy::too_many_arguments)]
+    fn push(
+        &mut self,
+        id: StateId,
+        state: &[u64],
+        hff: f64,
+        hlm: f64,
+        pref: &[OpId],
+        ops: &mut Vec<OpId>,
+    ) {
+        self.sp.succ.applicable(self.task, state, ops);
+        self.sp.stats.expanded += 1;
+        let active = self.active;
+        for &o in ops.iter() {
+            self.seq += 1;
+            let seq = self.seq;
             let is_pref = pref.binary_search(&o).is_ok();
             if active[FF] {
-                open[FF].push(Reverse((Key(hff), seq, id.0, o.0)));
+                self.open[FF].push(Reverse((Key(hff), seq, id.0, o.0)));
                 if active[FF_PREF] && is_pref {
-                    open[FF_PREF].push(Reverse((Key(hff), seq, id.0, o.0)));
+                    self.open[FF_PREF].push(Reverse((Key(hff), seq, id.0, o.0)));
                 }
             }
             if active[LM] {
-                open[LM].push(Reverse((Key(hlm), seq, id.0, o.0)));
+                self.open[LM].push(Reverse((Key(hlm), seq, id.0, o.0)));
                 if active[LM_PREF] && is_pref {
-                    open[LM_PREF].push(Reverse((Key(hlm), seq, id.0, o.0)));
+                    self.open[LM_PREF].push(Reverse((Key(hlm), seq, id.0, o.0)));
                 }
             }
         }
-    };
-    union(&ff_pref, &lm_pref, &mut pref);
-    push(&mut sp, &mut open, root, &s0, hff0, hlm0, &pref);
-    let (mut best_ff, mut best_lm) = (hff0, hlm0);
-    let mut succ = Vec::new();
-    loop {
-        // Open entries, plus the accepted sets counted as entries of 32 bytes.
-        let open_len: usize = open.iter().map(BinaryHeap::len).sum::<usize>() + accepted.len() / 4;
-        if let Some(l) = sp.check(open_len) {
-            sp.finish(open_len);
-            return (SearchResult::Limit(l), sp.stats);
+    }
+
+    /// Runs until the search ends (`Some`) or, with a `budget`, until it has
+    /// made that many evaluations in all (`None`; call again with a larger
+    /// one to resume). `other_bytes` (another search's memory) counts
+    /// against the memory limit.
+    fn run(&mut self, budget: Option<u64>, other_bytes: usize) -> Option<SearchResult> {
+        if let Some(r) = &self.done {
+            return Some(r.clone());
         }
-        let Some(q) = (0..4)
-            .filter(|&q| active[q] && !open[q].is_empty())
-            .min_by_key(|&q| prio[q])
-        else {
-            sp.finish(0);
-            return (SearchResult::Unsolvable, sp.stats);
-        };
-        prio[q] += 1;
-        let Some(Reverse((_, _, parent, o))) = open[q].pop() else {
-            continue;
-        };
-        let op = task.op(OpId(o));
-        let g = sp.nodes[parent as usize].g + op.cost;
-        apply(op, sp.reg.get(StateId(parent)), &mut succ);
-        sp.stats.generated += 1;
-        let (id, new) = sp.add(&succ, StateId(parent), OpId(o), g);
-        if !new {
-            continue;
+        self.sp.heuristic_bytes = self.own_heuristic_bytes + other_bytes;
+        let r = self.run_inner(budget);
+        if let Some(r) = &r {
+            self.done = Some(r.clone());
         }
-        if let Some(lm) = &lm {
-            let pa = parent as usize * words;
-            lm.progress(&accepted[pa..pa + words], &succ, &mut acc);
-            accepted.extend_from_slice(&acc);
-        }
-        sp.stats.evaluated += 1;
-        let e = ff.evaluate(task, &succ, &mut ff_pref);
-        if let Some(l) = sp.check_after_eval(&ff, open_len) {
-            sp.finish(open_len);
-            return (SearchResult::Limit(l), sp.stats);
-        }
-        let Estimate::Value(hff) = e else {
-            sp.stats.dead_ends += 1;
-            continue;
-        };
-        if sp.is_goal(&succ) {
-            sp.finish(open_len);
-            return (SearchResult::Solved(sp.path_to(id)), sp.stats);
-        }
-        let mut hlm = 0.0;
-        if let Some(lm) = &lm {
-            match lm.evaluate(task, &acc, &succ, &mut lm_pref) {
-                Estimate::Value(v) => hlm = v,
-                Estimate::DeadEnd => {
-                    sp.stats.dead_ends += 1;
-                    continue;
+        r
+    }
+
+    fn run_inner(&mut self, budget: Option<u64>) -> Option<SearchResult> {
+        let task = self.task;
+        let p = self.p;
+        let words = self.words;
+        let mut ff_pref = Vec::new();
+        let mut lm_pref = Vec::new();
+        let mut pref: Vec<OpId> = Vec::new();
+        let mut ops: Vec<OpId> = Vec::new();
+        let mut acc = Vec::new();
+        let mut succ = Vec::new();
+        loop {
+            if budget.is_some_and(|b| self.sp.stats.evaluated >= b) {
+                return None;
+            }
+            let open_len = self.open_len();
+            if let Some(l) = self.sp.check(open_len) {
+                self.sp.finish(open_len);
+                return Some(SearchResult::Limit(l));
+            }
+            let Some(q) = (0..4)
+                .filter(|&q| self.active[q] && !self.open[q].is_empty())
+                .min_by_key(|&q| self.prio[q])
+            else {
+                self.sp.finish(0);
+                return Some(SearchResult::Unsolvable);
+            };
+            self.prio[q] += 1;
+            let Some(Reverse((_, _, parent, o))) = self.open[q].pop() else {
+                continue;
+            };
+            let op = task.op(OpId(o));
+            let g = self.sp.nodes[parent as usize].g + op.cost;
+            apply(op, self.sp.reg.get(StateId(parent)), &mut succ);
+            self.sp.stats.generated += 1;
+            let (id, new) = self.sp.add(&succ, StateId(parent), OpId(o), g);
+            if !new {
+                continue;
+            }
+            if let Some(lm) = &self.lm {
+                let pa = parent as usize * words;
+                lm.progress(&self.accepted[pa..pa + words], &succ, &mut acc);
+                self.accepted.extend_from_slice(&acc);
+            }
+            self.sp.stats.evaluated += 1;
+            let e = self.ff.evaluate(task, &succ, &mut ff_pref);
+            if let Some(l) = self.sp.check_after_eval(&self.ff, open_len) {
+                self.sp.finish(open_len);
+                return Some(SearchResult::Limit(l));
+            }
+            let Estimate::Value(hff) = e else {
+                self.sp.stats.dead_ends += 1;
+                continue;
+            };
+            if self.sp.is_goal(&succ) {
+                self.sp.finish(open_len);
+                return Some(SearchResult::Solved(self.sp.path_to(id)));
+            }
+            let mut hlm = 0.0;
+            if let Some(lm) = &self.lm {
+                match lm.evaluate(task, &acc, &succ, &mut lm_pref) {
+                    Estimate::Value(v) => hlm = v,
+                    Estimate::DeadEnd => {
+                        self.sp.stats.dead_ends += 1;
+                        continue;
+                    }
                 }
             }
+            let mut progress = false;
+            if p.ff && hff < self.best_ff {
+                self.best_ff = hff;
+                progress = true;
+            }
+            if p.landmarks && hlm < self.best_lm {
+                self.best_lm = hlm;
+                progress = true;
+            }
+            if progress && p.preferred {
+                self.prio[FF_PREF] -= BOOST;
+                self.prio[LM_PREF] -= BOOST;
+            }
+            if !p.landmark_preferred {
+                lm_pref.clear();
+            }
+            if p.preferred {
+                union(&ff_pref, &lm_pref, &mut pref);
+            } else {
+                pref.clear();
+            }
+            self.push(id, &succ, hff, hlm, &pref, &mut ops);
         }
-        let mut progress = false;
-        if p.ff && hff < best_ff {
-            best_ff = hff;
-            progress = true;
-        }
-        if p.landmarks && hlm < best_lm {
-            best_lm = hlm;
-            progress = true;
-        }
-        if progress && p.preferred {
-            prio[FF_PREF] -= BOOST;
-            prio[LM_PREF] -= BOOST;
-        }
-        if !p.landmark_preferred {
-            lm_pref.clear();
-        }
-        if p.preferred {
-            union(&ff_pref, &lm_pref, &mut pref);
-        } else {
-            pref.clear();
-        }
-        let state = std::mem::take(&mut succ);
-        push(&mut sp, &mut open, id, &state, hff, hlm, &pref);
-        succ = state;
     }
 }
 

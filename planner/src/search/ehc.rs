@@ -13,8 +13,22 @@ use crate::task::{OpId, Task};
 
 /// The most states one breadth-first improvement step may visit before
 /// hill-climbing counts as stuck (big plateaus are left to the complete
-/// fallback search, which handles them better).
-const MAX_STEP_STATES: usize = 2000;
+/// fallback search, which handles them better). On the first 10 problems of
+/// each Taskography v2/v3 tiny10/medium10 set no step that succeeds visits
+/// more than 288 states; on the IPC subset successful steps reach 726
+/// (elevators p03) and 799 (tidybot p01: plan 69, where the fallback's is
+/// 75), while the step where hill-climbing gets stuck mostly runs to the
+/// limit (openstacks, elevators, barman, visitall, tidybot): with 2000,
+/// `lama` made 10-60x the evaluations of its fallback search alone on
+/// openstacks and elevators.
+pub const EHC_MAX_STEP_STATES: usize = 1000;
+
+/// The most heuristic evaluations hill-climbing may spend in all before it
+/// counts as stuck. Taskography problems (first 10 of each v2/v3
+/// tiny10/medium10 set) take at most 1.2k; visitall climbs through
+/// plateaus of up to 1.9k states for 4.7k-11.7k evaluations and then gets
+/// stuck, where the fallback search needs 0.4k-1.3k.
+pub const EHC_MAX_EVALUATIONS: u64 = 4000;
 
 /// Enforced hill-climbing; `Unsolvable` means "stuck" unless the initial
 /// state is a dead end.
@@ -54,7 +68,7 @@ pub fn ehc_search(
         helpful.push(std::mem::take(&mut pref));
         let mut queue = VecDeque::from([0u32]);
         while let Some(id) = queue.pop_front() {
-            if reg.len() > MAX_STEP_STATES {
+            if reg.len() > EHC_MAX_STEP_STATES || sp.stats.evaluated >= EHC_MAX_EVALUATIONS {
                 break;
             }
             if let Some(l) = sp.check(queue.len()) {

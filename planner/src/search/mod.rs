@@ -17,9 +17,11 @@ use crate::heuristic::{
 use crate::state::{StateId, StateRegistry, SuccessorGenerator, initial_state, words_for};
 use crate::task::{OpId, Task};
 
-pub use alternation::{AlternationParams, alternation_search};
+pub use alternation::{
+    AlternationParams, PORTFOLIO_FIRST_SLICE, alternation_search, portfolio_search,
+};
 pub use eager::{EagerParams, eager_search};
-pub use ehc::ehc_search;
+pub use ehc::{EHC_MAX_EVALUATIONS, EHC_MAX_STEP_STATES, ehc_search};
 pub use lazy::lazy_search;
 
 /// Resource limits for one planner call.
@@ -105,7 +107,10 @@ pub enum Engine {
     /// Lazy greedy search on landmark-count queues only (h_FF still prunes
     /// dead ends and contributes helpful actions).
     LazyLandmarks,
-    /// Enforced hill-climbing with h_FF first, then [`Engine::LazyFfLandmarks`]
+    /// [`Engine::LazyFfLandmarks`] and [`Engine::LazyLandmarks`] run in
+    /// turns, each resumed where it stopped ([`portfolio_search`]).
+    LazyPortfolio,
+    /// Enforced hill-climbing with h_FF first, then [`Engine::LazyPortfolio`]
     /// when it gets stuck.
     HillClimbingThenLazyFfLandmarks,
 }
@@ -375,6 +380,7 @@ pub fn run_search(
             deadline,
             memory,
         ),
+        Engine::LazyPortfolio => portfolio_search(task, PORTFOLIO_FIRST_SLICE, deadline, memory),
         Engine::HillClimbing
         | Engine::HillClimbingThenLazy
         | Engine::HillClimbingThenLazyFfLandmarks => {
@@ -390,17 +396,9 @@ pub fn run_search(
                             deadline,
                             memory,
                         ),
-                        Engine::HillClimbingThenLazyFfLandmarks => alternation_search(
-                            task,
-                            AlternationParams {
-                                ff: true,
-                                landmarks: true,
-                                preferred: true,
-                                landmark_preferred: false,
-                            },
-                            deadline,
-                            memory,
-                        ),
+                        Engine::HillClimbingThenLazyFfLandmarks => {
+                            portfolio_search(task, PORTFOLIO_FIRST_SLICE, deadline, memory)
+                        }
                         _ => lazy_search(task, h.as_mut(), true, deadline, memory),
                     };
                     s2.expanded += s1.expanded;
