@@ -143,10 +143,14 @@ pub fn prune_subset(
             continue;
         }
         let i = i as u32;
-        for &a in &o.add {
+        // An effect that keeps a precondition's value (communicate in
+        // rovers deletes and adds back `channel_free`) makes no literal
+        // true that was not: it does not make the operator relevant, as
+        // Fast Downward's translator makes such effects prevail conditions.
+        for &a in o.add.iter().filter(|a| !o.pre.pos.contains(a)) {
             adders[a.index()].push(i);
         }
-        for &d in &o.del {
+        for &d in o.del.iter().filter(|d| !o.pre.neg.contains(d)) {
             deleters[d.index()].push(i);
         }
         for (ci, c) in o.cond.iter().enumerate() {

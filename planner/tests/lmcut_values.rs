@@ -70,3 +70,42 @@ fn initial_values_are_at_least_fast_downwards_and_admissible() {
         );
     }
 }
+
+/// Rovers p03: a `communicate_*` operator deletes and adds back
+/// `channel_free` and `available`, which are its preconditions; that alone
+/// must not make it relevant. Fast Downward's translator keeps 43 of the 76
+/// operators ("43 of 76 operators necessary"); the 29 operators that send
+/// data the goal does not ask for went into A*'s successors before, with the
+/// same f and h as the useful ones (46 expansions against FD's 29).
+#[test]
+fn rovers_p03_drops_communicating_what_the_goal_does_not_ask_for() {
+    let (d, p) = peers::load_task("ipc/rovers/domain.pddl", "ipc/rovers/p03.pddl");
+    let t = ground_task(&d, &p, None).unwrap().task;
+    let names: Vec<String> = t.ops.iter().map(|o| o.step.to_string()).collect();
+    let comm = |what: &str| names.iter().filter(|n| n.contains(what)).count();
+    // The goal: soil of waypoint2, rock of waypoint0, image objective0 colour.
+    assert_eq!(
+        comm("communicate_image_data"),
+        comm("objective0 colour waypoint")
+    );
+    assert!(comm("communicate_image_data") > 0, "{names:?}");
+    assert!(comm("communicate_soil_data") > 0 && comm("communicate_rock_data") > 0);
+    for n in &names {
+        if n.contains("communicate_soil_data") {
+            assert!(n.contains("general waypoint2 "), "{n}");
+        }
+        if n.contains("communicate_rock_data") {
+            assert!(n.contains("general waypoint0 "), "{n}");
+        }
+    }
+    let config = momagraph_planner::find_search("astar-lmcut").unwrap();
+    let limits = momagraph_planner::Limits {
+        time: Some(std::time::Duration::from_secs(600)),
+        memory_bytes: None,
+    };
+    match momagraph_planner::plan(&d, &p, config, limits).unwrap() {
+        // FD's astar(lmcut()) plan cost on this task.
+        momagraph_planner::Outcome::Solved { cost, .. } => assert_eq!(cost, 11.0),
+        _ => panic!("rovers p03 not solved"),
+    }
+}
