@@ -115,17 +115,20 @@ pub fn portfolio_search(
     }
 }
 
-/// The statistics of the portfolio's members, summed.
+/// The statistics of the portfolio's members, summed (states and memory
+/// counted now: a member stopped by its budget has not recorded them).
 fn sum_stats(a: &Alternation<'_>, b: Option<&Alternation<'_>>) -> SearchStats {
     let mut s = a.sp.stats;
+    s.states = a.sp.reg.len() as u64;
+    s.memory_bytes = a.bytes() as u64;
     if let Some(b) = b {
         let t = &b.sp.stats;
         s.expanded += t.expanded;
         s.generated += t.generated;
         s.evaluated += t.evaluated;
         s.dead_ends += t.dead_ends;
-        s.states += t.states;
-        s.memory_bytes += t.memory_bytes;
+        s.states += b.sp.reg.len() as u64;
+        s.memory_bytes += b.bytes() as u64;
     }
     s
 }
