@@ -18,7 +18,6 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use momagraph::compiler::pddl::{Domain, Problem, parse_domain, parse_problem};
-use momagraph::planner::api::ops_of_plan;
 use momagraph::planner::{Limits, Outcome, Plan, Session, find_search, plan, validate_plan};
 
 const ROUNDS: usize = 3;
@@ -73,28 +72,10 @@ fn main() {
                 .expect("problem parses");
             let mut s = Session::new(&d, &p, lama).expect("session");
             let first = plan_of(&s.replan(Limits::default()));
-            // Execute the first half of the plan on the kept task.
-            let task = s.task();
-            let half = Plan {
-                steps: first.steps[..first.steps.len() / 2].to_vec(),
-            };
-            let ops = ops_of_plan(task, &half).expect("plan steps are ground operators");
-            let mut state = vec![false; task.num_facts()];
-            for f in &task.init {
-                state[f.index()] = true;
-            }
-            for &o in &ops {
-                task.apply_to_bools(o, &mut state);
-            }
-            let facts: Vec<_> = task
-                .facts
-                .iter()
-                .zip(&state)
-                .filter(|(_, t)| **t)
-                .map(|(f, _)| f.clone())
-                .collect();
-            let ops_in_task = task.num_ops();
-            s.set_state(&facts).expect("state of known facts");
+            let ops_in_task = s.task().num_ops();
+            // The robot executed the first half of the plan.
+            s.execute(&first.steps[..first.steps.len() / 2])
+                .expect("the plan's own steps apply");
             let now = s.current_problem();
             let mut session_t = Vec::new();
             let mut session_plan = Plan::default();

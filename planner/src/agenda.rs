@@ -140,12 +140,7 @@ fn stages(
             ),
         };
         let (r, stats) = eager_search(task, &mut *h, params, limits.deadline, limits.memory_bytes);
-        total.expanded += stats.expanded;
-        total.generated += stats.generated;
-        total.evaluated += stats.evaluated;
-        total.dead_ends += stats.dead_ends;
-        total.states += stats.states;
-        total.memory_bytes = total.memory_bytes.max(stats.memory_bytes);
+        crate::api::add_counts(total, &stats);
         let SearchResult::Solved(segment) = r else {
             return None;
         };

@@ -39,6 +39,15 @@ pub enum PlannerError {
     /// A plan step given to a session is not an action of the task.
     #[error("unknown action {0}")]
     UnknownAction(String),
+    /// A step given to [`crate::Session::execute`] whose precondition does
+    /// not hold in the session's current state.
+    #[error("step {index} {step} is not applicable in the current state")]
+    NotApplicable {
+        /// The step's position in the steps given (0-based).
+        index: usize,
+        /// The step.
+        step: String,
+    },
     /// A search configuration name not in the registry.
     #[error("unknown search configuration `{0}` (see --list-searches)")]
     UnknownSearch(String),

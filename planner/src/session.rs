@@ -16,7 +16,7 @@ use crate::plan::PlanStep;
 use crate::registry::SearchConfig;
 use crate::relevance::{prune_subset, reachable_ops};
 use crate::search::{Limits, SearchResult};
-use crate::task::{FactId, FactName, Task};
+use crate::task::{FactId, FactName, OpId, Task};
 
 /// A re-planning session on one task.
 #[derive(Debug, Clone)]
@@ -93,6 +93,34 @@ impl Session {
             }
             None => self.reground(facts),
         }
+    }
+
+    /// Advances the current state by executed plan steps, in order (the
+    /// robot did them). A step that is not an action of the task, or whose
+    /// precondition does not hold when it comes, is an error and leaves the
+    /// state as it was.
+    pub fn execute(&mut self, steps: &[PlanStep]) -> Result<(), PlannerError> {
+        let mut state = self.state.clone();
+        for (index, step) in steps.iter().enumerate() {
+            let Some(i) = self
+                .task
+                .ops
+                .iter()
+                .position(|o| o.step == *step && !o.artificial)
+            else {
+                return Err(PlannerError::UnknownAction(step.to_string()));
+            };
+            let op = OpId(i as u32);
+            if !self.task.op(op).pre.holds(|f| state[f.index()]) {
+                return Err(PlannerError::NotApplicable {
+                    index,
+                    step: step.to_string(),
+                });
+            }
+            self.task.apply_to_bools(op, &mut state);
+        }
+        self.state = state;
+        Ok(())
     }
 
     /// Sets one fact's truth value in the current state.

@@ -169,27 +169,20 @@ fn a_session_on_a_taskography_task_replans_mid_way_and_its_plan_validates() {
         panic!("no first plan");
     };
     validate_plan(&d, &p, &plan).unwrap();
-    // Execute the first half on the kept task, then re-plan from there.
-    let task = s.task();
-    let half = momagraph_planner::Plan {
-        steps: plan.steps[..plan.steps.len() / 2].to_vec(),
-    };
-    let ops = momagraph_planner::api::ops_of_plan(task, &half).unwrap();
-    let mut state = vec![false; task.num_facts()];
-    for f in &task.init {
-        state[f.index()] = true;
-    }
-    for &o in &ops {
-        task.apply_to_bools(o, &mut state);
-    }
-    let facts: Vec<FactName> = task
-        .facts
-        .iter()
-        .zip(&state)
-        .filter(|(_, t)| **t)
-        .map(|(f, _)| f.clone())
-        .collect();
-    s.set_state(&facts).unwrap();
+    // The robot executed the first half; re-plan from there.
+    let half = plan.steps.len() / 2;
+    s.execute(&plan.steps[..half]).unwrap();
+    // Steps that do not apply are refused and change nothing.
+    let before = s.current_state();
+    let err = s.execute(&[plan.steps[half].clone(), plan.steps[0].clone()]);
+    assert!(
+        matches!(
+            err,
+            Err(momagraph_planner::PlannerError::NotApplicable { index: 1, .. })
+        ),
+        "{err:?}"
+    );
+    assert_eq!(s.current_state(), before);
     let out = s.replan(Limits::default());
     assert_eq!(focus_levels_tried(&out), 1);
     let Outcome::Solved { plan: rest, .. } = &out else {
