@@ -179,8 +179,14 @@ pub fn plan(
                     ops
                 } else {
                     let t2 = Instant::now();
-                    let (ops, s2) =
-                        post_optimize(&mut prepared.task, ops, config, &s, deadline, limits);
+                    let (ops, s2) = post_optimize(
+                        &mut prepared.task,
+                        ops,
+                        config,
+                        &s,
+                        post_optimize_deadline(start, limits),
+                        limits,
+                    );
                     stats.search_time_s += t2.elapsed().as_secs_f64();
                     add_counts(&mut stats.search, &s2);
                     ops
@@ -198,6 +204,15 @@ pub fn plan(
         }
     }
     Ok(Outcome::Unsolvable { stats })
+}
+
+/// When post-optimization must stop under a time limit: a little before
+/// the limit (5% of it, at most a second), so that a plan found late is
+/// still printed, validated, within the limit.
+pub(crate) fn post_optimize_deadline(start: Instant, limits: Limits) -> Option<Instant> {
+    limits
+        .time
+        .map(|t| start + t - (t / 20).min(Duration::from_secs(1)))
 }
 
 /// How many times the first search's heuristic evaluations (plus
@@ -321,4 +336,28 @@ pub fn ops_of_plan(task: &Task, plan: &Plan) -> Option<Vec<OpId>> {
 /// A time limit from seconds.
 pub fn seconds(s: f64) -> Duration {
     Duration::from_secs_f64(s.max(0.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn post_optimization_stops_before_the_time_limit() {
+        let start = Instant::now();
+        let at = |secs: f64| {
+            post_optimize_deadline(
+                start,
+                Limits {
+                    time: Some(seconds(secs)),
+                    memory_bytes: None,
+                },
+            )
+            .map(|d| (d - start).as_secs_f64())
+        };
+        assert_eq!(at(60.0), Some(59.0));
+        assert_eq!(at(10.0), Some(9.5));
+        assert_eq!(at(0.0), Some(0.0));
+        assert_eq!(post_optimize_deadline(start, Limits::default()), None);
+    }
 }

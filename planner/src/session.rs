@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use momagraph_compiler::pddl::{Atom, Domain, InitElem, Name, Problem, Term};
 use rustc_hash::FxHashSet;
 
-use crate::api::{Outcome, Stats, add_counts, post_optimize, search_task};
+use crate::api::{Outcome, Stats, add_counts, post_optimize, post_optimize_deadline, search_task};
 use crate::error::PlannerError;
 use crate::focus::focus_levels;
 use crate::ground::ground;
@@ -265,8 +265,14 @@ impl Session {
                     let ops = if self.config.admissible {
                         ops
                     } else {
-                        let (ops, extra) =
-                            post_optimize(&mut pruned, ops, self.config, &search, deadline, limits);
+                        let (ops, extra) = post_optimize(
+                            &mut pruned,
+                            ops,
+                            self.config,
+                            &search,
+                            post_optimize_deadline(start, limits),
+                            limits,
+                        );
                         add_counts(&mut stats.search, &extra);
                         ops
                     };
