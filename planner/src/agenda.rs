@@ -128,6 +128,7 @@ fn stages(
         task.init = true_facts(&state).collect();
         task.goal = stage_goal;
         let params = EagerParams {
+            name_order: false,
             weight_g: 1.0,
             weight_h: 1.0,
             reopen: false,

@@ -262,6 +262,7 @@ pub(crate) fn post_optimize(
     if config.improve > 0 {
         let mut h = HeuristicKind::FF.build(task);
         let params = EagerParams {
+            name_order: false,
             weight_g: 1.0,
             weight_h: 3.0,
             reopen: false,

@@ -109,3 +109,30 @@ fn rovers_p03_drops_communicating_what_the_goal_does_not_ask_for() {
         _ => panic!("rovers p03 not solved"),
     }
 }
+
+/// A* with LM-cut breaks ties among equal priorities in the order of
+/// operator names, as Fast Downward's sorted operators do. On visitall
+/// problem12 the initial value is already the optimal cost (143), so only
+/// tie-breaking decides the expansions: FD (`astar(lmcut())`, up-fast-downward
+/// 1.0.0, its "Expanded 240 state(s)") expands 240; operator-id order
+/// expanded 399 (1.66x, over issue 5's 1.5x), name order 239.
+#[test]
+fn astar_lmcut_breaks_ties_like_fast_downward_on_visitall() {
+    let (d, p) = peers::load_task(
+        "ipc/visitall-sat11-strips/domain.pddl",
+        "ipc/visitall-sat11-strips/problem12.pddl",
+    );
+    let config = momagraph_planner::find_search("astar-lmcut").unwrap();
+    let limits = momagraph_planner::Limits {
+        time: Some(std::time::Duration::from_secs(600)),
+        memory_bytes: None,
+    };
+    let out = momagraph_planner::plan(&d, &p, config, limits).unwrap();
+    let momagraph_planner::Outcome::Solved { cost, stats, .. } = out else {
+        panic!("visitall problem12 not solved");
+    };
+    assert_eq!(cost, 143.0);
+    let fd = 240.0;
+    let ours = stats.search.expanded as f64;
+    assert!(ours <= 1.5 * fd, "{ours} expansions, FD {fd}");
+}

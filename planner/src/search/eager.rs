@@ -25,6 +25,12 @@ pub struct EagerParams {
     pub preferred: bool,
     /// Stop (as if at a limit) after this many heuristic evaluations.
     pub max_evaluations: Option<u64>,
+    /// Generate successors in the order of their operators' names (action,
+    /// then arguments) instead of operator ids: Fast Downward's translator
+    /// sorts operators by name, so ties among equal priorities break the
+    /// same way (A* with LM-cut on visitall problem12 expands 240 states as
+    /// FD does instead of 399).
+    pub name_order: bool,
 }
 
 type Entry = Reverse<(Key, Key, u64, u32)>;
@@ -38,6 +44,7 @@ pub fn eager_search(
     memory: Option<usize>,
 ) -> (SearchResult, SearchStats) {
     let mut sp = Space::new(task, &mut *h, deadline, memory);
+    let rank = p.name_order.then(|| name_ranks(task));
     let mut pref = Vec::new();
     let (root, _, h0) = match sp.evaluate_root(&mut *h, &mut pref) {
         Ok(r) => r,
@@ -103,6 +110,9 @@ pub fn eager_search(
         }
         let my_pref = prefs.remove(&id).unwrap_or_default();
         sp.succ.applicable(task, &state, &mut ops);
+        if let Some(rank) = &rank {
+            ops.sort_unstable_by_key(|o| rank[o.index()]);
+        }
         for &o in &ops {
             let op = task.op(o);
             apply(op, &state, &mut succ);
@@ -150,4 +160,28 @@ pub fn eager_search(
             open.push(entry);
         }
     }
+}
+
+/// Each operator's position in the order of operator names (lowercase, as
+/// Fast Downward writes them: action, then arguments).
+fn name_ranks(task: &Task) -> Vec<u32> {
+    let keys: Vec<String> = task
+        .ops
+        .iter()
+        .map(|o| {
+            let mut k = o.step.action.key();
+            for a in &o.step.args {
+                k.push(' ');
+                k.push_str(&a.key());
+            }
+            k
+        })
+        .collect();
+    let mut by_name: Vec<u32> = (0..task.num_ops() as u32).collect();
+    by_name.sort_by(|&a, &b| keys[a as usize].cmp(&keys[b as usize]));
+    let mut rank = vec![0; task.num_ops()];
+    for (r, &o) in by_name.iter().enumerate() {
+        rank[o as usize] = r as u32;
+    }
+    rank
 }

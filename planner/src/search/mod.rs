@@ -345,12 +345,16 @@ pub fn run_search(
         reopen,
         preferred,
         max_evaluations: None,
+        name_order: false,
     };
     match engine {
         Engine::Astar => eager_search(
             task,
             h.as_mut(),
-            params(1.0, 1.0, true, false),
+            EagerParams {
+                name_order: true,
+                ..params(1.0, 1.0, true, false)
+            },
             deadline,
             memory,
         ),
