@@ -77,20 +77,36 @@ fn open_the_fridge_go_to_the_fridge_pull_the_handle() {
 }
 
 #[test]
-fn the_tv_behind_a_power_strip_needs_the_strip_switched_on_before_plugging() {
+fn the_tv_behind_a_power_strip_needs_the_strip_switched_on_and_the_tv_plugged_in() {
     let g = example("living_room_t3_watch_tv_power_strip.json");
     // Cost-optimal with the boxes' distances: fetch the remote on the way
     // (start → remote 17 dm, → strip 21 dm, → TV 9 dm), put it down to use
-    // the hand, and press it at the TV.
+    // the hand, switch the strip on and plug the TV in (either order: power
+    // reaches what is plugged into a strip when it is switched on), and
+    // press the remote at the TV.
+    let plan = plan_of(&g);
+    assert_eq!(plan.len(), 9, "{plan:?}");
     assert_eq!(
-        plan_of(&g),
+        plan[..4],
         [
             "(navigate start near-remote)",
             "(pick-up remote near-remote)",
             "(navigate near-remote near-power-strip)",
             "(put-down remote near-power-strip)",
-            "(switch-on strip-switch power-strip near-power-strip)",
+        ]
+    );
+    let mut middle = plan[4..6].to_vec();
+    middle.sort();
+    assert_eq!(
+        middle,
+        [
             "(plug-in tv power-strip near-power-strip)",
+            "(switch-on strip-switch power-strip near-power-strip)",
+        ]
+    );
+    assert_eq!(
+        plan[6..],
+        [
             "(pick-up remote near-power-strip)",
             "(navigate near-power-strip near-tv)",
             "(remote-on remote tv near-tv)",

@@ -128,7 +128,6 @@ fn stages(
         task.init = true_facts(&state).collect();
         task.goal = stage_goal;
         let params = EagerParams {
-            name_order: false,
             weight_g: 1.0,
             weight_h: 1.0,
             reopen: false,
@@ -139,6 +138,7 @@ fn stages(
                     .saturating_sub(total.evaluated)
                     .min(stage_budget),
             ),
+            name_order: false,
         };
         let (r, stats) = eager_search(task, &mut *h, params, limits.deadline, limits.memory_bytes);
         crate::api::add_counts(total, &stats);

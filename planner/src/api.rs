@@ -262,7 +262,6 @@ pub(crate) fn post_optimize(
     if config.improve > 0 {
         let mut h = HeuristicKind::FF.build(task);
         let params = EagerParams {
-            name_order: false,
             weight_g: 1.0,
             weight_h: 3.0,
             reopen: false,
@@ -272,6 +271,7 @@ pub(crate) fn post_optimize(
                     .evaluated
                     .saturating_mul(u64::from(config.improve)),
             ),
+            name_order: false,
         };
         let (r, s) = eager_search(task, h.as_mut(), params, deadline, limits.memory_bytes);
         add_counts(&mut extra, &s);

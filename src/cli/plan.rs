@@ -71,6 +71,12 @@ pub fn run(args: PlanArgs) -> u8 {
             };
             out.push_str(&format!("{:<16} {:<12} {}\n", c.name, adm, c.doc));
         }
+        out.push_str(
+            "\nSatisficing plans are post-optimized before they are printed: \
+             plan-neighbourhood shortcuts, action elimination, and a goal agenda \
+             (the goal facts reached one at a time in the first plan's order, on a \
+             budget of the first search's evaluations), each kept only when cheaper.\n",
+        );
         return if print_stdout(&out).is_ok() { 0 } else { 1 };
     }
     match execute(&args) {
