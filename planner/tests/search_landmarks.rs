@@ -393,18 +393,8 @@ fn portfolio_resumes_its_searches_where_they_stopped() {
     };
     // depot p03: lazy-lm needs a tenth of lazy-ff-lm's evaluations.
     let task = ipc("depot", "p03.pddl");
-    let ff_lm = AlternationParams {
-        ff: true,
-        landmarks: true,
-        preferred: true,
-        landmark_preferred: false,
-    };
-    let lm_only = AlternationParams {
-        ff: false,
-        landmarks: true,
-        preferred: true,
-        landmark_preferred: true,
-    };
+    let ff_lm = AlternationParams::FF_LANDMARKS;
+    let lm_only = AlternationParams::LANDMARKS;
     let (r_ff, s_ff) = alternation_search(&task, ff_lm, None, None);
     let (r_lm, s_lm) = alternation_search(&task, lm_only, None, None);
     assert!(matches!(r_ff, SearchResult::Solved(_)), "{r_ff:?}");

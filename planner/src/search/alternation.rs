@@ -39,6 +39,23 @@ pub struct AlternationParams {
     pub landmark_preferred: bool,
 }
 
+impl AlternationParams {
+    /// `lazy-ff-lm`: h_FF and h_LM queues, h_FF's helpful actions preferred.
+    pub const FF_LANDMARKS: AlternationParams = AlternationParams {
+        ff: true,
+        landmarks: true,
+        preferred: true,
+        landmark_preferred: false,
+    };
+    /// `lazy-lm`: h_LM queues only, its own preferred operators and h_FF's.
+    pub const LANDMARKS: AlternationParams = AlternationParams {
+        ff: false,
+        landmarks: true,
+        preferred: true,
+        landmark_preferred: true,
+    };
+}
+
 /// Queue indices: h_FF regular, h_FF preferred, h_LM regular, h_LM preferred.
 const FF: usize = 0;
 const FF_PREF: usize = 1;
@@ -81,18 +98,8 @@ pub fn portfolio_search(
     memory: Option<usize>,
 ) -> (SearchResult, SearchStats) {
     let graph = LandmarkCount::new(task, deadline);
-    let ff_lm = AlternationParams {
-        ff: true,
-        landmarks: true,
-        preferred: true,
-        landmark_preferred: false,
-    };
-    let lm_only = AlternationParams {
-        ff: false,
-        landmarks: true,
-        preferred: true,
-        landmark_preferred: true,
-    };
+    let ff_lm = AlternationParams::FF_LANDMARKS;
+    let lm_only = AlternationParams::LANDMARKS;
     let mut a = Alternation::new(task, ff_lm, Some(graph.clone()), deadline, memory);
     let mut b: Option<Alternation<'_>> = None;
     let mut slice = first_slice.max(1);
