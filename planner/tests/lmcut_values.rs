@@ -136,3 +136,21 @@ fn astar_lmcut_breaks_ties_like_fast_downward_on_visitall() {
     let ours = stats.search.expanded as f64;
     assert!(ours <= 1.5 * fd, "{ours} expansions, FD {fd}");
 }
+
+/// The goal-zone tie-breaking prefers preconditions already in the zone to
+/// border ones: on rovers p03 taking the first of either kind made A* expand
+/// 44 states where FD (`astar(lmcut())`, up-fast-downward 1.0.0, "Expanded
+/// 29 state(s)") expands 29, over issue 5's 1.5x; in-zone first gives 35.
+#[test]
+fn astar_lmcut_on_rovers_p03_stays_within_one_and_a_half_times_fast_downward() {
+    let (d, p) = peers::load_task("ipc/rovers/domain.pddl", "ipc/rovers/p03.pddl");
+    let config = momagraph_planner::find_search("astar-lmcut").unwrap();
+    let out =
+        momagraph_planner::plan(&d, &p, config, momagraph_planner::Limits::default()).unwrap();
+    let momagraph_planner::Outcome::Solved { cost, stats, .. } = out else {
+        panic!("rovers p03 not solved");
+    };
+    assert_eq!(cost, 11.0);
+    let (ours, fd) = (stats.search.expanded as f64, 29.0);
+    assert!(ours <= 1.5 * fd, "{ours} expansions, FD {fd}");
+}

@@ -310,11 +310,12 @@ impl LmCut {
     /// Marks the goal zone: the facts from which the goal is reached
     /// through zero-cost operators along their precondition choices, depth
     /// first from the artificial goal. A zero-cost operator's choice among
-    /// its equally expensive preconditions is moved to the first that no
-    /// zero-cost operator adds (the zone's border) or that is in the zone
-    /// already (the tie-breaking of Fickert, HSDIP 2020, Fast Downward's
-    /// `lmcut()` defaults): the zone then stays small and the cut in front of
-    /// it does not merge what separate cuts would count separately.
+    /// its equally expensive preconditions is moved to the first that is in
+    /// the zone already, else to the first that no zero-cost operator adds
+    /// (the zone's border): the tie-breaking of Fickert, HSDIP 2020, as in
+    /// Fast Downward's `lmcut()` defaults. The zone then stays small and the
+    /// cut in front of it does not merge what separate cuts would count
+    /// separately.
     fn mark_goal_zone(&mut self, goal: u32) {
         self.in_zone.fill(false);
         self.in_zone[goal as usize] = true;
@@ -333,10 +334,21 @@ impl LmCut {
             }
             let supp = self.pcf[o];
             let hs = self.h[supp as usize];
-            let better = self.pre[o].iter().copied().find(|&p| {
-                (self.h[p as usize] - hs).abs() < EPS
-                    && (self.zero_adders[p as usize] == 0 || self.in_zone[p as usize])
-            });
+            let tie = |p: u32| (self.h[p as usize] - hs).abs() < EPS;
+            // In the zone first, then on its border: preferring a
+            // precondition already in the zone keeps the zone smallest (on
+            // rovers p03 taking the first of either kind expanded 44 states
+            // where FD expands 29; in-zone first: 35, 1.21x).
+            let better = self.pre[o]
+                .iter()
+                .copied()
+                .find(|&p| tie(p) && self.in_zone[p as usize])
+                .or_else(|| {
+                    self.pre[o]
+                        .iter()
+                        .copied()
+                        .find(|&p| tie(p) && self.zero_adders[p as usize] == 0)
+                });
             let p = better.unwrap_or(supp);
             self.pcf[o] = p;
             if !self.in_zone[p as usize] {
