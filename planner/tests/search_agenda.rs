@@ -123,18 +123,8 @@ fn the_agenda_gives_up_within_its_budget_and_restores_the_task() {
 fn agenda_plans_on_ipc_tasks_are_valid_whenever_the_agenda_succeeds() {
     // Domains where the last-reached goal order is a poor agenda (blocks,
     // depot: a goal reached early must be undone) as well as good ones.
-    let tasks = [
-        ("ipc/gripper/domain.pddl", "ipc/gripper/prob02.pddl"),
-        ("ipc/blocks/domain.pddl", "ipc/blocks/probBLOCKS-5-1.pddl"),
-        (
-            "ipc/logistics00/domain.pddl",
-            "ipc/logistics00/probLOGISTICS-4-1.pddl",
-        ),
-        ("ipc/depot/domain.pddl", "ipc/depot/p02.pddl"),
-        ("ipc/miconic/domain.pddl", "ipc/miconic/s2-0.pddl"),
-    ];
     let mut succeeded = 0;
-    for (dom, prob) in tasks {
+    for &(dom, prob) in peers::SMALL_IPC_TASKS {
         let (d, p) = peers::load_task(dom, prob);
         let mut task = ground_task(&d, &p, None).unwrap().task;
         let first = first_plan(&task);

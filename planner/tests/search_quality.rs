@@ -14,22 +14,11 @@ use momagraph_planner::search::{Engine, HeuristicKind, SearchResult, run_search}
 use momagraph_planner::task::{OpId, Task};
 use momagraph_planner::validate_plan;
 
-const TASKS: &[(&str, &str)] = &[
-    ("ipc/gripper/domain.pddl", "ipc/gripper/prob02.pddl"),
-    ("ipc/blocks/domain.pddl", "ipc/blocks/probBLOCKS-5-1.pddl"),
-    (
-        "ipc/logistics00/domain.pddl",
-        "ipc/logistics00/probLOGISTICS-4-1.pddl",
-    ),
-    ("ipc/depot/domain.pddl", "ipc/depot/p02.pddl"),
-    ("ipc/miconic/domain.pddl", "ipc/miconic/s2-0.pddl"),
-];
-
 #[test]
 fn polishing_keeps_plans_valid_and_never_costlier() {
     let mut before = 0.0;
     let mut after = 0.0;
-    for &(dom, prob) in TASKS {
+    for &(dom, prob) in peers::SMALL_IPC_TASKS {
         let (d, p) = peers::load_task(dom, prob);
         let task = ground_task(&d, &p, None).unwrap().task;
         let SearchResult::Solved(ops) = run_search(

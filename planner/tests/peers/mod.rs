@@ -30,6 +30,19 @@ pub fn benchmarks() -> PathBuf {
     dir
 }
 
+/// Small IPC tasks (domain, problem relative to [`benchmarks`]) of five
+/// domains, solved in well under a second: for tests of plan improvement.
+pub const SMALL_IPC_TASKS: &[(&str, &str)] = &[
+    ("ipc/gripper/domain.pddl", "ipc/gripper/prob02.pddl"),
+    ("ipc/blocks/domain.pddl", "ipc/blocks/probBLOCKS-5-1.pddl"),
+    (
+        "ipc/logistics00/domain.pddl",
+        "ipc/logistics00/probLOGISTICS-4-1.pddl",
+    ),
+    ("ipc/depot/domain.pddl", "ipc/depot/p02.pddl"),
+    ("ipc/miconic/domain.pddl", "ipc/miconic/s2-0.pddl"),
+];
+
 /// Reads and parses a domain and a problem given relative to [`benchmarks`].
 pub fn load_task(
     domain: &str,
