@@ -154,3 +154,22 @@ fn astar_lmcut_on_rovers_p03_stays_within_one_and_a_half_times_fast_downward() {
     let (ours, fd) = (stats.search.expanded as f64, 29.0);
     assert!(ours <= 1.5 * fd, "{ours} expansions, FD {fd}");
 }
+
+/// Precondition ties go to the fact grounding reached last. On satellite
+/// p06 taking the first-reached one (rising fact ids) made A* expand 1573
+/// states where FD (`astar(lmcut())`, up-fast-downward 1.0.0, "Expanded 564
+/// state(s)", plan cost 20) expands 564: 2.79x, over issue 5's 1.5x. The
+/// last-reached one gives 786 (1.39x).
+#[test]
+fn astar_lmcut_on_satellite_p06_stays_within_one_and_a_half_times_fast_downward() {
+    let (d, p) = peers::load_task("ipc/satellite/domain.pddl", "ipc/satellite/p06-pfile6.pddl");
+    let config = momagraph_planner::find_search("astar-lmcut").unwrap();
+    let out =
+        momagraph_planner::plan(&d, &p, config, momagraph_planner::Limits::default()).unwrap();
+    let momagraph_planner::Outcome::Solved { cost, stats, .. } = out else {
+        panic!("satellite p06 not solved");
+    };
+    assert_eq!(cost, 20.0);
+    let (ours, fd) = (stats.search.expanded as f64, 564.0);
+    assert!(ours <= 1.5 * fd, "{ours} expansions, FD {fd}");
+}

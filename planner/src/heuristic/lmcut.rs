@@ -143,10 +143,15 @@ impl LmCut {
                 // relaxation keeps LM-cut admissible and makes it stronger.
                 continue;
             }
+            // Preconditions in falling fact id order: ties in the precondition
+            // choice go to the fact grounding reached last, usually the one
+            // deeper in the causal chain (satellite: `calibrated` before the
+            // `power_on` it needs). In rising order A* expanded 1573 states
+            // on satellite p06 where FD expands 564; falling: 786.
             pre.push(if r.pre.is_empty() {
                 vec![init]
             } else {
-                r.pre.clone()
+                r.pre.iter().rev().copied().collect()
             });
             eff.push(r.eff.clone());
             base_cost.push(r.cost);
