@@ -110,66 +110,61 @@ fn rovers_p03_drops_communicating_what_the_goal_does_not_ask_for() {
     }
 }
 
+/// Runs A* with LM-cut on a benchmark task and checks it finds the optimal
+/// `cost` within issue 5's 1.5 times the `fd` states Fast Downward's
+/// `astar(lmcut())` expands (up-fast-downward 1.0.0, its "Expanded N
+/// state(s)").
+fn assert_astar_lmcut_within_fast_downward(domain: &str, problem: &str, cost: f64, fd: f64) {
+    let (d, p) = peers::load_task(domain, problem);
+    let config = momagraph_planner::find_search("astar-lmcut").unwrap();
+    let out =
+        momagraph_planner::plan(&d, &p, config, momagraph_planner::Limits::default()).unwrap();
+    let momagraph_planner::Outcome::Solved { cost: c, stats, .. } = out else {
+        panic!("{problem} not solved");
+    };
+    assert_eq!(c, cost, "{problem}");
+    let ours = stats.search.expanded as f64;
+    assert!(ours <= 1.5 * fd, "{problem}: {ours} expansions, FD {fd}");
+}
+
 /// A* with LM-cut breaks ties among equal priorities in the order of
 /// operator names, as Fast Downward's sorted operators do. On visitall
 /// problem12 the initial value is already the optimal cost (143), so only
-/// tie-breaking decides the expansions: FD (`astar(lmcut())`, up-fast-downward
-/// 1.0.0, its "Expanded 240 state(s)") expands 240; operator-id order
+/// tie-breaking decides the expansions: FD expands 240; operator-id order
 /// expanded 399 (1.66x, over issue 5's 1.5x), name order 239.
 #[test]
 fn astar_lmcut_breaks_ties_like_fast_downward_on_visitall() {
-    let (d, p) = peers::load_task(
+    assert_astar_lmcut_within_fast_downward(
         "ipc/visitall-sat11-strips/domain.pddl",
         "ipc/visitall-sat11-strips/problem12.pddl",
+        143.0,
+        240.0,
     );
-    let config = momagraph_planner::find_search("astar-lmcut").unwrap();
-    let limits = momagraph_planner::Limits {
-        time: Some(std::time::Duration::from_secs(600)),
-        memory_bytes: None,
-    };
-    let out = momagraph_planner::plan(&d, &p, config, limits).unwrap();
-    let momagraph_planner::Outcome::Solved { cost, stats, .. } = out else {
-        panic!("visitall problem12 not solved");
-    };
-    assert_eq!(cost, 143.0);
-    let fd = 240.0;
-    let ours = stats.search.expanded as f64;
-    assert!(ours <= 1.5 * fd, "{ours} expansions, FD {fd}");
 }
 
 /// The goal-zone tie-breaking prefers preconditions already in the zone to
 /// border ones: on rovers p03 taking the first of either kind made A* expand
-/// 44 states where FD (`astar(lmcut())`, up-fast-downward 1.0.0, "Expanded
-/// 29 state(s)") expands 29, over issue 5's 1.5x; in-zone first gives 35.
+/// 44 states where FD expands 29, over issue 5's 1.5x; in-zone first gives 35.
 #[test]
 fn astar_lmcut_on_rovers_p03_stays_within_one_and_a_half_times_fast_downward() {
-    let (d, p) = peers::load_task("ipc/rovers/domain.pddl", "ipc/rovers/p03.pddl");
-    let config = momagraph_planner::find_search("astar-lmcut").unwrap();
-    let out =
-        momagraph_planner::plan(&d, &p, config, momagraph_planner::Limits::default()).unwrap();
-    let momagraph_planner::Outcome::Solved { cost, stats, .. } = out else {
-        panic!("rovers p03 not solved");
-    };
-    assert_eq!(cost, 11.0);
-    let (ours, fd) = (stats.search.expanded as f64, 29.0);
-    assert!(ours <= 1.5 * fd, "{ours} expansions, FD {fd}");
+    assert_astar_lmcut_within_fast_downward(
+        "ipc/rovers/domain.pddl",
+        "ipc/rovers/p03.pddl",
+        11.0,
+        29.0,
+    );
 }
 
 /// Precondition ties go to the fact grounding reached last. On satellite
 /// p06 taking the first-reached one (rising fact ids) made A* expand 1573
-/// states where FD (`astar(lmcut())`, up-fast-downward 1.0.0, "Expanded 564
-/// state(s)", plan cost 20) expands 564: 2.79x, over issue 5's 1.5x. The
-/// last-reached one gives 786 (1.39x).
+/// states where FD expands 564 (plan cost 20): 2.79x, over issue 5's 1.5x.
+/// The last-reached one gives 786 (1.39x).
 #[test]
 fn astar_lmcut_on_satellite_p06_stays_within_one_and_a_half_times_fast_downward() {
-    let (d, p) = peers::load_task("ipc/satellite/domain.pddl", "ipc/satellite/p06-pfile6.pddl");
-    let config = momagraph_planner::find_search("astar-lmcut").unwrap();
-    let out =
-        momagraph_planner::plan(&d, &p, config, momagraph_planner::Limits::default()).unwrap();
-    let momagraph_planner::Outcome::Solved { cost, stats, .. } = out else {
-        panic!("satellite p06 not solved");
-    };
-    assert_eq!(cost, 20.0);
-    let (ours, fd) = (stats.search.expanded as f64, 564.0);
-    assert!(ours <= 1.5 * fd, "{ours} expansions, FD {fd}");
+    assert_astar_lmcut_within_fast_downward(
+        "ipc/satellite/domain.pddl",
+        "ipc/satellite/p06-pfile6.pddl",
+        20.0,
+        564.0,
+    );
 }
