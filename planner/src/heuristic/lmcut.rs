@@ -18,6 +18,17 @@ use crate::task::{OpId, Task};
 const EPS: f64 = 1e-9;
 const NONE: u32 = u32::MAX;
 
+/// Lowers the h_max value of each of an operator's effects to `cost` where
+/// that is cheaper, queueing the facts it lowers.
+fn lower_effects(eff: &[u32], cost: f64, h: &mut [f64], heap: &mut CostQueue) {
+    for &e in eff {
+        if cost < h[e as usize] {
+            h[e as usize] = cost;
+            heap.push(cost, e);
+        }
+    }
+}
+
 /// LM-cut.
 #[derive(Debug, Clone)]
 pub struct LmCut {
@@ -237,12 +248,7 @@ impl LmCut {
                     self.pcf[oi] = f;
                     self.supp_cost[oi] = c;
                     let nc = c + self.cost[oi];
-                    for &e in &self.eff[oi] {
-                        if nc < self.h[e as usize] {
-                            self.h[e as usize] = nc;
-                            self.heap.push(nc, e);
-                        }
-                    }
+                    lower_effects(&self.eff[oi], nc, &mut self.h, &mut self.heap);
                 }
             }
         }
@@ -258,12 +264,7 @@ impl LmCut {
         for &o in cut {
             let o = o as usize;
             let nc = self.supp_cost[o] + self.cost[o];
-            for &e in &self.eff[o] {
-                if nc < self.h[e as usize] {
-                    self.h[e as usize] = nc;
-                    self.heap.push(nc, e);
-                }
-            }
+            lower_effects(&self.eff[o], nc, &mut self.h, &mut self.heap);
         }
         while let Some((k, f)) = self.heap.pop() {
             let c = self.h[f as usize];
@@ -287,12 +288,7 @@ impl LmCut {
                 self.supp_cost[o] = new;
                 if new < old {
                     let nc = new + self.cost[o];
-                    for &e in &self.eff[o] {
-                        if nc < self.h[e as usize] {
-                            self.h[e as usize] = nc;
-                            self.heap.push(nc, e);
-                        }
-                    }
+                    lower_effects(&self.eff[o], nc, &mut self.h, &mut self.heap);
                 }
             }
         }
