@@ -7,7 +7,11 @@
 //! round h_max is updated incrementally, and zero-cost operators in the goal
 //! zone prefer border and in-zone preconditions, both as in Fast Downward's
 //! `lmcut()`: without that tie-breaking scanalyzer p02 got h = 19 where FD
-//! gets 20, and A* expanded 4.3 times as many states.
+//! gets 20, and A* expanded 4.3 times as many states. Other ties in the
+//! precondition choice go to the precondition grounding reached last
+//! (preconditions are kept in falling fact id order): Fast Downward's order
+//! comes from its translator's variable numbering, and on satellite p06 the
+//! first-reached choice expanded 2.8 times FD's states, the last-reached 1.4.
 
 use std::time::Instant;
 
