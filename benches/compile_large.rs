@@ -17,9 +17,11 @@
 
 #![allow(clippy::expect_used)] // a benchmark binary: a failure should stop it
 
-use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
+
+#[path = "../planner/tests/peers/venv.rs"]
+mod venv;
 
 use momagraph::compiler::compile::{CompileOptions, compile_with, verify};
 use momagraph::graph::model::{
@@ -305,19 +307,9 @@ fn main() {
     show("verify alone:", t_verify, cpu_verify, "");
 
     // Peer: Fast Downward's translator on the emitted PDDL.
-    let venv = std::env::var_os("MOMAGRAPH_VENV")
-        .map(PathBuf::from)
-        .or_else(|| {
-            std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/momagraph-venv"))
-        });
-    let fd = venv.as_ref().map(|v| {
-        (
-            v.join("bin/python"),
-            v.join("lib/python3.11/site-packages/up_fast_downward/downward/fast-downward.py"),
-        )
-    });
+    let fd = venv::venv_dir().and_then(|v| venv::fast_downward_in(&v));
     match fd {
-        Some((py, fd)) if py.exists() && fd.exists() => {
+        Some((py, fd)) => {
             let dir = std::env::temp_dir()
                 .join(format!("momagraph-bench-compile-{}", std::process::id()));
             c.write_to(&dir).expect("write the task");
@@ -351,6 +343,8 @@ fn main() {
                 );
             }
         }
-        _ => println!("peer: skipped (no Fast Downward in the pinned venv; run scripts/peers.sh)"),
+        None => {
+            println!("peer: skipped (no Fast Downward in the pinned venv; run scripts/peers.sh)")
+        }
     }
 }

@@ -173,7 +173,9 @@ class Planners:
     def __init__(self, args: argparse.Namespace):
         self.venv = Path(args.venv)
         self.python = self.venv / "bin" / "python"
-        self.fd = self.venv / "lib/python3.11/site-packages/up_fast_downward/downward/fast-downward.py"
+        # The venv's Python version is found, not assumed.
+        drivers = sorted(self.venv.glob("lib/python3*/site-packages/up_fast_downward/downward/fast-downward.py"))
+        self.fd = drivers[-1] if drivers else self.venv / "lib/python3/site-packages/up_fast_downward/downward/fast-downward.py"
         self.lapkt = self.venv / "bin" / "lapkt_cmd.py"
         self.momagraph = Path(args.momagraph) if args.momagraph else None
         self.limit = args.time_limit

@@ -686,29 +686,21 @@ fn example_files() -> Vec<PathBuf> {
     v
 }
 
-/// The peer venv, or `None` (with a skip line) when it is missing and not
-/// required.
-fn venv() -> Option<PathBuf> {
-    let v = std::env::var_os("MOMAGRAPH_VENV")
-        .map(PathBuf::from)
-        .or_else(|| {
-            std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/momagraph-venv"))
-        })?;
-    let fd = v.join("lib/python3.11/site-packages/up_fast_downward/downward/fast-downward.py");
-    if fd.exists() && v.join("bin/python").exists() {
-        return Some(v);
-    }
-    if std::env::var("MOMAGRAPH_REQUIRE_PEERS").is_ok_and(|x| x == "1") {
-        panic!(
-            "MOMAGRAPH_REQUIRE_PEERS=1 but Fast Downward is missing under {}",
-            v.display()
-        );
-    }
-    eprintln!(
-        "skipped: Fast Downward not found under {} (run scripts/peers.sh)",
-        v.display()
-    );
-    None
+#[path = "../planner/tests/peers/venv.rs"]
+mod venv;
+
+/// The peer venv's Python and Fast Downward driver. The test that calls this
+/// runs only with `cfg(momagraph_peers)` (see `build.rs`); a peer missing
+/// then is a failure naming where it was looked for.
+fn fast_downward_driver() -> (PathBuf, PathBuf) {
+    venv::venv_dir()
+        .and_then(|v| venv::fast_downward_in(&v))
+        .unwrap_or_else(|| {
+            panic!(
+                "Fast Downward not found at {} (run scripts/peers.sh and set MOMAGRAPH_VENV)",
+                venv::where_looked()
+            )
+        })
 }
 
 /// Solves a task with an optimal Fast Downward search, `astar(lmcut())`,
@@ -717,13 +709,13 @@ fn venv() -> Option<PathBuf> {
 /// axioms its translator makes of universal preconditions); returns the
 /// plan's steps and cost.
 fn fast_downward(
-    venv: &std::path::Path,
+    (python, fd): &(PathBuf, PathBuf),
     dir: &std::path::Path,
     adl: bool,
 ) -> (Vec<(String, Vec<String>)>, f64) {
-    let fd = venv.join("lib/python3.11/site-packages/up_fast_downward/downward/fast-downward.py");
-    let out = std::process::Command::new(venv.join("bin/python"))
+    let out = std::process::Command::new(python)
         .arg(fd)
+        .args(["--overall-time-limit", "300s"])
         .arg("--plan-file")
         .arg(dir.join("plan"))
         .arg(dir.join("domain.pddl"))
@@ -766,8 +758,12 @@ fn fast_downward(
 }
 
 #[test]
+#[cfg_attr(
+    not(momagraph_peers),
+    ignore = "needs the peer venv: run scripts/peers.sh, set MOMAGRAPH_VENV"
+)]
 fn fast_downward_solves_every_example_with_our_optimal_cost() {
-    let Some(venv) = venv() else { return };
+    let venv = fast_downward_driver();
     let files = example_files();
     assert!(files.len() >= 40, "{} example graphs", files.len());
     let base = std::env::temp_dir().join(format!("momagraph-compile-fd-{}", std::process::id()));

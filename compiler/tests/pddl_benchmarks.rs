@@ -1,9 +1,11 @@
 //! Every benchmark file parses, passes the static checks with its domain and
 //! round-trips through the printer (`parse(print(x)) == x`).
 //!
-//! Reads `../shared/benchmarks` (relative to the workspace root) when present,
-//! pairing problems with domains by the manifests; otherwise falls back to the
-//! stand-alone copies in `tests/data/pddl/ok/` (same manifest format).
+//! Sweeps the repository's benchmark subset (`tests/data/benchmarks` at the
+//! workspace root, both manifests) and requires exactly its 52 problems, so
+//! a moved or emptied folder fails instead of passing on nothing. The whole
+//! collection (500+ files) is swept only when it is named:
+//! `MOMAGRAPH_BENCHMARKS=DIR cargo test -p momagraph-compiler --test pddl_benchmarks`.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a test failure
 
@@ -31,25 +33,26 @@ fn manifest(path: &Path) -> Vec<(PathBuf, PathBuf)> {
     out
 }
 
-/// The pairs, and how many there must be at least (a guard against an empty sweep).
-fn benchmark_pairs() -> (Vec<(PathBuf, PathBuf)>, usize) {
-    let root = std::path::PathBuf::from(
-        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
-    );
-    let shared = root.join("../../shared/benchmarks");
-    let shared = if shared.is_dir() {
-        shared
-    } else {
-        root.join("../shared/benchmarks")
+/// Problems in the repository's subset: 44 IPC and 8 Taskography manifest lines.
+const SUBSET_PAIRS: usize = 52;
+
+/// The pairs, and how many there must be: exactly the subset's, or at
+/// least 500 for a named full collection.
+fn benchmark_pairs() -> (Vec<(PathBuf, PathBuf)>, std::ops::RangeInclusive<usize>) {
+    let (dir, expected) = match std::env::var_os("MOMAGRAPH_BENCHMARKS") {
+        Some(d) => (PathBuf::from(d), 500..=usize::MAX),
+        None => (
+            PathBuf::from(
+                std::env::var_os("CARGO_MANIFEST_DIR")
+                    .unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+            )
+            .join("../tests/data/benchmarks"),
+            SUBSET_PAIRS..=SUBSET_PAIRS,
+        ),
     };
-    if shared.is_dir() {
-        let mut pairs = manifest(&shared.join("taskography/manifest.csv"));
-        pairs.extend(manifest(&shared.join("ipc/manifest.csv")));
-        (pairs, 500)
-    } else {
-        eprintln!("note: ../shared/benchmarks not found, using tests/data/pddl/ok");
-        (manifest(&root.join("tests/data/pddl/ok/manifest.csv")), 7)
-    }
+    let mut pairs = manifest(&dir.join("taskography/manifest.csv"));
+    pairs.extend(manifest(&dir.join("ipc/manifest.csv")));
+    (pairs, expected)
 }
 
 fn errors_of(diags: &[momagraph_compiler::pddl::Diagnostic]) -> String {
@@ -63,10 +66,10 @@ fn errors_of(diags: &[momagraph_compiler::pddl::Diagnostic]) -> String {
 
 #[test]
 fn all_benchmarks_parse_check_and_round_trip() {
-    let (pairs, at_least) = benchmark_pairs();
+    let (pairs, expected) = benchmark_pairs();
     assert!(
-        pairs.len() >= at_least,
-        "too few benchmark files: {}",
+        expected.contains(&pairs.len()),
+        "{} benchmark problems in the manifests, expected {expected:?}",
         pairs.len()
     );
     let mut domains: BTreeMap<PathBuf, Domain> = BTreeMap::new();

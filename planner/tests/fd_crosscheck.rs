@@ -123,10 +123,12 @@ fn hand_made_costs_prefer_cheap_detours() {
 
 /// Live cross-check with FD `astar(lmcut())` on more tasks, when the venv exists.
 #[test]
+#[cfg_attr(
+    not(momagraph_peers),
+    ignore = "needs the peer venv: run scripts/peers.sh, set MOMAGRAPH_VENV"
+)]
 fn live_fd_astar_lmcut_costs_match() {
-    let Some(fd) = peers::fast_downward("live_fd_astar_lmcut_costs_match") else {
-        return;
-    };
+    let fd = peers::fast_downward("live_fd_astar_lmcut_costs_match");
     let root = peers::benchmarks();
     let scratch = std::env::temp_dir().join(format!("momagraph-crosscheck-{}", std::process::id()));
     std::fs::create_dir_all(&scratch).unwrap();

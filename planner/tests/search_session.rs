@@ -157,7 +157,7 @@ fn a_focused_session_widens_until_solved_and_proves_unsolvability_on_the_whole_t
 #[test]
 fn a_session_on_a_taskography_task_replans_mid_way_and_its_plan_validates() {
     let root = std::path::PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").unwrap())
-        .join("../../shared/benchmarks/taskography/v2");
+        .join("../tests/data/benchmarks/taskography/v2");
     let d = parse_domain(&std::fs::read_to_string(root.join("domain.pddl")).unwrap()).unwrap();
     let p = parse_problem(
         &std::fs::read_to_string(root.join("tiny10/BenevolenceTaskographyv2Rearrangement80.pddl"))

@@ -288,11 +288,12 @@ fn adl_quantifiers_and_conditional_effects() {
 
 /// Live Fast Downward runs: every plan it prints is accepted with its cost.
 #[test]
+#[cfg_attr(
+    not(momagraph_peers),
+    ignore = "needs the peer venv: run scripts/peers.sh, set MOMAGRAPH_VENV"
+)]
 fn live_fast_downward_plans_validate_with_the_same_cost() {
-    let Some(fd) = peers::fast_downward("live_fast_downward_plans_validate_with_the_same_cost")
-    else {
-        return;
-    };
+    let fd = peers::fast_downward("live_fast_downward_plans_validate_with_the_same_cost");
     let root = peers::benchmarks();
     let lama: &[&str] = &["--alias", "lama-first"];
     let lmcut: &[&str] = &["--search", "astar(lmcut())"];

@@ -545,8 +545,13 @@ mod tests {
     /// incremental h_max round against a fresh exploration.
     #[test]
     fn incremental_hmax_equals_a_fresh_exploration() {
-        let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("../../shared/benchmarks/ipc");
+        // The repository's benchmark subset, found at run time (a target
+        // directory shared between checkouts must not bake the path in).
+        let root = std::path::PathBuf::from(
+            std::env::var_os("CARGO_MANIFEST_DIR")
+                .unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+        )
+        .join("../tests/data/benchmarks/ipc");
         for (dom, prob) in [
             (
                 "scanalyzer-08-strips/domain.pddl",
@@ -558,7 +563,10 @@ mod tests {
             ),
             ("driverlog/domain.pddl", "driverlog/p02.pddl"),
         ] {
-            let read = |f: &str| std::fs::read_to_string(root.join(f)).unwrap();
+            let read = |f: &str| {
+                std::fs::read_to_string(root.join(f))
+                    .unwrap_or_else(|e| panic!("{}: {e}", root.join(f).display()))
+            };
             let d = parse_domain(&read(dom)).unwrap();
             let p = parse_problem(&read(prob)).unwrap();
             let t = crate::api::ground_task(&d, &p, None).unwrap().task;

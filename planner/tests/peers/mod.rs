@@ -1,9 +1,14 @@
 //! Test support: the benchmark folder and the pinned peer planners of
 //! `scripts/peers.sh` (Fast Downward from PyPI `up-fast-downward`).
 //!
-//! A test that needs a peer calls [`fast_downward`]: when the venv is missing
-//! it returns `None` after printing a `skipped: ...` line, unless
-//! `MOMAGRAPH_REQUIRE_PEERS=1` (as `.ci/run` sets), where it panics.
+//! A test that needs a peer is marked
+//! `#[cfg_attr(not(momagraph_peers), ignore = "needs the peer venv ...")]`:
+//! the package's build script sets the flag when the venv of
+//! `scripts/peers.sh` is found (`$MOMAGRAPH_VENV`, else
+//! `~/.cache/momagraph-venv`, any Python version) or when
+//! `MOMAGRAPH_REQUIRE_PEERS=1` (as `.ci/run` sets). Without it the test is
+//! reported as ignored in the run's summary; with it, a missing peer fails
+//! the test.
 
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
@@ -11,20 +16,17 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// The shared PDDL benchmarks: `$MOMAGRAPH_BENCHMARKS` or `../shared/benchmarks`
-/// beside the repository.
+/// The benchmark tasks the tests use: `tests/data/benchmarks` of the
+/// repository (a documented subset of the full collection, same relative
+/// paths). Tests never read outside the repository.
 pub fn benchmarks() -> PathBuf {
-    let dir = match std::env::var_os("MOMAGRAPH_BENCHMARKS") {
-        Some(d) => PathBuf::from(d),
-        None => std::path::PathBuf::from(
-            std::env::var_os("CARGO_MANIFEST_DIR")
-                .unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
-        )
-        .join("../../shared/benchmarks"),
-    };
+    let dir = PathBuf::from(
+        std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+    )
+    .join("../tests/data/benchmarks");
     assert!(
         dir.join("README.md").is_file(),
-        "benchmark folder not found at {} (set MOMAGRAPH_BENCHMARKS)",
+        "the repository's benchmark subset is missing at {}",
         dir.display()
     );
     dir
@@ -60,28 +62,21 @@ pub fn load_task(
     )
 }
 
-/// The Fast Downward driver of the peer venv, if installed.
-pub fn fast_downward(test: &str) -> Option<FastDownward> {
-    let venv = match std::env::var_os("MOMAGRAPH_VENV") {
-        Some(v) => PathBuf::from(v),
-        None => PathBuf::from(std::env::var_os("HOME").unwrap_or_default())
-            .join(".cache/momagraph-venv"),
-    };
-    let python = venv.join("bin/python");
-    let driver =
-        venv.join("lib/python3.11/site-packages/up_fast_downward/downward/fast-downward.py");
-    if python.is_file() && driver.is_file() {
-        return Some(FastDownward { python, driver });
+#[path = "venv.rs"]
+pub mod venv;
+
+/// The Fast Downward driver of the peer venv. Tests that call this carry
+/// `#[cfg_attr(not(momagraph_peers), ignore = ...)]`, so they run only when
+/// the build script found the venv or `MOMAGRAPH_REQUIRE_PEERS=1`; a peer
+/// missing then is a failure naming where it was looked for.
+pub fn fast_downward(test: &str) -> FastDownward {
+    match venv::venv_dir().and_then(|v| venv::fast_downward_in(&v)) {
+        Some((python, driver)) => FastDownward { python, driver },
+        None => panic!(
+            "{test}: Fast Downward not found at {} (run scripts/peers.sh and set MOMAGRAPH_VENV)",
+            venv::where_looked()
+        ),
     }
-    let why = format!(
-        "Fast Downward not found at {} (run scripts/peers.sh)",
-        driver.display()
-    );
-    if std::env::var("MOMAGRAPH_REQUIRE_PEERS").is_ok_and(|v| v == "1") {
-        panic!("{test}: MOMAGRAPH_REQUIRE_PEERS=1 but {why}");
-    }
-    eprintln!("skipped: {test}: {why}");
-    None
 }
 
 /// How to run the Fast Downward driver.
