@@ -9,9 +9,23 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-/// Embodied task planning with state-aware unified scene graphs.
+/// Embodied task planning with task scene graphs: validate a graph,
+/// compile it to verified PDDL, plan, validate and explain the plan.
 #[derive(Debug, Parser)]
-#[command(name = "momagraph", version, about, long_about = None)]
+#[command(
+    name = "momagraph",
+    version,
+    long_about = "Embodied task planning with task scene graphs (MomaGraph).\n\n\
+Reads a task scene graph (objects, their parts, functional and spatial edges, states), \
+validates it, compiles it into a verified PDDL task, plans with momagraph's own \
+heuristic-search planner, checks every plan with an independent validator and explains \
+each step as the graph nodes it touches and the Q5 primitive skill that executes it. \
+PDDL tasks can be planned and plans validated directly.\n\n\
+Start with `momagraph demo`. Most verbs take --json for machine-readable output \
+(errors included) and `-` for standard input.",
+    after_help = "Exit status: 0 success, 1 bad input or an invalid plan, 2 usage error, \
+3 task proven unsolvable, 4 a time or memory limit was reached."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -32,8 +46,21 @@ enum Command {
     Graph(cli::graph::GraphArgs),
     /// Check a plan (IPC format, any planner's) against a PDDL domain and problem.
     ValidatePlan(cli::validate_plan::ValidatePlanArgs),
-    /// Plan for a PDDL task with a named search; every printed plan is validated first.
+    /// Plan for a task scene graph or a PDDL task; every printed plan is validated first.
     Plan(cli::plan::PlanArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions(CompletionsArgs),
+}
+
+/// Arguments of `momagraph completions`.
+#[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Example: momagraph completions bash > ~/.local/share/bash-completion/completions/momagraph"
+)]
+struct CompletionsArgs {
+    /// The shell.
+    #[arg(value_enum)]
+    shell: clap_complete::Shell,
 }
 
 fn main() -> ExitCode {
@@ -54,6 +81,15 @@ fn main() -> ExitCode {
         Command::Graph(args) => cli::graph::run(args),
         Command::ValidatePlan(args) => cli::validate_plan::run(args),
         Command::Plan(args) => cli::plan::run(args),
+        Command::Completions(args) => {
+            use clap::CommandFactory;
+            let mut buf = Vec::new();
+            clap_complete::generate(args.shell, &mut Cli::command(), "momagraph", &mut buf);
+            match cli::output::print_stdout(&String::from_utf8_lossy(&buf)) {
+                Ok(()) => 0,
+                Err(_) => 1,
+            }
+        }
     };
     ExitCode::from(code)
 }

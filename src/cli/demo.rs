@@ -7,17 +7,19 @@
 //! validator and explained step by step as graph nodes and Q5 skills.
 
 use clap::Args;
+use momagraph::pipeline::{Solution, meanings_as_comments, prepare};
 use momagraph_graph::json::parse_graph;
 use momagraph_graph::validate::{Severity, has_errors, validate};
 use momagraph_graph::view::GraphView;
+use serde_json::{Value, json};
 
 use std::time::Duration;
 
 use momagraph_planner::plan::format_cost;
-use momagraph_planner::{Limits, Outcome, default_search, plan, validate_plan};
+use momagraph_planner::{Limits, default_search};
 
-use crate::cli::output::{print_error, print_stdout};
-use crate::cli::pipeline::{compile_text, explain_plan, meanings_as_comments};
+use crate::cli::output::{emit, print_error, print_stdout};
+use crate::cli::plan::{positive_seconds, steps_json};
 
 /// Arguments of `momagraph demo`.
 #[derive(Debug, Args)]
@@ -30,8 +32,11 @@ Exit status 0 when every built-in graph is valid and solved with a valid plan."
 )]
 pub struct DemoArgs {
     /// Time limit in seconds for each graph's planning.
-    #[arg(long, value_name = "SECS", default_value_t = 10.0)]
+    #[arg(long, value_name = "SECS", default_value_t = 10.0, value_parser = positive_seconds)]
     pub time_limit: f64,
+    /// Print one JSON object: each graph's validation, compilation and plan.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// The built-in example graphs: (file name, JSON text).
@@ -69,6 +74,7 @@ pub const BUILTIN_GRAPHS: &[(&str, &str)] = &[
 /// Runs the demo and returns the process exit code.
 pub fn run(args: DemoArgs) -> u8 {
     let mut out = String::new();
+    let mut entries: Vec<Value> = Vec::new();
     let mut invalid = 0;
     let mut solved = 0;
     for (name, text) in BUILTIN_GRAPHS {
@@ -77,6 +83,7 @@ pub fn run(args: DemoArgs) -> u8 {
             Ok(g) => g,
             Err(e) => {
                 out.push_str(&format!("  error: {e}\n"));
+                entries.push(json!({"graph": name, "valid": false, "error": e.to_string()}));
                 invalid += 1;
                 continue;
             }
@@ -111,19 +118,32 @@ pub fn run(args: DemoArgs) -> u8 {
             .iter()
             .filter(|d| d.severity == Severity::Warning)
             .count();
+        let mut entry = json!({
+            "graph": name,
+            "task": g.task_instruction,
+            "nodes": g.nodes.len(),
+            "edges": g.edges.len(),
+            "valid": !has_errors(&diags),
+            "diagnostics": diags,
+        });
         if has_errors(&diags) {
             invalid += 1;
             out.push_str("  invalid\n");
+            entries.push(entry);
             continue;
         }
         out.push_str(&format!("  valid ({warnings} warning(s))\n"));
-        match plan_graph(text, name, args.time_limit) {
+        match plan_graph(g, name, args.time_limit, &mut entry) {
             Ok(section) => {
                 solved += 1;
                 out.push_str(&section);
             }
-            Err(e) => out.push_str(&format!("  error: {e}\n")),
+            Err(e) => {
+                out.push_str(&format!("  error: {e}\n"));
+                entry["error"] = json!(e);
+            }
         }
+        entries.push(entry);
     }
     out.push_str(&format!(
         "\n{} of {} built-in graphs valid; {} compiled, solved and validated\n",
@@ -131,6 +151,23 @@ pub fn run(args: DemoArgs) -> u8 {
         BUILTIN_GRAPHS.len(),
         solved
     ));
+    let ok = invalid == 0 && solved == BUILTIN_GRAPHS.len();
+    if args.json {
+        let code = emit(
+            true,
+            || {
+                json!({
+                    "status": if ok { "solved" } else { "failed" },
+                    "graphs": entries,
+                    "valid": BUILTIN_GRAPHS.len() - invalid,
+                    "solved": solved,
+                    "total": BUILTIN_GRAPHS.len(),
+                })
+            },
+            String::new,
+        );
+        return if ok { code } else { 1 };
+    }
     if let Err(e) = print_stdout(&out) {
         print_error(&e);
         return 1;
@@ -142,41 +179,54 @@ pub fn run(args: DemoArgs) -> u8 {
     }
 }
 
-/// Compiles, plans, validates and explains one graph; returns the text to print.
-fn plan_graph(text: &str, name: &str, time_limit: f64) -> Result<String, String> {
-    let task = compile_text(text, name).map_err(|_| "cannot compile (see above)".to_string())?;
-    let c = &task.compiled;
+/// Compiles, plans, validates and explains one graph; returns the text to
+/// print and fills `entry` (the graph's JSON report).
+fn plan_graph(
+    g: momagraph_graph::TaskGraph,
+    name: &str,
+    time_limit: f64,
+    entry: &mut Value,
+) -> Result<String, String> {
+    let prepared = prepare(g, name).map_err(|e| {
+        let mut msg = format!("cannot compile {name}");
+        if let Some(c) = std::error::Error::source(&e) {
+            msg.push_str(&format!(": {c}"));
+        }
+        msg
+    })?;
+    let c = &prepared.compiled;
+    entry["compiled"] = crate::cli::compile::summary_json(c);
     let mut out = String::from("  -- compiled task\n");
     for line in c.summary().lines() {
         out.push_str(&format!("  {line}\n"));
     }
     let config = default_search();
     let limits = Limits {
-        time: Some(Duration::from_secs_f64(time_limit.max(0.0))),
+        time: Some(Duration::from_secs_f64(time_limit)),
         memory_bytes: None,
     };
-    let outcome = plan(&c.domain, &c.problem, config, limits).map_err(|e| e.to_string())?;
-    let Outcome::Solved { plan, cost, .. } = outcome else {
-        return Err(match outcome {
-            Outcome::Unsolvable { .. } => "the compiled task is unsolvable".to_string(),
-            _ => format!("no plan within {time_limit} s"),
-        });
+    let s = match prepared.solve(config, limits).map_err(|e| e.to_string())? {
+        Solution::Solved(s) => s,
+        Solution::Unsolvable { .. } => return Err("the compiled task is unsolvable".to_string()),
+        Solution::LimitReached { .. } => return Err(format!("no plan within {time_limit} s")),
     };
-    let valid = validate_plan(&c.domain, &c.problem, &plan)
-        .map_err(|e| format!("internal: the plan does not validate: {e}"))?;
-    let unit = c.problem.metric.is_none();
-    let cost = if unit { plan.steps.len() as f64 } else { cost };
-    let meanings = explain_plan(c, &plan)?;
+    entry["plan"] = json!({
+        "search": config.name,
+        "steps": steps_json(&s.steps),
+        "actions": s.plan.steps.iter().map(|st| st.to_string()).collect::<Vec<_>>(),
+        "cost": s.cost,
+        "unit_cost": s.unit_cost,
+    });
     out.push_str(&format!(
         "  -- plan ({}, {} steps, validated: cost {})\n",
         config.name,
-        plan.steps.len(),
-        format_cost(valid.cost)
+        s.plan.steps.len(),
+        format_cost(s.cost)
     ));
-    for line in plan.to_ipc(cost, unit).lines() {
+    for line in s.plan.to_ipc(s.cost, s.unit_cost).lines() {
         out.push_str(&format!("  {line}\n"));
     }
-    for line in meanings_as_comments(&meanings).lines() {
+    for line in meanings_as_comments(&s.steps).lines() {
         out.push_str(&format!("  {line}\n"));
     }
     Ok(out)

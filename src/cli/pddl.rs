@@ -44,6 +44,9 @@ pub enum PddlCommand {
         /// Do not print warnings.
         #[arg(long, short)]
         quiet: bool,
+        /// Print one JSON object (a record per file with its diagnostics) instead; errors too.
+        #[arg(long)]
+        json: bool,
     },
     /// Print a PDDL file in canonical form to stdout.
     Fmt {
@@ -59,9 +62,27 @@ pub fn run(args: PddlArgs) -> u8 {
             files,
             domain,
             quiet,
+            json,
         } => {
-            let (code, out) = check(&files, domain.as_deref(), quiet);
-            if let Err(e) = print_stdout(&out) {
+            let mut sink = Sink::new(json);
+            let (code, out) = check_into(&files, domain.as_deref(), quiet, &mut sink);
+            let text = if json {
+                let ok = sink.records.iter().filter(|r| r["ok"] == true).count();
+                format!(
+                    "{}\n",
+                    serde_json::json!({
+                        "status": if code == 0 { "ok" } else { "failed" },
+                        "checked": files.len(),
+                        "ok": ok,
+                        "failed": files.len().saturating_sub(ok),
+                        "domain_error": sink.domain_error,
+                        "files": sink.records,
+                    })
+                )
+            } else {
+                out
+            };
+            if let Err(e) = print_stdout(&text) {
                 eprintln!("error: cannot write to stdout: {e}");
                 return 1;
             }
@@ -69,6 +90,62 @@ pub fn run(args: PddlArgs) -> u8 {
         }
         PddlCommand::Fmt { file } => fmt(&file),
     }
+}
+
+/// Where `check` reports: rendered text on stderr, or JSON records.
+struct Sink {
+    json: bool,
+    records: Vec<serde_json::Value>,
+    /// Why `--domain` could not be used (JSON mode).
+    domain_error: Option<String>,
+}
+
+impl Sink {
+    fn new(json: bool) -> Self {
+        Sink {
+            json,
+            records: Vec::new(),
+            domain_error: None,
+        }
+    }
+
+    /// Prints `text` to stderr unless in JSON mode.
+    fn say(&self, text: &str) {
+        if !self.json {
+            eprint!("{text}");
+        }
+    }
+
+    /// Adds one file's record.
+    fn record(
+        &mut self,
+        file: &Path,
+        ok: bool,
+        what: Option<&str>,
+        reason: Option<&str>,
+    ) -> &mut serde_json::Value {
+        self.records.push(serde_json::json!({
+            "file": show(file),
+            "ok": ok,
+            "what": what,
+            "reason": reason,
+            "errors": 0,
+            "warnings": 0,
+            "diagnostics": [],
+        }));
+        let n = self.records.len() - 1;
+        &mut self.records[n]
+    }
+}
+
+/// A diagnostic as JSON: severity, message, line and column.
+fn diag_json(d: &Diagnostic) -> serde_json::Value {
+    serde_json::json!({
+        "severity": if d.is_error() { "error" } else { "warning" },
+        "message": d.message,
+        "line": d.span.is_known().then_some(d.span.line),
+        "column": d.span.is_known().then_some(d.span.column),
+    })
 }
 
 /// A file read and parsed (or the reason it could not be).
@@ -79,8 +156,18 @@ struct Loaded {
 }
 
 fn load(path: &Path) -> Result<Loaded, String> {
-    let bytes =
-        std::fs::read(path).map_err(|e| format!("error: cannot read {}: {e}", path.display()))?;
+    let bytes = if super::output::is_stdin(path) {
+        let mut b = Vec::new();
+        std::io::Read::read_to_end(&mut std::io::stdin(), &mut b).map(|_| b)
+    } else {
+        std::fs::read(path)
+    }
+    .map_err(|e| {
+        format!(
+            "error: cannot read {}: {e}",
+            super::output::input_name(path)
+        )
+    })?;
     let parsed = parse_bytes(&bytes);
     let src = String::from_utf8_lossy(&bytes).into_owned();
     Ok(Loaded {
@@ -91,7 +178,7 @@ fn load(path: &Path) -> Result<Loaded, String> {
 }
 
 fn show(path: &Path) -> String {
-    path.display().to_string()
+    super::output::input_name(path)
 }
 
 /// Candidate domain files next to a problem, in Fast Downward's order.
@@ -115,8 +202,14 @@ fn sibling_domains(problem: &Path) -> Vec<PathBuf> {
     ]
 }
 
-/// Prints diagnostics to stderr; returns (errors, warnings).
-fn report(diags: &[Diagnostic], src: &str, path: &Path, quiet: bool) -> (usize, usize) {
+/// Prints diagnostics to stderr (text mode); returns (errors, warnings).
+fn report(
+    diags: &[Diagnostic],
+    src: &str,
+    path: &Path,
+    quiet: bool,
+    sink: &Sink,
+) -> (usize, usize) {
     let mut errors = 0;
     let mut warnings = 0;
     for d in diags {
@@ -128,7 +221,7 @@ fn report(diags: &[Diagnostic], src: &str, path: &Path, quiet: bool) -> (usize, 
                 continue;
             }
         }
-        eprint!("{}", d.render(src, &show(path)));
+        sink.say(&d.render(src, &show(path)));
     }
     (errors, warnings)
 }
@@ -152,7 +245,18 @@ fn round_trip(file: &PddlFile) -> Result<(), String> {
 
 /// Checks the files; returns the exit code and the per-file report for stdout
 /// (rendered diagnostics go to stderr as they are found).
+#[cfg(test)]
 fn check(files: &[PathBuf], domain_arg: Option<&Path>, quiet: bool) -> (u8, String) {
+    check_into(files, domain_arg, quiet, &mut Sink::new(false))
+}
+
+/// [`check`], reporting through `sink` (stderr text, or JSON records).
+fn check_into(
+    files: &[PathBuf],
+    domain_arg: Option<&Path>,
+    quiet: bool,
+    sink: &mut Sink,
+) -> (u8, String) {
     let mut loaded = Vec::new();
     let mut failed = 0usize;
     let mut out = String::new();
@@ -160,32 +264,44 @@ fn check(files: &[PathBuf], domain_arg: Option<&Path>, quiet: bool) -> (u8, Stri
         match load(f) {
             Ok(l) => loaded.push(l),
             Err(msg) => {
-                eprintln!("{msg}");
+                sink.say(&format!("{msg}\n"));
                 out.push_str(&format!("{}: FAILED (cannot read)\n", show(f)));
+                sink.record(f, false, None, Some(&msg));
                 failed += 1;
             }
         }
     }
     let explicit: Option<(PathBuf, Domain)> = match domain_arg {
         None => None,
-        Some(p) => match load(p) {
-            Err(msg) => {
-                eprintln!("{msg}");
-                return (1, out);
+        Some(p) => {
+            let bad = |sink: &mut Sink, text: String, msg: String| {
+                sink.say(&text);
+                sink.domain_error = Some(msg);
+            };
+            match load(p) {
+                Err(msg) => {
+                    bad(sink, format!("{msg}\n"), msg.clone());
+                    return (1, out);
+                }
+                Ok(l) => match l.parsed {
+                    Ok(PddlFile::Domain(d)) => Some((l.path, d)),
+                    Ok(PddlFile::Problem(_)) => {
+                        let msg = format!("error: --domain {} is a problem, not a domain", show(p));
+                        bad(sink, format!("{msg}\n"), msg.clone());
+                        return (1, out);
+                    }
+                    Err(e) => {
+                        let msg = format!("error: --domain {} does not parse", show(p));
+                        bad(
+                            sink,
+                            format!("{}{msg}\n", e.render(&l.src, &show(p))),
+                            format!("{msg}: {}:{}: {e}", e.line(), e.column()),
+                        );
+                        return (1, out);
+                    }
+                },
             }
-            Ok(l) => match l.parsed {
-                Ok(PddlFile::Domain(d)) => Some((l.path, d)),
-                Ok(PddlFile::Problem(_)) => {
-                    eprintln!("error: --domain {} is a problem, not a domain", show(p));
-                    return (1, out);
-                }
-                Err(e) => {
-                    eprint!("{}", e.render(&l.src, &show(p)));
-                    eprintln!("error: --domain {} does not parse", show(p));
-                    return (1, out);
-                }
-            },
-        },
+        }
     };
     let listed: Vec<(&Path, &Domain)> = loaded
         .iter()
@@ -199,13 +315,21 @@ fn check(files: &[PathBuf], domain_arg: Option<&Path>, quiet: bool) -> (u8, Stri
         let file = match &l.parsed {
             Ok(f) => f,
             Err(e) => {
-                eprint!("{}", e.render(&l.src, &show(path)));
+                sink.say(&e.render(&l.src, &show(path)));
                 out.push_str(&format!(
                     "{}: FAILED (parse error at {}:{})\n",
                     show(path),
                     e.line(),
                     e.column()
                 ));
+                let r = sink.record(path, false, None, Some("parse error"));
+                r["diagnostics"] = serde_json::json!([{
+                    "severity": "error",
+                    "message": e.to_string(),
+                    "line": e.line(),
+                    "column": e.column(),
+                }]);
+                r["errors"] = serde_json::json!(1);
                 failed += 1;
                 continue;
             }
@@ -218,19 +342,21 @@ fn check(files: &[PathBuf], domain_arg: Option<&Path>, quiet: bool) -> (u8, Stri
                     check_problem(p, &d),
                 ),
                 Err(msg) => {
-                    eprintln!("error: {}: {msg}", show(path));
+                    sink.say(&format!("error: {}: {msg}\n", show(path)));
                     out.push_str(&format!("{}: FAILED (no domain)\n", show(path)));
+                    sink.record(path, false, None, Some(&msg));
                     failed += 1;
                     continue;
                 }
             },
         };
-        let (errors, warnings) = report(&diags, &l.src, path, quiet);
+        let (errors, warnings) = report(&diags, &l.src, path, quiet, sink);
         let rt = round_trip(file);
         if let Err(msg) = &rt {
-            eprintln!("error: {}: {msg}", show(path));
+            sink.say(&format!("error: {}: {msg}\n", show(path)));
         }
-        if errors == 0 && rt.is_ok() {
+        let ok = errors == 0 && rt.is_ok();
+        if ok {
             out.push_str(&format!(
                 "{}: ok ({what}, {warnings} warning{})\n",
                 show(path),
@@ -250,6 +376,18 @@ fn check(files: &[PathBuf], domain_arg: Option<&Path>, quiet: bool) -> (u8, Stri
                 }
             ));
         }
+        let reason = rt.as_ref().err().map(String::as_str);
+        let r = sink.record(path, ok, Some(&what), reason);
+        r["errors"] = serde_json::json!(errors);
+        r["warnings"] = serde_json::json!(warnings);
+        r["round_trip"] = serde_json::json!(rt.is_ok());
+        r["diagnostics"] = serde_json::Value::Array(
+            diags
+                .iter()
+                .filter(|d| d.is_error() || !quiet)
+                .map(diag_json)
+                .collect(),
+        );
     }
     out.push_str(&format!(
         "{} file{} checked: {} ok, {failed} failed\n",

@@ -1,130 +1,195 @@
-//! `momagraph plan`: grounds a PDDL task, searches with a named
-//! configuration, validates the plan with the independent lifted validator
-//! and prints it in IPC form.
+//! `momagraph plan`: grounds a PDDL task (or compiles a task scene graph
+//! first), searches with a named configuration, validates the plan with the
+//! independent lifted validator and prints it in IPC form.
 //!
 //! Exit codes: 0 plan found and valid; 1 bad input, planner error or a plan
-//! the validator rejects; 3 task proven unsolvable; 4 time or memory limit
-//! reached (statistics so far on stderr).
+//! the validator rejects; 2 usage error; 3 task proven unsolvable; 4 time or
+//! memory limit reached (statistics so far on stderr).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use clap::Args;
+use clap::builder::PossibleValuesParser;
+use momagraph::pipeline::{Solution, Solved, solve_pddl};
+use momagraph_compiler::compile::StepMeaning;
 use momagraph_compiler::pddl::{parse_domain, parse_problem};
 use momagraph_planner::api::Stats;
-use momagraph_planner::plan::format_cost;
-use momagraph_planner::{
-    Limits, Outcome, SEARCHES, default_search, find_search, plan, validate_plan,
-};
+use momagraph_planner::{Limits, SEARCHES, SearchConfig, default_search, find_search};
+use serde_json::{Value, json};
 
-use super::output::print_stdout;
-use super::pipeline::{explain_plan, load_and_compile, meanings_as_comments};
-use momagraph_compiler::compile::StepMeaning;
+use super::compile::pddl_texts;
+use super::output::{Failure, emit, input_name, is_stdin, print_stdout, read_input};
+use super::pipeline::{failure, load_and_compile};
+use momagraph::pipeline::meanings_as_comments;
 
 /// Arguments of `momagraph plan`.
 #[derive(Debug, Args)]
 #[command(
     long_about = "Plan for a task scene graph (compiled and verified first) or for a PDDL \
-domain and problem.\n\n\
+domain and problem:\n\n  momagraph plan GRAPH.json [OPTIONS]\n  momagraph plan --domain D.pddl \
+--problem P.pddl [OPTIONS]\n\n\
+GRAPH.json (or one of the PDDL files) may be `-` for standard input. \
 Prints the plan in IPC form, one `(action arg...)` a line, then `; cost = N (unit cost)` \
 or `(general cost)`; for a graph, each step is then explained as a comment naming the \
 graph nodes and the Q5 skill that executes it. Every printed plan has passed the \
-independent lifted plan validator. Exit status: 0 plan found and valid, 1 bad input, \
-3 task proven unsolvable, 4 time or memory limit reached."
+independent lifted plan validator. Statistics go to stderr (not with --quiet).",
+    after_help = "Exit status: 0 plan found and valid, 1 bad input (or an internal error), \
+2 usage error, 3 task proven unsolvable, 4 time or memory limit reached."
 )]
 pub struct PlanArgs {
-    /// A task scene graph (JSON) to compile and plan for.
+    /// A task scene graph (JSON) to compile and plan for; `-` reads standard input.
     #[arg(value_name = "GRAPH.json", conflicts_with_all = ["domain", "problem"])]
     pub graph: Option<PathBuf>,
-    /// The PDDL domain file.
-    #[arg(long, value_name = "D.pddl", required_unless_present_any = ["list_searches", "graph"], requires = "problem")]
+    /// The PDDL domain file (`-`: standard input).
+    #[arg(long, value_name = "D.pddl", requires = "problem")]
     pub domain: Option<PathBuf>,
-    /// The PDDL problem file.
-    #[arg(long, value_name = "P.pddl", required_unless_present_any = ["list_searches", "graph"], requires = "domain")]
+    /// The PDDL problem file (`-`: standard input).
+    #[arg(long, value_name = "P.pddl", requires = "domain")]
     pub problem: Option<PathBuf>,
     /// The search configuration (see --list-searches; default: the first one listed).
-    #[arg(long, value_name = "NAME")]
+    #[arg(
+        long,
+        value_name = "NAME",
+        value_parser = PossibleValuesParser::new(SEARCHES.iter().map(|c| c.name)),
+        ignore_case = true,
+        hide_possible_values = true
+    )]
     pub search: Option<String>,
     /// List the search configurations and exit.
     #[arg(long)]
     pub list_searches: bool,
-    /// Wall-clock limit in seconds for grounding and search.
-    #[arg(long, value_name = "SECS")]
+    /// Wall-clock limit in seconds for grounding and search (a positive number).
+    #[arg(long, value_name = "SECS", value_parser = positive_seconds, allow_hyphen_values = true)]
     pub time_limit: Option<f64>,
-    /// Approximate memory limit in MB for the search.
-    #[arg(long, value_name = "MB")]
+    /// Approximate memory limit in MB for the search (at least 1).
+    #[arg(long, value_name = "MB", value_parser = clap::value_parser!(u64).range(1..))]
     pub memory_limit: Option<u64>,
-    /// Print one JSON object (plan, cost, statistics, timings) instead.
+    /// Print the compiled (or parsed) PDDL domain and problem before the plan.
+    #[arg(long)]
+    pub show_pddl: bool,
+    /// Print one JSON object (plan, cost, statistics, timings) instead; errors too.
     #[arg(long)]
     pub json: bool,
+    /// Print no statistics on stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Parses a positive, finite number of seconds.
+pub fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t.is_finite() && t > 0.0 => Ok(t),
+        Ok(t) => Err(format!("must be a positive number of seconds, got {t}")),
+        Err(_) => Err(format!("`{s}` is not a number of seconds")),
+    }
 }
 
 /// Runs the verb; returns the exit code.
 pub fn run(args: PlanArgs) -> u8 {
     if args.list_searches {
-        let mut out = String::new();
-        for c in SEARCHES {
-            let adm = if c.admissible {
-                "optimal"
-            } else {
-                "satisficing"
-            };
-            out.push_str(&format!("{:<16} {:<12} {}\n", c.name, adm, c.doc));
-        }
-        out.push_str(
-            "\nSatisficing plans are post-optimized before they are printed: \
-             plan-neighbourhood shortcuts, action elimination, and a goal agenda \
-             (the goal facts reached one at a time in the first plan's order, on a \
-             budget of the first search's evaluations), each kept only when cheaper.\n",
-        );
-        return if print_stdout(&out).is_ok() { 0 } else { 1 };
+        return list_searches(args.json);
     }
     match execute(&args) {
         Ok(code) => code,
-        Err(message) => {
-            // An empty message means the problem was already reported.
-            if !message.is_empty() {
-                eprintln!("{}", message.trim_end());
-            }
-            1
-        }
+        Err(f) => f.report(args.json),
     }
 }
 
-fn read(path: &Path, what: &str) -> Result<String, String> {
-    std::fs::read_to_string(path)
-        .map_err(|e| format!("error: cannot read {what} file {}: {e}", path.display()))
+fn list_searches(json: bool) -> u8 {
+    emit(
+        json,
+        || {
+            json!({"searches": SEARCHES.iter().map(|c| json!({
+                "name": c.name,
+                "optimal": c.admissible,
+                "doc": c.doc,
+            })).collect::<Vec<_>>()})
+        },
+        || {
+            let mut out = String::new();
+            for c in SEARCHES {
+                let adm = if c.admissible {
+                    "optimal"
+                } else {
+                    "satisficing"
+                };
+                out.push_str(&format!("{:<16} {:<12} {}\n", c.name, adm, c.doc));
+            }
+            out.push_str(
+                "\nSatisficing plans are post-optimized before they are printed: \
+             plan-neighbourhood shortcuts, action elimination, and a goal agenda \
+             (the goal facts reached one at a time in the first plan's order, on a \
+             budget of the first search's evaluations), each kept only when cheaper.\n",
+            );
+            out
+        },
+    )
 }
 
-fn execute(args: &PlanArgs) -> Result<u8, String> {
+/// The task to plan for, with its printed name and, for a graph, what the
+/// plan steps mean.
+struct Input {
+    domain: momagraph_compiler::pddl::Domain,
+    problem: momagraph_compiler::pddl::Problem,
+    prepared: Option<momagraph::pipeline::Prepared>,
+    name: String,
+}
+
+fn read_task(args: &PlanArgs) -> Result<Input, Failure> {
+    if let Some(gpath) = &args.graph {
+        let t = load_and_compile(gpath)?;
+        return Ok(Input {
+            domain: t.compiled.domain.clone(),
+            problem: t.compiled.problem.clone(),
+            name: input_name(gpath),
+            prepared: Some(t),
+        });
+    }
+    let (Some(dpath), Some(ppath)) = (&args.domain, &args.problem) else {
+        return Err(Failure::usage(
+            "nothing to plan for: give a task scene graph (`momagraph plan GRAPH.json`) \
+             or a PDDL task (`momagraph plan --domain D.pddl --problem P.pddl`)",
+        ));
+    };
+    if is_stdin(dpath) && is_stdin(ppath) {
+        return Err(Failure::usage(
+            "--domain and --problem cannot both be `-` (standard input)",
+        ));
+    }
+    let dsrc = read_input(dpath, "domain")?;
+    let psrc = read_input(ppath, "problem")?;
+    let domain =
+        parse_domain(&dsrc).map_err(|e| Failure::pddl_parse(&e, &dsrc, &input_name(dpath)))?;
+    let problem =
+        parse_problem(&psrc).map_err(|e| Failure::pddl_parse(&e, &psrc, &input_name(ppath)))?;
+    Ok(Input {
+        domain,
+        problem,
+        prepared: None,
+        name: input_name(ppath),
+    })
+}
+
+fn execute(args: &PlanArgs) -> Result<u8, Failure> {
     let start = Instant::now();
-    let config = match &args.search {
-        Some(name) => find_search(name).map_err(|e| format!("error: {e}"))?,
+    let config: &SearchConfig = match &args.search {
+        // The parser accepted only registered names.
+        Some(name) => find_search(name).map_err(|e| Failure::usage(e.to_string()))?,
         None => default_search(),
     };
-    let (domain, problem, graph_task, task_name) = if let Some(gpath) = &args.graph {
-        let t = load_and_compile(gpath).map_err(|_| String::new())?;
-        let (d, p) = (t.compiled.domain.clone(), t.compiled.problem.clone());
-        (d, p, Some(t), gpath.display().to_string())
-    } else {
-        let (Some(dpath), Some(ppath)) = (&args.domain, &args.problem) else {
-            return Err("error: give a GRAPH.json or both --domain and --problem".to_string());
-        };
-        let dsrc = read(dpath, "domain")?;
-        let psrc = read(ppath, "problem")?;
-        let domain =
-            parse_domain(&dsrc).map_err(|e| e.render(&dsrc, &dpath.display().to_string()))?;
-        let problem =
-            parse_problem(&psrc).map_err(|e| e.render(&psrc, &ppath.display().to_string()))?;
-        (domain, problem, None, ppath.display().to_string())
-    };
+    let input = read_task(args)?;
     let parse_s = start.elapsed().as_secs_f64();
-    if let Some(t) = args.time_limit
-        && !(t.is_finite() && t >= 0.0)
-    {
-        return Err(format!(
-            "error: --time-limit must be a non-negative number, got {t}"
-        ));
+    if args.show_pddl && !args.json {
+        let text = match &input.prepared {
+            Some(p) => pddl_texts(&p.compiled),
+            None => format!(
+                "; domain\n{}\n; problem\n{}\n",
+                input.domain.to_string().trim_end(),
+                input.problem.to_string().trim_end()
+            ),
+        };
+        print_stdout(&text).map_err(|e| Failure::from_error("write", &e))?;
     }
     let limits = Limits {
         time: args
@@ -134,90 +199,87 @@ fn execute(args: &PlanArgs) -> Result<u8, String> {
             .memory_limit
             .map(|mb| (mb as usize).saturating_mul(1 << 20)),
     };
-    let outcome =
-        plan(&domain, &problem, config, limits).map_err(|e| format!("error: {task_name}: {e}"))?;
+    let mut solution = solve_pddl(&input.domain, &input.problem, config, limits, &input.name)
+        .map_err(|e| failure(&e))?;
+    if let (Solution::Solved(s), Some(p)) = (&mut solution, &input.prepared) {
+        s.steps =
+            momagraph::pipeline::explain_plan(&p.compiled, &s.plan).map_err(|e| failure(&e))?;
+    }
     let total_s = start.elapsed().as_secs_f64();
-    match &outcome {
-        Outcome::Solved { plan, cost, stats } => {
-            let valid = validate_plan(&domain, &problem, plan).map_err(|e| {
-                format!("error: internal: the planner's plan does not validate: {e}")
-            })?;
-            let unit = problem.metric.is_none();
-            let cost = if unit { plan.steps.len() as f64 } else { *cost };
-            if (valid.cost - cost).abs() > 1e-6 {
-                return Err(format!(
-                    "error: internal: validator cost {} differs from planner cost {}",
-                    format_cost(valid.cost),
-                    format_cost(cost)
-                ));
+    let timings = Timings {
+        parse_s,
+        total_s,
+        search: config.name,
+    };
+    if !args.quiet {
+        print_stats(solution.stats(), &timings);
+    }
+    let is_graph = input.prepared.is_some();
+    let pddl = || {
+        args.show_pddl.then(|| match &input.prepared {
+            Some(p) => (p.compiled.domain_text(), p.compiled.problem_text()),
+            None => (input.domain.to_string(), input.problem.to_string()),
+        })
+    };
+    match &solution {
+        Solution::Solved(s) => {
+            if s.plan.steps.is_empty() && !args.quiet {
+                eprintln!("the goal already holds in the initial state: the plan is empty");
             }
-            print_stats(stats, parse_s, total_s, config.name);
-            let meanings = match &graph_task {
-                Some(t) => {
-                    Some(explain_plan(&t.compiled, plan).map_err(|e| format!("error: {e}"))?)
-                }
-                None => None,
-            };
-            let text = if args.json {
-                let mut line = json_line(
-                    "solved",
-                    Some((plan, cost, unit)),
-                    stats,
-                    parse_s,
-                    total_s,
-                    config.name,
-                );
-                if let Some(m) = &meanings {
-                    line = with_meanings(&line, m);
-                }
-                line
-            } else {
-                let mut text = plan.to_ipc(cost, unit);
-                if let Some(m) = &meanings {
-                    text.push_str(&meanings_as_comments(m));
-                }
-                text
-            };
-            print_stdout(&text).map_err(|e| format!("error: {e}"))?;
-            Ok(0)
+            Ok(emit(
+                args.json,
+                || {
+                    with_pddl(
+                        json_report("solved", Some(s), s.stats.clone(), &timings, is_graph),
+                        pddl(),
+                    )
+                },
+                || {
+                    let mut text = s.plan.to_ipc(s.cost, s.unit_cost);
+                    text.push_str(&meanings_as_comments(&s.steps));
+                    text
+                },
+            ))
         }
-        Outcome::Unsolvable { stats } => {
-            print_stats(stats, parse_s, total_s, config.name);
-            eprintln!("task proven unsolvable");
+        Solution::Unsolvable { stats } => {
             if args.json {
-                let _ = print_stdout(&json_line(
-                    "unsolvable",
-                    None,
-                    stats,
-                    parse_s,
-                    total_s,
-                    config.name,
-                ));
+                let v = with_pddl(
+                    json_report("unsolvable", None, stats.clone(), &timings, is_graph),
+                    pddl(),
+                );
+                let _ = emit(true, || v, String::new);
+            } else {
+                eprintln!("task proven unsolvable");
             }
             Ok(3)
         }
-        Outcome::LimitReached { which, stats } => {
-            print_stats(stats, parse_s, total_s, config.name);
-            eprintln!("{which} limit reached before a plan was found");
+        Solution::LimitReached { which, stats } => {
             if args.json {
                 let status = format!("{which}-limit");
-                let _ = print_stdout(&json_line(
-                    &status,
-                    None,
-                    stats,
-                    parse_s,
-                    total_s,
-                    config.name,
-                ));
+                let v = with_pddl(
+                    json_report(&status, None, stats.clone(), &timings, is_graph),
+                    pddl(),
+                );
+                let _ = emit(true, || v, String::new);
+            } else {
+                eprintln!("{which} limit reached before a plan was found");
             }
             Ok(4)
         }
     }
 }
 
-fn print_stats(s: &Stats, parse_s: f64, total_s: f64, search: &str) {
+/// What the statistics line and the JSON report say about time.
+struct Timings {
+    parse_s: f64,
+    total_s: f64,
+    search: &'static str,
+}
+
+fn print_stats(s: &Stats, t: &Timings) {
     eprintln!(
-        "search {search}: facts {} ops {} (relevant {}), focus levels {}, expanded {}, evaluated {}, generated {}, states {}, memory {:.1} MB; parse {:.3}s ground {:.3}s search {:.3}s total {:.3}s",
+        "search {}: facts {} ops {} (relevant {}), focus levels {}, expanded {}, evaluated {}, generated {}, states {}, memory {:.1} MB; parse {:.3}s ground {:.3}s search {:.3}s total {:.3}s",
+        t.search,
         s.ground.facts,
         s.ground.ops,
         s.relevance.ops_after,
@@ -227,24 +289,18 @@ fn print_stats(s: &Stats, parse_s: f64, total_s: f64, search: &str) {
         s.search.generated,
         s.search.states,
         s.search.memory_bytes as f64 / 1e6,
-        parse_s,
+        t.parse_s,
         s.ground_time_s,
         s.search_time_s,
-        total_s
+        t.total_s
     );
 }
 
-fn json_line(
-    status: &str,
-    solved: Option<(&momagraph_planner::Plan, f64, bool)>,
-    s: &Stats,
-    parse_s: f64,
-    total_s: f64,
-    search: &str,
-) -> String {
-    let mut v = serde_json::json!({
+/// The `--json` report of a planner run.
+fn json_report(status: &str, solved: Option<&Solved>, s: Stats, t: &Timings, graph: bool) -> Value {
+    let mut v = json!({
         "status": status,
-        "search": search,
+        "search": t.search,
         "statistics": {
             "facts": s.ground.facts,
             "operators": s.ground.ops,
@@ -258,35 +314,44 @@ fn json_line(
             "memory_bytes": s.search.memory_bytes,
         },
         "timings": {
-            "parse_s": parse_s,
+            "parse_s": t.parse_s,
             "ground_s": s.ground_time_s,
             "search_s": s.search_time_s,
-            "total_s": total_s,
+            "total_s": t.total_s,
         },
     });
-    if let Some((plan, cost, unit)) = solved {
-        v["plan"] = serde_json::Value::Array(
-            plan.steps
+    if let Some(sol) = solved {
+        v["plan"] = Value::Array(
+            sol.plan
+                .steps
                 .iter()
-                .map(|st| serde_json::Value::String(st.to_string()))
+                .map(|st| Value::String(st.to_string()))
                 .collect(),
         );
-        v["cost"] = serde_json::json!(cost);
-        v["unit_cost"] = serde_json::json!(unit);
+        v["cost"] = json!(sol.cost);
+        v["unit_cost"] = json!(sol.unit_cost);
+        if graph {
+            v["steps"] = steps_json(&sol.steps);
+        }
     }
-    format!("{v}\n")
+    v
 }
 
-/// Adds a `steps` array (skill, target, part, edge, text per plan step) to a JSON line.
-fn with_meanings(line: &str, meanings: &[StepMeaning]) -> String {
-    let Ok(mut v) = serde_json::from_str::<serde_json::Value>(line) else {
-        return line.to_string();
-    };
-    v["steps"] = serde_json::Value::Array(
+fn with_pddl(mut v: Value, pddl: Option<(String, String)>) -> Value {
+    if let Some((d, p)) = pddl {
+        v["domain_pddl"] = json!(d);
+        v["problem_pddl"] = json!(p);
+    }
+    v
+}
+
+/// The `steps` array: skill, target, part, edge, text per plan step.
+pub fn steps_json(meanings: &[StepMeaning]) -> Value {
+    Value::Array(
         meanings
             .iter()
             .map(|m| {
-                serde_json::json!({
+                json!({
                     "action": m.action,
                     "skill": m.skill,
                     "target": m.target,
@@ -297,6 +362,5 @@ fn with_meanings(line: &str, meanings: &[StepMeaning]) -> String {
                 })
             })
             .collect(),
-    );
-    format!("{v}\n")
+    )
 }

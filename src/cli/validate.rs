@@ -4,11 +4,11 @@ use std::path::PathBuf;
 
 use clap::Args;
 use momagraph_graph::geometry::{GeometryConfig, check_geometry};
-use momagraph_graph::json::load_graph;
+use momagraph_graph::json::{load_graph, parse_graph};
 use momagraph_graph::validate::{Diagnostic, Severity, has_errors, validate};
 use serde_json::json;
 
-use crate::cli::output::print_stdout;
+use crate::cli::output::{input_name, is_stdin, print_stdout, read_input};
 
 /// Arguments of `momagraph validate`.
 #[derive(Debug, Args)]
@@ -19,7 +19,7 @@ Every problem is listed, one a line, with the JSON path of the offending value \
 file is valid (warnings allowed), 1 when any file is invalid or cannot be read."
 )]
 pub struct ValidateArgs {
-    /// Graph files to validate.
+    /// Graph files to validate (`-`: standard input).
     #[arg(required = true, value_name = "GRAPH.json")]
     pub graphs: Vec<PathBuf>,
     /// Print one JSON object with all diagnostics instead of text.
@@ -39,8 +39,22 @@ struct FileReport {
 }
 
 fn check_file(path: &std::path::Path, geometry: bool) -> FileReport {
-    let file = path.display().to_string();
-    match load_graph(path) {
+    let file = input_name(path);
+    let loaded = if is_stdin(path) {
+        match read_input(path, "graph") {
+            Ok(text) => parse_graph(&text),
+            Err(f) => {
+                return FileReport {
+                    file,
+                    diagnostics: vec![Diagnostic::error("", "read", f.message.clone())],
+                    parsed: false,
+                };
+            }
+        }
+    } else {
+        load_graph(path)
+    };
+    match loaded {
         Ok(g) => {
             let mut diagnostics = validate(&g);
             if geometry {
