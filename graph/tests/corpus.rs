@@ -118,17 +118,37 @@ fn many_problems_are_all_reported() {
     }
 }
 
+/// The example graphs: exactly the files `examples/graphs/README.md` lists
+/// (as `` `name.json` ``), so an emptied or moved folder, or a file added
+/// without a description, fails instead of passing on fewer files.
 fn example_files() -> Vec<PathBuf> {
     let dir = root().join("examples/graphs");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .map(|rd| {
-            rd.filter_map(Result::ok)
-                .map(|e| e.path())
-                .filter(|p| p.extension().is_some_and(|x| x == "json"))
-                .collect()
-        })
-        .unwrap_or_default();
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
     files.sort();
+    let readme = std::fs::read_to_string(dir.join("README.md")).unwrap();
+    let mut listed: Vec<String> = readme
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .filter(|w| w.ends_with(".json") && !w.contains(['/', ' ', '<']))
+        .map(str::to_string)
+        .collect();
+    listed.sort();
+    listed.dedup();
+    let present: Vec<String> = files
+        .iter()
+        .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        present, listed,
+        "examples/graphs differs from the files its README lists"
+    );
+    assert!(files.len() >= 60, "only {} example graphs", files.len());
     files
 }
 
