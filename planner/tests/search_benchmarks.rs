@@ -29,9 +29,16 @@ fn solve_and_check(domain: &Domain, problem: &Problem, search: &str, secs: u64) 
         Outcome::Solved { plan, cost, .. } => {
             let valid = validate_plan(domain, problem, &plan)
                 .unwrap_or_else(|e| panic!("{search} on {}: invalid plan: {e}", problem.name));
+            // Every cost is checked: without a :metric it is the plan's length.
+            let expected = if problem.metric.is_some() {
+                valid.cost
+            } else {
+                plan.steps.len() as f64
+            };
             assert!(
-                (valid.cost - cost).abs() < 1e-6 || problem.metric.is_none(),
-                "validator cost {} vs planner cost {cost}",
+                (valid.cost - expected).abs() < 1e-6 && (cost - expected).abs() < 1e-6,
+                "{search} on {}: validator cost {}, planner cost {cost}, expected {expected}",
+                problem.name,
                 valid.cost
             );
             let task = ground_task(domain, problem, None).expect("grounds").task;
@@ -76,18 +83,17 @@ fn ipc_first_problems_give_valid_plans() {
         }
         let (domain, problem) = peers::load_task(&d, &p);
         total += 1;
-        if solve_and_check(&domain, &problem, "lama", 4).is_some() {
+        // The limit is a hang guard, not a timing check (speed is measured
+        // by benches/planners.py): every first problem must be solved.
+        if solve_and_check(&domain, &problem, "lama", 300).is_some() {
             solved += 1;
         } else {
-            eprintln!("not solved within the test limit: {p}");
+            eprintln!("not solved within the hang guard: {p}");
         }
     }
     assert_eq!(total, 20);
-    // All 20 within 4 s each in the test profile on a loaded 2-core machine
-    // (EHC budgeted, lazy-ff-lm/lazy-lm portfolio); one spare for slower
-    // machines.
-    assert!(
-        solved >= 19,
+    assert_eq!(
+        solved, total,
         "lama solved only {solved}/{total} first IPC problems"
     );
 }

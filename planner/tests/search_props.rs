@@ -161,9 +161,18 @@ fn optimal_cost(search: &str, d: &Domain, p: &Problem) -> Option<f64> {
     match plan(d, p, config, Limits::default()).expect("plans") {
         Outcome::Solved { plan, cost, .. } => {
             let v = validate_plan(d, p, &plan).expect("valid plan");
-            if p.metric.is_some() {
-                assert!((v.cost - cost).abs() < 1e-9);
-            }
+            // Every cost is checked: without a :metric the cost is the plan's
+            // length, for the planner and for the validator alike.
+            let expected = if p.metric.is_some() {
+                v.cost
+            } else {
+                plan.steps.len() as f64
+            };
+            assert!(
+                (v.cost - expected).abs() < 1e-9 && (cost - expected).abs() < 1e-9,
+                "{search}: validator cost {}, planner cost {cost}, expected {expected}",
+                v.cost
+            );
             Some(v.cost)
         }
         Outcome::Unsolvable { .. } => None,

@@ -5,6 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use momagraph_compiler::pddl::{Atom, InitElem, Name, Problem, Term, parse_domain, parse_problem};
+use momagraph_planner::PlannerError;
 use momagraph_planner::task::FactName;
 use momagraph_planner::{Limits, Outcome, PlanStep, Session, find_search, validate_plan};
 
@@ -91,7 +92,9 @@ fn replans_from_new_states_and_after_action_changes() {
     s.set_fact(&fact("at", &["r1"]), false).unwrap();
     s.set_fact(&fact("at", &["r2"]), true).unwrap();
     assert_eq!(solved_len(&s.replan(Limits::default())), 1);
-    assert!(s.last_latency.as_secs_f64() < 5.0);
+    // Latency is measured by benches/session_replan.rs, not asserted here;
+    // the session records it.
+    assert!(s.last_latency > std::time::Duration::ZERO);
 }
 
 #[test]
@@ -99,11 +102,24 @@ fn unknown_actions_and_facts_are_errors() {
     let d = parse_domain(DOMAIN).unwrap();
     let p = parse_problem(PROBLEM).unwrap();
     let mut s = Session::new(&d, &p, find_search("lama").unwrap()).unwrap();
-    assert!(s.remove_action(&step("fly", &["r1"])).is_err());
+    // Each refusal is the specific error that names what is unknown.
+    let e = s.remove_action(&step("fly", &["r1"])).unwrap_err();
+    assert!(
+        matches!(&e, PlannerError::UnknownAction(a) if a.contains("fly")),
+        "{e:?}"
+    );
     // A door that does not exist: move r3 r1 cannot be grounded.
-    assert!(s.add_action(&step("move", &["r3", "r1"])).is_err());
+    let e = s.add_action(&step("move", &["r3", "r1"])).unwrap_err();
+    assert!(
+        matches!(&e, PlannerError::UnknownAction(a) if a.contains("r3")),
+        "{e:?}"
+    );
     // A fact over an undeclared object.
-    assert!(s.set_state(&[fact("at", &["kitchen"])]).is_err());
+    let e = s.set_state(&[fact("at", &["kitchen"])]).unwrap_err();
+    assert!(
+        matches!(&e, PlannerError::Undeclared { kind: "object", name, .. } if name == "kitchen"),
+        "{e:?}"
+    );
 }
 
 const LINE: &str = "(define (problem line6) (:domain rooms)
