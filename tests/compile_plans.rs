@@ -814,7 +814,6 @@ fn fast_downward_solves_every_example_with_our_optimal_cost() {
 mod props {
     //! Generated graphs whose goal is achievable by construction.
     use super::*;
-    use proptest::prelude::*;
 
     /// One task: a device with a trigger of some relation, maybe a power
     /// chain, maybe distractor nodes; the goal follows from the relation.
@@ -824,17 +823,6 @@ mod props {
         pub far: bool,
         pub powered_by_outlet: bool,
         pub extra_devices: u8,
-    }
-
-    pub fn spec() -> impl Strategy<Value = Spec> {
-        (0u8..5, any::<bool>(), any::<bool>(), 0u8..3).prop_map(
-            |(kind, far, powered_by_outlet, extra_devices)| Spec {
-                kind,
-                far,
-                powered_by_outlet,
-                extra_devices,
-            },
-        )
     }
 
     fn node(id: &str, label: &str, state: &str) -> String {
@@ -987,23 +975,44 @@ mod props {
             .collect()
     }
 
-    proptest! {
-        #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    /// Every one of the 60 specs (5 kinds × far × powered × 0-2 extra
+    /// devices): the space is small, so it is enumerated, not sampled.
+    fn all_specs() -> Vec<Spec> {
+        let mut out = Vec::new();
+        for kind in 0u8..5 {
+            for far in [false, true] {
+                for powered_by_outlet in [false, true] {
+                    for extra_devices in 0u8..3 {
+                        out.push(Spec {
+                            kind,
+                            far,
+                            powered_by_outlet,
+                            extra_devices,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
 
-        #[test]
-        fn generated_tasks_are_deterministic_solvable_and_rename_invariant(s in spec()) {
-            let g = parse_graph(&graph_json(&s, "")).unwrap();
+    #[test]
+    fn generated_tasks_are_deterministic_solvable_and_rename_invariant() {
+        let specs = all_specs();
+        assert_eq!(specs.len(), 60);
+        for s in &specs {
+            let g = parse_graph(&graph_json(s, "")).unwrap();
             let c1 = compile(&g).unwrap();
             let c2 = compile(&g).unwrap();
-            prop_assert_eq!(c1.domain_text(), c2.domain_text());
-            prop_assert_eq!(c1.problem_text(), c2.problem_text());
-            prop_assert_eq!(c1.trace.to_json(), c2.trace.to_json());
+            assert_eq!(c1.domain_text(), c2.domain_text(), "{s:?}");
+            assert_eq!(c1.problem_text(), c2.problem_text(), "{s:?}");
+            assert_eq!(c1.trace.to_json(), c2.trace.to_json(), "{s:?}");
             let base = shape(&c1, "");
-            prop_assert!(!base.is_empty());
+            assert!(!base.is_empty(), "{s:?}");
             // Renaming every node id does not change the plan's shape.
-            let renamed = parse_graph(&graph_json(&s, "Obj_")).unwrap();
+            let renamed = parse_graph(&graph_json(s, "Obj_")).unwrap();
             let cr = compile(&renamed).unwrap();
-            prop_assert_eq!(&shape(&cr, "Obj_"), &base);
+            assert_eq!(&shape(&cr, "Obj_"), &base, "{s:?}");
             // An irrelevant node does not change the plan.
             let mut extra = g.clone();
             let mut n = g.nodes[0].clone();
@@ -1012,7 +1021,7 @@ mod props {
             n.state = NodeState::default();
             extra.nodes.push(n);
             let ce = compile(&extra).unwrap();
-            prop_assert_eq!(&shape(&ce, ""), &base);
+            assert_eq!(&shape(&ce, ""), &base, "{s:?}");
         }
     }
 }
