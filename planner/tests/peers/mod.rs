@@ -148,6 +148,42 @@ impl FastDownward {
     }
 }
 
+impl FastDownward {
+    /// Runs `script` with the venv's Python, `stdin` on its standard input,
+    /// killed after `limit_s` seconds (a hang guard); returns its stdout and
+    /// panics with its stderr when it fails.
+    pub fn run_python(&self, script: &Path, stdin: &str, limit_s: u64) -> String {
+        use std::io::Write;
+        use std::process::Stdio;
+        let mut child = Command::new(&self.python)
+            .arg(script)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut input = child.stdin.take().unwrap();
+        input.write_all(stdin.as_bytes()).unwrap();
+        drop(input);
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(limit_s);
+        while child.try_wait().unwrap().is_none() {
+            if std::time::Instant::now() > deadline {
+                let _ = child.kill();
+                panic!("{} ran past {limit_s} s", script.display());
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        let out = child.wait_with_output().unwrap();
+        assert!(
+            out.status.success(),
+            "{} failed: {}",
+            script.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    }
+}
+
 fn last_number_after(text: &str, marker: &str) -> Option<f64> {
     text.lines()
         .rev()
