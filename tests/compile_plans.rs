@@ -686,6 +686,41 @@ fn example_files() -> Vec<PathBuf> {
     v
 }
 
+/// Every example graph: its optimal plan (the planner's A* with LM-cut)
+/// replays on the lifted task with the planner's cost, and the plan without
+/// its last step does not reach the goal. The compiler's own verification
+/// report is not trusted here: the replay shares no code with the compiler
+/// or the planner.
+#[test]
+fn every_example_plan_replays_independently_with_its_cost() {
+    let files = example_files();
+    assert!(files.len() >= 60, "{} example graphs", files.len());
+    let mut failures = Vec::new();
+    for f in &files {
+        let name = f.file_name().unwrap().to_string_lossy().into_owned();
+        let c = compile(&load_graph(f).unwrap()).unwrap();
+        let Some(found) = optimal_plan(&c) else {
+            failures.push(format!("{name}: no plan"));
+            continue;
+        };
+        match replay(&c.domain, &c.problem, &found.steps) {
+            Ok(cost) if (cost - found.cost).abs() < 1e-6 => {}
+            Ok(cost) => failures.push(format!(
+                "{name}: replay cost {cost}, planner {}",
+                found.cost
+            )),
+            Err(e) => failures.push(format!("{name}: {e}")),
+        }
+        let mut short = found.steps.clone();
+        if short.pop().is_some() && replay(&c.domain, &c.problem, &short).is_ok() {
+            failures.push(format!(
+                "{name}: the plan without its last step still reaches the goal"
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
 #[path = "../planner/tests/peers/venv.rs"]
 mod venv;
 
