@@ -216,6 +216,7 @@ fn generate() -> TaskGraph {
         subgraph_id: Some("generated/household-10k".into()),
         scene_id: None,
         extra: Extra::default(),
+        uninterpreted: Default::default(),
     }
 }
 

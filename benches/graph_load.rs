@@ -103,6 +103,7 @@ fn generate() -> TaskGraph {
         subgraph_id: None,
         scene_id: None,
         extra: Extra::default(),
+        uninterpreted: Default::default(),
     }
 }
 

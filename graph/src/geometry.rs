@@ -27,8 +27,8 @@
 use nalgebra::Vector3;
 use rustc_hash::FxHashMap;
 
+use crate::diagnostic::Diagnostic;
 use crate::model::{BBox, SpatialRelation, TaskGraph};
-use crate::validate::Diagnostic;
 
 /// Thresholds of the derivation, in metres.
 #[derive(Debug, Clone, Copy, PartialEq)]

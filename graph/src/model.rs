@@ -4,12 +4,63 @@
 //! normalization: vocabulary is canonical enums, node references are ids.
 //! The JSON forms (annotation and model-output) are read and written by the
 //! `json` module; unknown extra fields are kept in `extra` maps so that a
-//! round trip does not drop them.
+//! round trip does not drop them, and so are known fields whose value the
+//! reader could not interpret, with the reader's reasons in
+//! [`TaskGraph::uninterpreted`].
 
 use indexmap::IndexMap;
 
+use crate::diagnostic::Diagnostic;
+
 /// Extra JSON fields a tool does not know, kept verbatim for round trips.
 pub type Extra = IndexMap<String, serde_json::Value>;
+
+/// Known fields that the reader kept raw in an `extra` map because it could
+/// not interpret their values, each with the problems it found there.
+///
+/// Keyed by the JSON path of the field (`edges[0].confidence`,
+/// `nodes[1].state.power`); a field has one problem, or one per bad element
+/// of a list (`edges[0].spatial_relations[2]`). The reader records each
+/// problem once; validation reports those of the fields still kept raw,
+/// without interpreting the values again. Graphs built in code start empty.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Uninterpreted {
+    by_field: IndexMap<String, Vec<Diagnostic>>,
+}
+
+impl Uninterpreted {
+    /// Records the problems of the field at `path` (replacing earlier ones).
+    pub fn insert(&mut self, path: impl Into<String>, problems: Vec<Diagnostic>) {
+        self.by_field.insert(path.into(), problems);
+    }
+
+    /// The problems of the field at `path`; empty when it has none.
+    pub fn get(&self, path: &str) -> &[Diagnostic] {
+        self.by_field.get(path).map_or(&[], Vec::as_slice)
+    }
+
+    /// Forgets the problems of the field at `path` (for code that fixes it).
+    pub fn remove(&mut self, path: &str) -> Option<Vec<Diagnostic>> {
+        self.by_field.shift_remove(path)
+    }
+
+    /// Whether no field is recorded.
+    pub fn is_empty(&self) -> bool {
+        self.by_field.is_empty()
+    }
+
+    /// How many fields are recorded.
+    pub fn len(&self) -> usize {
+        self.by_field.len()
+    }
+
+    /// The recorded fields in reading order, each with its problems.
+    pub fn iter(&self) -> impl Iterator<Item = (&str, &[Diagnostic])> {
+        self.by_field
+            .iter()
+            .map(|(k, v)| (k.as_str(), v.as_slice()))
+    }
+}
 
 /// A functional relation: how the trigger (object1) affects object2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -322,7 +373,7 @@ pub struct GoalSpec {
 }
 
 /// A task scene graph: the instruction plus task-relevant nodes and edges.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct TaskGraph {
     /// The natural-language task.
     pub task_instruction: String,
@@ -342,6 +393,9 @@ pub struct TaskGraph {
     pub scene_id: Option<String>,
     /// Unknown top-level fields, kept verbatim.
     pub extra: Extra,
+    /// Known fields at any level kept raw because they could not be
+    /// interpreted, with the reader's problems (see [`Uninterpreted`]).
+    pub uninterpreted: Uninterpreted,
 }
 
 impl TaskGraph {

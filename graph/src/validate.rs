@@ -28,101 +28,20 @@
 //! | `label-mismatch` | warning | an edge end's label differs from its node's label |
 //! | `unknown-field` | warning | an unknown field whose name is close to a known one |
 //!
+//! `unknown-vocabulary` and `invalid-value` are the reader's: it records
+//! them once, when it keeps a known field raw
+//! ([`TaskGraph::uninterpreted`]), and validation reports those of the
+//! fields still kept raw, in document order with the other checks, without
+//! interpreting any value again.
+//!
 //! Geometry checks (boxes against stated relations) are in
 //! [`crate::geometry::check_geometry`].
 
-use std::fmt;
-
 use rustc_hash::FxHashMap;
-use serde::Serialize;
-use serde_json::Value;
 
-use crate::json::{
-    EDGE_KEYS, GRAPH_KEYS, NODE_KEYS, STATE_KEYS, derive_id, interp_bbox, interp_goal,
-    interp_opt_bool, interp_opt_number, interp_opt_string, interp_opt_word, interp_spatial,
-    interp_state, kind_of as kind,
-};
-use crate::model::{
-    ActionType, Extra, FunctionType, FunctionalRelation, NodeKind, NodeState, SpatialRelation,
-    TaskGraph,
-};
-
-/// How bad a problem is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Severity {
-    /// The graph is invalid.
-    Error,
-    /// Suspicious but usable.
-    Warning,
-}
-
-impl fmt::Display for Severity {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Severity::Error => "error",
-            Severity::Warning => "warning",
-        })
-    }
-}
-
-/// One problem found in a graph.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
-pub struct Diagnostic {
-    /// JSON path of the offending value (`edges[2].object1.id`; empty: the whole input).
-    pub path: String,
-    /// Error or warning.
-    pub severity: Severity,
-    /// A stable machine-readable code (`unknown-node`).
-    pub code: &'static str,
-    /// What is wrong, lowercase, no trailing period.
-    pub message: String,
-}
-
-impl Diagnostic {
-    /// An error.
-    pub fn error(path: impl Into<String>, code: &'static str, message: impl Into<String>) -> Self {
-        Diagnostic {
-            path: path.into(),
-            severity: Severity::Error,
-            code,
-            message: message.into(),
-        }
-    }
-
-    /// A warning.
-    pub fn warning(
-        path: impl Into<String>,
-        code: &'static str,
-        message: impl Into<String>,
-    ) -> Self {
-        Diagnostic {
-            path: path.into(),
-            severity: Severity::Warning,
-            code,
-            message: message.into(),
-        }
-    }
-}
-
-impl fmt::Display for Diagnostic {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.path.is_empty() {
-            write!(f, "{}: {} [{}]", self.severity, self.message, self.code)
-        } else {
-            write!(
-                f,
-                "{}: {}: {} [{}]",
-                self.severity, self.path, self.message, self.code
-            )
-        }
-    }
-}
-
-/// Whether any diagnostic is an error.
-pub fn has_errors(diags: &[Diagnostic]) -> bool {
-    diags.iter().any(|d| d.severity == Severity::Error)
-}
+pub use crate::diagnostic::{Diagnostic, Severity, has_errors};
+use crate::json::{EDGE_KEYS, GRAPH_KEYS, NODE_KEYS, STATE_KEYS, derive_id};
+use crate::model::{Extra, FunctionalRelation, NodeKind, NodeState, SpatialRelation, TaskGraph};
 
 /// Validates a graph: all problems, in document order.
 pub fn validate(g: &TaskGraph) -> Vec<Diagnostic> {
@@ -197,31 +116,18 @@ impl<'a> Validator<'a> {
         self.goal();
     }
 
-    /// Reports known fields kept raw in `extra` (they did not parse) and
-    /// unknown fields that look like misspelt known ones.
+    /// Reports the reader's problems of the known fields kept raw in
+    /// `extra` (without interpreting them again) and the unknown fields that
+    /// look like misspelt known ones, in the order of `extra`.
     fn raw_fields(&mut self, base: &str, extra: &Extra, known: &[&'static str]) {
-        for (k, v) in extra {
+        for k in extra.keys() {
             let path = if base.is_empty() {
                 k.clone()
             } else {
                 format!("{base}.{k}")
             };
-            if k == "spatial_relations" && known.contains(&k.as_str()) {
-                let (_, bad) = interp_spatial(v);
-                for (idx, msg) in bad {
-                    let elem = idx.and_then(|i| v.get(i)).unwrap_or(v);
-                    let code = if elem.is_string() {
-                        "unknown-vocabulary"
-                    } else {
-                        "invalid-value"
-                    };
-                    let p = idx.map_or(path.clone(), |i| format!("{path}[{i}]"));
-                    self.err(p, code, msg);
-                }
-            } else if known.contains(&k.as_str()) {
-                if let Some((code, msg)) = reinterpret(k, v) {
-                    self.err(path, code, msg);
-                }
+            if known.contains(&k.as_str()) {
+                self.read_problems(&path);
             } else if let Some(s) = near_field(k, known) {
                 self.warn(
                     path,
@@ -232,16 +138,17 @@ impl<'a> Validator<'a> {
         }
     }
 
+    /// The problems the reader recorded for the raw field at `path`.
+    fn read_problems(&mut self, path: &str) {
+        let problems = self.g.uninterpreted.get(path);
+        self.out.extend_from_slice(problems);
+    }
+
     fn state(&mut self, base: &str, state: &NodeState) {
-        for (k, v) in &state.extra {
+        for k in state.extra.keys() {
             let path = format!("{base}.{k}");
             if STATE_KEYS.contains(&k.as_str()) {
-                let single = Value::Object([(k.clone(), v.clone())].into_iter().collect());
-                if let Ok((_, bad)) = interp_state(&single)
-                    && let Some((_, e)) = bad.into_iter().next()
-                {
-                    self.err(path, "invalid-value", e);
-                }
+                self.read_problems(&path);
             } else if let Some(s) = near_field(k, STATE_KEYS) {
                 self.warn(
                     path,
@@ -527,45 +434,11 @@ impl<'a> Validator<'a> {
     }
 }
 
-/// Why a raw known field did not parse: (code, message); `None` when it does
-/// parse (it was kept raw only to preserve extra fields inside it).
-fn reinterpret(key: &str, v: &Value) -> Option<(&'static str, String)> {
-    let vocab = |r: Result<(), String>| {
-        r.err().map(|m| {
-            if v.is_string() {
-                ("unknown-vocabulary", m)
-            } else {
-                ("invalid-value", m)
-            }
-        })
-    };
-    let plain = |r: Result<(), String>| r.err().map(|m| ("invalid-value", format!("{key} {m}")));
-    match key {
-        "functional_relationship" => vocab(interp_opt_word::<FunctionalRelation>(v).map(drop)),
-        "action_type" => vocab(interp_opt_word::<ActionType>(v).map(drop)),
-        "function_type" => vocab(interp_opt_word::<FunctionType>(v).map(drop)),
-        "kind" => vocab(interp_opt_word::<NodeKind>(v).map(drop)),
-        "is_touching" | "hypothesis" => plain(interp_opt_bool(v).map(drop)),
-        "confidence" => plain(interp_opt_number(v).map(drop)),
-        "relation_id" | "subgraph_id" | "scene_id" => plain(interp_opt_string(v).map(drop)),
-        "part_of" | "task_instruction" => match v {
-            Value::String(_) | Value::Null => None,
-            other => Some((
-                "invalid-value",
-                format!("{key} must be a string, found {}", kind(other)),
-            )),
-        },
-        "state" => interp_state(v).err().map(|m| ("invalid-value", m)),
-        "bbox" => interp_bbox(v).err().map(|m| ("invalid-value", m)),
-        "goal" => interp_goal(v).err().map(|m| ("invalid-value", m)),
-        _ => None,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::json::parse_graph;
+    use crate::model::Uninterpreted;
 
     fn codes(text: &str) -> Vec<(String, &'static str)> {
         validate(&parse_graph(text).unwrap())
@@ -621,13 +494,101 @@ mod tests {
         );
     }
 
+    /// Issue 11, item 6: the reader records each interpretation problem once,
+    /// with its JSON path; validation reports each of them exactly once and
+    /// takes them from the reader instead of interpreting the raw values.
     #[test]
-    fn display_and_has_errors() {
-        let d = Diagnostic::warning("edges[1].confidence", "x", "m");
-        assert_eq!(d.to_string(), "warning: edges[1].confidence: m [x]");
-        assert!(!has_errors(std::slice::from_ref(&d)));
-        let e = Diagnostic::error("", "parse", "input is empty");
-        assert_eq!(e.to_string(), "error: input is empty [parse]");
-        assert!(has_errors(&[d, e]));
+    fn issue11_reader_problems_are_reported_once_without_reinterpretation() {
+        let g = parse_graph(
+            r#"{"task_instruction": "t", "action_type": "jumpp", "subgraph_id": [1],
+                "nodes": [{"id": "a", "label": "a", "kind": "prt",
+                           "state": {"power": "maybe", "colour": 1}, "bbox": "big"},
+                          {"id": "b", "label": "b"}],
+                "edges": [{"relation_id": "r1", "functional_relationship": "contrl",
+                           "object1": "a", "object2": "b",
+                           "spatial_relations": ["left_of", "sideways", 3],
+                           "confidence": "high"}],
+                "goal": [{"node": "b"}]}"#,
+        )
+        .unwrap();
+        let recorded: Vec<(&str, Vec<(&str, &str)>)> = g
+            .uninterpreted
+            .iter()
+            .map(|(field, ds)| {
+                let ds = ds.iter().map(|d| (d.path.as_str(), d.code)).collect();
+                (field, ds)
+            })
+            .collect();
+        let expected = vec![
+            ("action_type", vec![("action_type", "unknown-vocabulary")]),
+            ("subgraph_id", vec![("subgraph_id", "invalid-value")]),
+            (
+                "nodes[0].kind",
+                vec![("nodes[0].kind", "unknown-vocabulary")],
+            ),
+            (
+                "nodes[0].state.power",
+                vec![("nodes[0].state.power", "invalid-value")],
+            ),
+            ("nodes[0].bbox", vec![("nodes[0].bbox", "invalid-value")]),
+            (
+                "edges[0].functional_relationship",
+                vec![("edges[0].functional_relationship", "unknown-vocabulary")],
+            ),
+            (
+                "edges[0].spatial_relations",
+                vec![
+                    ("edges[0].spatial_relations[1]", "unknown-vocabulary"),
+                    ("edges[0].spatial_relations[2]", "invalid-value"),
+                ],
+            ),
+            (
+                "edges[0].confidence",
+                vec![("edges[0].confidence", "invalid-value")],
+            ),
+            ("goal", vec![("goal", "invalid-value")]),
+        ];
+        assert_eq!(recorded, expected);
+
+        // Validation reports each recorded problem exactly once, as recorded.
+        let reported = validate(&g);
+        for (_, ds) in g.uninterpreted.iter() {
+            for d in ds {
+                let n = reported.iter().filter(|r| *r == d).count();
+                assert_eq!(n, 1, "{d} reported {n} times in {reported:?}");
+            }
+        }
+        let reader_codes = |ds: &[Diagnostic]| {
+            ds.iter()
+                .filter(|d| matches!(d.code, "unknown-vocabulary" | "invalid-value"))
+                .count()
+        };
+        assert_eq!(reader_codes(&reported), 10, "{reported:?}");
+
+        // Validation does not interpret the raw values: without the reader's
+        // record the same raw values yield none of these problems ...
+        let mut forgotten = g.clone();
+        forgotten.uninterpreted = Uninterpreted::default();
+        assert!(forgotten.edges[0].extra.contains_key("confidence"));
+        assert_eq!(reader_codes(&validate(&forgotten)), 0);
+        // ... a raw value changed after reading still reports what the reader
+        // found in it ...
+        let mut changed = g.clone();
+        changed.edges[0]
+            .extra
+            .insert("functional_relationship".into(), "xyzzy".into());
+        let d = validate(&changed);
+        let f = d
+            .iter()
+            .find(|d| d.path == "edges[0].functional_relationship")
+            .unwrap();
+        assert!(f.message.contains("did you mean 'control'"), "{f}");
+        // ... and a field that is no longer kept raw is no longer reported.
+        let mut fixed = g.clone();
+        fixed.edges[0].extra.shift_remove("confidence");
+        fixed.edges[0].confidence = Some(0.5);
+        let d = validate(&fixed);
+        assert!(d.iter().all(|d| d.path != "edges[0].confidence"), "{d:?}");
+        assert_eq!(reader_codes(&d), 9);
     }
 }

@@ -146,6 +146,7 @@ fn arb_graph() -> impl Strategy<Value = TaskGraph> {
                     subgraph_id,
                     scene_id,
                     extra,
+                    uninterpreted: Uninterpreted::default(),
                 }
             },
         )

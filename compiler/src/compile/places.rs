@@ -216,6 +216,7 @@ mod tests {
             subgraph_id: None,
             scene_id: None,
             extra: Extra::default(),
+            uninterpreted: Default::default(),
         };
         assert_eq!(components(&g), [0, 0, 1]);
         g.edges.push(Edge {
