@@ -1,5 +1,9 @@
-//! momagraph-compiler: the PDDL language layer (AST, parser, printer, static
-//! checks) and the compilation of task scene graphs into verified PDDL.
+//! momagraph-compiler: the compilation of task scene graphs into verified
+//! PDDL. The PDDL language layer itself is the `momagraph-pddl` crate,
+//! re-exported here as [`pddl`] so that `momagraph_compiler::pddl::...` paths
+//! keep working.
+//!
+//! The public API is the [`compile`] module.
 
 pub mod compile;
-pub mod pddl;
+pub use momagraph_pddl as pddl;

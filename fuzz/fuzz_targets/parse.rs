@@ -5,7 +5,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use momagraph_compiler::pddl::{PddlFile, check_domain, parse_bytes, parse_file};
+use momagraph_pddl::{PddlFile, check_domain, parse_bytes, parse_file};
 
 fuzz_target!(|data: &[u8]| {
     match parse_bytes(data) {

@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use momagraph_compiler::pddl::{Domain, Problem};
+use momagraph_pddl::{Domain, Problem};
 
 use crate::error::PlannerError;
 use crate::focus::focus_levels;

@@ -1,6 +1,6 @@
 //! The planner's error type.
 
-use momagraph_compiler::pddl::Span;
+use momagraph_pddl::Span;
 
 /// Why a task could not be grounded or planned.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

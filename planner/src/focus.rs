@@ -15,7 +15,7 @@
 //! (and every printed plan is validated on the lifted task anyway). Proofs
 //! of unsolvability come only from the full task.
 
-use momagraph_compiler::pddl::{Domain, Formula, InitElem, Name, Problem, Term, Type};
+use momagraph_pddl::{Domain, Formula, InitElem, Name, Problem, Term, Type};
 use rustc_hash::FxHashSet;
 
 /// The object sets to try, smallest first, each strictly larger than the

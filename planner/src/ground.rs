@@ -13,7 +13,7 @@
 //! expanded over their typed domains; conditional effects stay conditional.
 
 use indexmap::IndexMap;
-use momagraph_compiler::pddl::{Domain, InitElem, Name, Problem};
+use momagraph_pddl::{Domain, InitElem, Name, Problem};
 use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::error::PlannerError;

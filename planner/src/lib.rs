@@ -32,7 +32,9 @@
 //!   facts one at a time, kept when cheaper).
 //! - [`registry`]: the one table of named configurations.
 //! - [`session`]: re-planning on a kept ground task.
-//! - [`validate`]: the independent lifted plan validator.
+//! - [`validate`] and [`plan`](mod@plan): the independent lifted plan validator and
+//!   the IPC plan format, from the PDDL layer (`momagraph-pddl`), re-exported
+//!   here under their old paths.
 //!
 //! **Architecture invariant:** the search and the heuristics see only the
 //! ground [`task::Task`], never the AST; the validator sees only the AST.
@@ -45,7 +47,6 @@ pub mod focus;
 pub mod ground;
 pub mod heuristic;
 pub mod normalize;
-pub mod plan;
 pub mod postprocess;
 pub mod registry;
 pub mod relevance;
@@ -53,14 +54,15 @@ pub mod search;
 pub mod session;
 pub mod state;
 pub mod task;
-pub mod validate;
 
 pub use api::{Outcome, PreparedTask, Stats, ground_task, plan};
 pub use error::PlannerError;
 pub use ground::ground;
 pub use heuristic::Estimate;
-pub use plan::{Plan, PlanParseError, PlanStep};
+pub use momagraph_pddl::{
+    Plan, PlanParseError, PlanStep, ValidPlan, ValidationError, Validator, plan, validate,
+    validate_plan,
+};
 pub use registry::{SEARCHES, SearchConfig, default_search, find_search};
 pub use search::{LimitKind, Limits};
 pub use session::Session;
-pub use validate::{ValidPlan, ValidationError, Validator, validate_plan};

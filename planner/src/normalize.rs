@@ -4,7 +4,7 @@
 //! form (`imply` rewritten, `not` pushed down to atoms and equalities).
 
 use indexmap::IndexMap;
-use momagraph_compiler::pddl::{
+use momagraph_pddl::{
     Action, Atom, Domain, Effect, Formula, FunctionTerm, Name, NumExpr, Problem, Term, Type, Typed,
 };
 

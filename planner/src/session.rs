@@ -5,7 +5,7 @@
 
 use std::time::{Duration, Instant};
 
-use momagraph_compiler::pddl::{Atom, Domain, InitElem, Name, Problem, Term};
+use momagraph_pddl::{Atom, Domain, InitElem, Name, Problem, Term};
 use rustc_hash::FxHashSet;
 
 use crate::api::{Outcome, Stats, add_counts, post_optimize, post_optimize_deadline, search_task};

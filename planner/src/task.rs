@@ -5,7 +5,7 @@
 use std::fmt;
 
 use crate::plan::{Plan, PlanStep};
-use momagraph_compiler::pddl::Name;
+use momagraph_pddl::Name;
 
 /// The id of a ground fact (a fluent atom) of one [`Task`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -11,7 +11,7 @@ mod peers;
 use std::path::Path;
 use std::time::Duration;
 
-use momagraph_compiler::pddl::{Domain, Problem, parse_domain, parse_problem};
+use momagraph_pddl::{Domain, Problem, parse_domain, parse_problem};
 use momagraph_planner::{Limits, Outcome, find_search, plan, validate_plan};
 
 /// A safety net against a hang, not a timing check: on a loaded 2-core CI

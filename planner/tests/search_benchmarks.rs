@@ -9,7 +9,7 @@ mod peers;
 
 use std::time::Duration;
 
-use momagraph_compiler::pddl::{Domain, Problem};
+use momagraph_pddl::{Domain, Problem};
 use momagraph_planner::api::ops_of_plan;
 use momagraph_planner::{Limits, Outcome, find_search, ground_task, plan, validate_plan};
 

@@ -12,7 +12,7 @@ mod peers;
 use std::collections::{BTreeSet, VecDeque};
 use std::time::Duration;
 
-use momagraph_compiler::pddl::{Name, parse_domain, parse_problem};
+use momagraph_pddl::{Name, parse_domain, parse_problem};
 use momagraph_planner::api::ops_of_plan;
 use momagraph_planner::heuristic::{Landmark, LandmarkCount, LandmarkGraph, OrderingKind};
 use momagraph_planner::task::{FactId, FactName, OpId, Task};

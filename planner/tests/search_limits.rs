@@ -9,7 +9,7 @@ mod peers;
 
 use std::time::{Duration, Instant};
 
-use momagraph_compiler::pddl::{Domain, Problem};
+use momagraph_pddl::{Domain, Problem};
 use momagraph_planner::{LimitKind, Limits, Outcome, find_search, plan};
 
 fn taskography_medium() -> (Domain, Problem) {

@@ -6,7 +6,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use momagraph_compiler::pddl::{
+use momagraph_pddl::{
     Action, Atom, Domain, Effect, Formula, FunctionTerm, InitElem, Metric, Name, NumExpr,
     Optimization, PredicateDecl, Problem, Requirement,
 };
@@ -84,7 +84,7 @@ fn to_pddl(t: &GenTask) -> (Domain, Problem) {
             })
             .collect(),
         functions: if t.costs {
-            vec![momagraph_compiler::pddl::FunctionDecl {
+            vec![momagraph_pddl::FunctionDecl {
                 name: Name::new("total-cost"),
                 params: Vec::new(),
             }]
@@ -95,7 +95,7 @@ fn to_pddl(t: &GenTask) -> (Domain, Problem) {
     };
     let mut init: Vec<InitElem> = t.init.iter().map(|&f| InitElem::Atom(atom(f))).collect();
     if t.costs {
-        init.push(InitElem::Numeric(momagraph_compiler::pddl::NumericFact {
+        init.push(InitElem::Numeric(momagraph_pddl::NumericFact {
             function: FunctionTerm {
                 function: Name::new("total-cost"),
                 args: Vec::new(),

@@ -4,7 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use momagraph_compiler::pddl::{Atom, InitElem, Name, Problem, Term, parse_domain, parse_problem};
+use momagraph_pddl::{Atom, InitElem, Name, Problem, Term, parse_domain, parse_problem};
 use momagraph_planner::task::FactName;
 use momagraph_planner::{Limits, Outcome, PlanStep, Session, find_search, validate_plan};
 

@@ -4,7 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use momagraph_compiler::pddl::{parse_domain, parse_problem};
+use momagraph_pddl::{parse_domain, parse_problem};
 use momagraph_planner::{Limits, Outcome, SEARCHES, find_search, plan, validate_plan};
 
 /// A door opened by a key that the only pick-up action consumes twice:

@@ -8,7 +8,7 @@
 
 mod peers;
 
-use momagraph_compiler::pddl::{Domain, Problem, parse_domain, parse_problem};
+use momagraph_pddl::{Domain, Problem, parse_domain, parse_problem};
 use momagraph_planner::{Plan, PlanStep, ValidationError, validate_plan};
 
 fn load(domain: &str, problem: &str) -> (Domain, Problem) {

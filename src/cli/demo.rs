@@ -13,7 +13,7 @@ use momagraph_graph::view::GraphView;
 
 use std::time::Duration;
 
-use momagraph_planner::plan::format_cost;
+use momagraph_pddl::format_cost;
 use momagraph_planner::{Limits, Outcome, default_search, plan, validate_plan};
 
 use crate::cli::output::{print_error, print_stdout};

@@ -10,7 +10,7 @@ use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
-use momagraph_compiler::pddl::{
+use momagraph_pddl::{
     Diagnostic, Domain, ParseError, PddlFile, Problem, check_domain, check_problem, parse_bytes,
     parse_domain, parse_problem,
 };
@@ -333,7 +333,7 @@ mod tests {
             std::env::var_os("CARGO_MANIFEST_DIR")
                 .unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
         )
-        .join("compiler/tests/data/pddl")
+        .join("pddl/tests/data/pddl")
         .join(rel)
     }
 

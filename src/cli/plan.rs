@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use clap::Args;
-use momagraph_compiler::pddl::{parse_domain, parse_problem};
+use momagraph_pddl::format_cost;
+use momagraph_pddl::{parse_domain, parse_problem};
 use momagraph_planner::api::Stats;
-use momagraph_planner::plan::format_cost;
 use momagraph_planner::{
     Limits, Outcome, SEARCHES, default_search, find_search, plan, validate_plan,
 };

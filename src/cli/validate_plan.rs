@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use momagraph_compiler::pddl::{ParseError, parse_domain, parse_problem};
+use momagraph_pddl::{ParseError, parse_domain, parse_problem};
 use momagraph_planner::{Plan, validate_plan};
 
 use super::output::print_stdout;

@@ -32,7 +32,7 @@ use super::Estimate;
 use super::relaxed::RelaxedTask;
 use crate::state::{applicable, initial_state, test};
 use crate::task::{FactId, OpId, Task};
-use momagraph_compiler::pddl::Name;
+use momagraph_pddl::Name;
 
 /// How one landmark is ordered before another.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -490,7 +490,7 @@ mod tests {
 
     use super::*;
     use crate::state::initial_state;
-    use momagraph_compiler::pddl::{parse_domain, parse_problem};
+    use momagraph_pddl::{parse_domain, parse_problem};
 
     // One object moves between a and b. `cheat` needs it at both places at
     // once, which no reachable state has; without it the cheapest plan is

@@ -44,19 +44,13 @@ pub const SMALL_IPC_TASKS: &[(&str, &str)] = &[
 ];
 
 /// Reads and parses a domain and a problem given relative to [`benchmarks`].
-pub fn load_task(
-    domain: &str,
-    problem: &str,
-) -> (
-    momagraph_compiler::pddl::Domain,
-    momagraph_compiler::pddl::Problem,
-) {
+pub fn load_task(domain: &str, problem: &str) -> (momagraph_pddl::Domain, momagraph_pddl::Problem) {
     let root = benchmarks();
     let d = std::fs::read_to_string(root.join(domain)).expect("domain file");
     let p = std::fs::read_to_string(root.join(problem)).expect("problem file");
     (
-        momagraph_compiler::pddl::parse_domain(&d).expect("domain parses"),
-        momagraph_compiler::pddl::parse_problem(&p).expect("problem parses"),
+        momagraph_pddl::parse_domain(&d).expect("domain parses"),
+        momagraph_pddl::parse_problem(&p).expect("problem parses"),
     )
 }
 

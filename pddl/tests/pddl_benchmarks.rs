@@ -10,7 +10,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use momagraph_compiler::pddl::{
+use momagraph_pddl::{
     Domain, check_domain, check_problem, has_errors, parse_domain, parse_problem,
 };
 
@@ -52,7 +52,7 @@ fn benchmark_pairs() -> (Vec<(PathBuf, PathBuf)>, usize) {
     }
 }
 
-fn errors_of(diags: &[momagraph_compiler::pddl::Diagnostic]) -> String {
+fn errors_of(diags: &[momagraph_pddl::Diagnostic]) -> String {
     diags
         .iter()
         .filter(|d| d.is_error())

@@ -13,7 +13,7 @@ pub enum ParseErrorKind {
     /// A PDDL feature this layer does not support (durative actions, ...);
     /// [`ParseError::unsupported_feature`] names it.
     Unsupported,
-    /// Parentheses nested deeper than [`crate::pddl::MAX_DEPTH`].
+    /// Parentheses nested deeper than [`crate::MAX_DEPTH`].
     TooDeep,
     /// The input is not valid UTF-8.
     NotUtf8,

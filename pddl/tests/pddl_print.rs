@@ -4,7 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a test failure
 
-use momagraph_compiler::pddl::{PddlFile, parse_file};
+use momagraph_pddl::{PddlFile, parse_file};
 
 fn fmt(rel: &str) -> String {
     let path = std::path::PathBuf::from(

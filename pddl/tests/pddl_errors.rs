@@ -12,9 +12,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use momagraph_compiler::pddl::{
-    Domain, PddlFile, check_domain, check_problem, parse_bytes, parse_domain,
-};
+use momagraph_pddl::{Domain, PddlFile, check_domain, check_problem, parse_bytes, parse_domain};
 
 fn ok_domains(root: &Path) -> Vec<Domain> {
     let mut out = Vec::new();
@@ -136,13 +134,13 @@ fn hundred_thousand_parentheses_give_an_error_not_a_stack_overflow() {
     let prefix = "(define (domain d) (:predicates (p)) (:action a :precondition ";
     let src = format!("{prefix}{}(p){}))", "(and ".repeat(n), ")".repeat(n));
     let e = parse_domain(&src).unwrap_err();
-    assert_eq!(e.kind, momagraph_compiler::pddl::ParseErrorKind::TooDeep);
+    assert_eq!(e.kind, momagraph_pddl::ParseErrorKind::TooDeep);
     // The 129th `(and` (depth 128 is the first one refused).
-    let col = prefix.len() + 1 + 5 * momagraph_compiler::pddl::MAX_DEPTH;
+    let col = prefix.len() + 1 + 5 * momagraph_pddl::MAX_DEPTH;
     assert_eq!((e.line(), e.column() as usize), (1, col));
     // Bare parentheses everywhere: rejected at the first place a name is due.
     let src = "(".repeat(n);
-    let e = momagraph_compiler::pddl::parse_file(&src).unwrap_err();
+    let e = momagraph_pddl::parse_file(&src).unwrap_err();
     assert_eq!((e.line(), e.column()), (1, 2));
     assert!(e.message.starts_with("expected `define`"), "{}", e.message);
     let src = format!("(define (domain d) (:action a :effect {}", "(".repeat(n));
@@ -167,6 +165,6 @@ fn display_is_message_at_line_column() {
 fn asking_for_the_wrong_kind_of_file_says_so() {
     let e = parse_domain("(define (problem p) (:domain d) (:goal (and)))").unwrap_err();
     assert_eq!(e.to_string(), "expected `domain`, found `problem` at 1:10");
-    let e = momagraph_compiler::pddl::parse_problem("(define (domain d))").unwrap_err();
+    let e = momagraph_pddl::parse_problem("(define (domain d))").unwrap_err();
     assert_eq!(e.to_string(), "expected `problem`, found `domain` at 1:10");
 }

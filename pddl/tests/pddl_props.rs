@@ -4,7 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is a test failure
 
-use momagraph_compiler::pddl::*;
+use momagraph_pddl::*;
 use proptest::prelude::*;
 
 fn name() -> impl Strategy<Value = Name> {

@@ -22,11 +22,11 @@
 
 use std::fmt::Write as _;
 
-use indexmap::IndexMap;
-use momagraph_compiler::pddl::{
+use crate::{
     Atom, Domain, Effect, Formula, FunctionTerm, InitElem, Name, NumExpr, Problem, Term, Type,
     Typed,
 };
+use indexmap::IndexMap;
 use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::plan::{Plan, PlanStep, format_cost};
@@ -855,7 +855,7 @@ fn type_text(ty: &Type) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use momagraph_compiler::pddl::{Action, InitElem, Metric, NumericFact, Optimization};
+    use crate::{Action, InitElem, Metric, NumericFact, Optimization};
 
     fn term(s: &str) -> Term {
         match s.strip_prefix('?') {

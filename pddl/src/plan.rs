@@ -3,7 +3,7 @@
 
 use std::fmt;
 
-use momagraph_compiler::pddl::Name;
+use crate::Name;
 
 /// One step of a plan: an action schema name and its object arguments.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
