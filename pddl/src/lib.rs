@@ -10,6 +10,8 @@
 //!   expectation and a breadcrumb, and render with a source snippet.
 //! - `Display` on every AST node: the canonical printer; `parse(print(x)) == x`.
 //! - [`check_domain`], [`check_problem`]: static checks as [`Diagnostic`]s.
+//! - [`round_trip`]: print, re-parse, compare; the one check behind compile
+//!   verification and `momagraph pddl check`.
 //! - [`plan`]: sequential plans in the IPC text format.
 //! - [`validate`]: the plan validator on the lifted AST (it shares no code
 //!   with any grounder or successor generator).
@@ -20,6 +22,7 @@ mod error;
 mod parse;
 pub mod plan;
 mod print;
+mod round_trip;
 pub mod validate;
 
 pub use ast::*;
@@ -30,4 +33,5 @@ pub use parse::{
 };
 pub use plan::{Plan, PlanParseError, PlanStep, format_cost};
 pub use print::TypedVars;
+pub use round_trip::{RoundTrip, RoundTripError, round_trip};
 pub use validate::{ValidPlan, ValidationError, Validator, validate_plan};

@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
 use momagraph_pddl::{
-    Diagnostic, Domain, ParseError, PddlFile, Problem, check_domain, check_problem, parse_bytes,
-    parse_domain, parse_problem,
+    Diagnostic, Domain, ParseError, PddlFile, Problem, RoundTripError, check_domain, check_problem,
+    parse_bytes,
 };
 
 use super::output::print_stdout;
@@ -133,21 +133,17 @@ fn report(diags: &[Diagnostic], src: &str, path: &Path, quiet: bool) -> (usize, 
     (errors, warnings)
 }
 
-/// Print, re-parse, compare. Returns an error message when the round trip fails.
+/// The PDDL layer's round trip, with the printed form's error rendered.
 fn round_trip(file: &PddlFile) -> Result<(), String> {
-    let printed = file.to_string();
-    let same = match file {
-        PddlFile::Domain(d) => parse_domain(&printed).map(|again| &again == d),
-        PddlFile::Problem(p) => parse_problem(&printed).map(|again| &again == p),
-    };
-    match same {
-        Ok(true) => Ok(()),
-        Ok(false) => Err("printing and re-parsing gives a different AST (printer bug)".into()),
-        Err(e) => Err(format!(
+    momagraph_pddl::round_trip(file).map_err(|e| match e {
+        RoundTripError::Differs => {
+            "printing and re-parsing gives a different AST (printer bug)".into()
+        }
+        RoundTripError::Reparse { printed, error } => format!(
             "the printed form does not parse again (printer bug):\n{}",
-            e.render(&printed, "<printed>")
-        )),
-    }
+            error.render(&printed, "<printed>")
+        ),
+    })
 }
 
 /// Checks the files; returns the exit code and the per-file report for stdout
@@ -327,6 +323,7 @@ fn fmt(path: &Path) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use momagraph_pddl::{parse_domain, parse_problem};
 
     fn data(rel: &str) -> PathBuf {
         std::path::PathBuf::from(

@@ -60,28 +60,8 @@ pub enum VerifyError {
 /// Verifies a compiled task.
 pub fn verify(c: &Compiled) -> Result<VerifyReport, VerifyError> {
     // 1. Round trip.
-    let dtext = c.domain.to_string();
-    let d2 = pddl::parse_domain(&dtext).map_err(|e| VerifyError::RoundTrip {
-        file: "domain.pddl".into(),
-        message: e.to_string(),
-    })?;
-    if d2 != c.domain {
-        return Err(VerifyError::RoundTrip {
-            file: "domain.pddl".into(),
-            message: "re-parsed domain differs from the compiled one".into(),
-        });
-    }
-    let ptext = c.problem.to_string();
-    let p2 = pddl::parse_problem(&ptext).map_err(|e| VerifyError::RoundTrip {
-        file: "problem.pddl".into(),
-        message: e.to_string(),
-    })?;
-    if p2 != c.problem {
-        return Err(VerifyError::RoundTrip {
-            file: "problem.pddl".into(),
-            message: "re-parsed problem differs from the compiled one".into(),
-        });
-    }
+    round_trip(&c.domain, "domain.pddl", "domain")?;
+    round_trip(&c.problem, "problem.pddl", "problem")?;
     // 2. Static checks.
     static_checks(&c.domain, &c.problem)?;
     // 3. Traceability.
@@ -172,6 +152,19 @@ pub fn verify(c: &Compiled) -> Result<VerifyReport, VerifyError> {
         reachable_facts: g.reachable.len(),
         layers: g.layers,
         traced_facts: t.init.len(),
+    })
+}
+
+/// The PDDL layer's round trip of one compiled file, as a [`VerifyError`].
+fn round_trip<T: pddl::RoundTrip>(x: &T, file: &str, what: &str) -> Result<(), VerifyError> {
+    pddl::round_trip(x).map_err(|e| VerifyError::RoundTrip {
+        file: file.into(),
+        message: match e {
+            pddl::RoundTripError::Reparse { error, .. } => error.to_string(),
+            pddl::RoundTripError::Differs => {
+                format!("re-parsed {what} differs from the compiled one")
+            }
+        },
     })
 }
 
