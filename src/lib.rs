@@ -1,9 +1,12 @@
 //! momagraph: embodied task planning with state-aware unified scene graphs.
 //!
 //! This facade re-exports the workspace crates so that users depend on one
-//! crate: [`graph`] (the scene graph model), [`compiler`] (PDDL layer and
-//! graph compilation) and [`planner`] (grounding, search, plan validation).
+//! crate: [`graph`] (the scene graph model), [`pddl`] (the PDDL language
+//! layer, IPC plans, the lifted plan validator), [`compiler`] (graph
+//! compilation; it re-exports [`pddl`] as `compiler::pddl`) and [`planner`]
+//! (grounding, search).
 
 pub use momagraph_compiler as compiler;
 pub use momagraph_graph as graph;
+pub use momagraph_pddl as pddl;
 pub use momagraph_planner as planner;
