@@ -59,7 +59,7 @@ const UNKNOWN_NODE: &str = "tests/data/graphs/invalid/unknown_node.json";
 const MALFORMED: &str = "tests/data/graphs/invalid/malformed.json";
 const GRIPPER_D: &str = "tests/data/benchmarks/ipc/gripper/domain.pddl";
 const GRIPPER_P: &str = "tests/data/benchmarks/ipc/gripper/prob01.pddl";
-const TRUNCATED: &str = "compiler/tests/data/pddl/err/06_truncated.pddl";
+const TRUNCATED: &str = "pddl/tests/data/pddl/err/06_truncated.pddl";
 
 #[test]
 fn every_verb_prints_json_on_success() {

@@ -130,7 +130,8 @@ fn example_files() -> Vec<PathBuf> {
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
         .collect();
     files.sort();
-    let readme = std::fs::read_to_string(dir.join("README.md")).unwrap();
+    let readme = std::fs::read_to_string(dir.join("README.md"))
+        .unwrap_or_else(|e| panic!("{}/README.md: {e}", dir.display()));
     let mut listed: Vec<String> = readme
         .split('`')
         .skip(1)
@@ -142,7 +143,8 @@ fn example_files() -> Vec<PathBuf> {
     listed.dedup();
     let present: Vec<String> = files
         .iter()
-        .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
+        .filter_map(|f| f.file_name())
+        .map(|n| n.to_string_lossy().into_owned())
         .collect();
     assert_eq!(
         present, listed,

@@ -14,7 +14,7 @@ mod peers;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use momagraph_compiler::pddl::{Domain, Problem};
+use momagraph_pddl::{Domain, Problem};
 use momagraph_planner::{Limits, Outcome, Plan, PlanStep, find_search, plan, validate_plan};
 
 /// The corrupted variants of a plan, each with a name for failure messages.

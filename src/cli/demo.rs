@@ -15,7 +15,7 @@ use serde_json::{Value, json};
 
 use std::time::Duration;
 
-use momagraph_planner::plan::format_cost;
+use momagraph_pddl::format_cost;
 use momagraph_planner::{Limits, default_search};
 
 use crate::cli::output::{emit, print_error, print_stdout};

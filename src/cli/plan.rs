@@ -13,7 +13,7 @@ use clap::Args;
 use clap::builder::PossibleValuesParser;
 use momagraph::pipeline::{Solution, Solved, solve_pddl};
 use momagraph_compiler::compile::StepMeaning;
-use momagraph_compiler::pddl::{parse_domain, parse_problem};
+use momagraph_pddl::{parse_domain, parse_problem};
 use momagraph_planner::api::Stats;
 use momagraph_planner::{Limits, SEARCHES, SearchConfig, default_search, find_search};
 use serde_json::{Value, json};

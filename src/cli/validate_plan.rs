@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use momagraph_compiler::pddl::{parse_domain, parse_problem};
-use momagraph_planner::plan::format_cost;
+use momagraph_pddl::format_cost;
+use momagraph_pddl::{parse_domain, parse_problem};
 use momagraph_planner::{Plan, ValidPlan, validate_plan};
 use serde_json::json;
 
