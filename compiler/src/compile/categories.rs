@@ -5,6 +5,7 @@
 use momagraph_graph::{FunctionalRelation, NodeKind, TaskGraph};
 
 use super::knowledge::CategoryTable;
+use super::trace::ObjectType;
 
 /// Where a node's categories came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -104,21 +105,21 @@ impl CategoryTable {
     }
 
     /// The PDDL type for a set of categories (by the precedence list).
-    pub fn pddl_type(&self, categories: &[String], kind: NodeKind) -> String {
-        let types: Vec<&str> = categories
+    pub fn pddl_type(&self, categories: &[String], kind: NodeKind) -> ObjectType {
+        let types: Vec<ObjectType> = categories
             .iter()
             .filter_map(|c| self.categories.get(c))
-            .map(|c| c.pddl_type.as_str())
+            .map(|c| c.pddl_type)
             .collect();
         for t in &self.type_precedence {
-            if types.contains(&t.as_str()) {
-                return t.clone();
+            if types.contains(t) {
+                return *t;
             }
         }
         if kind == NodeKind::Part {
-            "part".to_string()
+            ObjectType::Part
         } else {
-            "fixture".to_string()
+            ObjectType::Fixture
         }
     }
 }

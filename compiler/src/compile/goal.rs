@@ -6,6 +6,7 @@ use rustc_hash::FxHashMap;
 
 use super::categories::{Categorized, normalize};
 use super::knowledge::CategoryTable;
+use super::trace::GoalSource;
 
 /// A state variable the compiler gives a node because of its edges.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -103,7 +104,7 @@ pub struct GoalPlan {
     /// Atoms.
     pub atoms: Vec<GoalAtom>,
     /// `explicit` or `derived`.
-    pub source: &'static str,
+    pub source: GoalSource,
     /// The intent, for derived goals.
     pub intent: Option<Intent>,
     /// In words.
@@ -307,7 +308,7 @@ fn explicit(
     atoms.dedup();
     Ok(GoalPlan {
         atoms,
-        source: "explicit",
+        source: GoalSource::Explicit,
         intent: None,
         derivation: "the graph's goal field".into(),
     })
@@ -666,7 +667,7 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
         if parts.len() > 1 {
             return Ok(GoalPlan {
                 atoms,
-                source: "derived",
+                source: GoalSource::Derived,
                 intent: Some(intent),
                 derivation: format!("compound instruction, per clause: {}", parts.join("; ")),
             });
@@ -702,7 +703,7 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
             .collect();
         return Ok(GoalPlan {
             atoms,
-            source: "derived",
+            source: GoalSource::Derived,
             intent: Some(intent),
             derivation: format!("{why} → {}; target: {how}", intent.as_str()),
         });
@@ -763,7 +764,7 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
     }
     Ok(GoalPlan {
         atoms,
-        source: "derived",
+        source: GoalSource::Derived,
         intent: Some(intent),
         derivation: format!("{why} → {}; target: {how}", intent.as_str()),
     })

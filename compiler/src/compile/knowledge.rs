@@ -7,7 +7,33 @@ use std::sync::OnceLock;
 use indexmap::IndexMap;
 use serde::Deserialize;
 
+use super::trace::ObjectType;
 use crate::pddl::{self, Action, Domain};
+
+str_enum! {
+    /// A Q5 primitive skill (`domains/skills.json`, `skills`). Not `Copy`, so
+    /// that code written for the string it replaced (`m.skill.clone()`)
+    /// stays clippy-clean.
+    #[derive(Debug, Clone, PartialEq, Eq, Hash, serde::Serialize, Deserialize)]
+    pub enum Skill {
+        /// Move the base to a place.
+        Navigate = "navigate",
+        /// Grasp and lift a portable object.
+        Grasp = "grasp",
+        /// Press a button, switch or remote key.
+        Press = "press",
+        /// Rotate a knob or faucet handle.
+        Rotate = "rotate",
+        /// Pull a handle.
+        Pull = "pull",
+        /// Push a handle or door.
+        Push = "push",
+        /// Insert a plug into an outlet.
+        Insert = "insert",
+        /// Put the held object down or onto another.
+        Place = "place",
+    }
+}
 
 /// A template file: its name (the file stem) and its text.
 const TEMPLATES: &[(&str, &str)] = &[
@@ -50,7 +76,7 @@ const SKILLS: &str = include_str!("../../../domains/skills.json");
 pub struct CategoryInfo {
     /// The PDDL type its nodes get.
     #[serde(rename = "type")]
-    pub pddl_type: String,
+    pub pddl_type: ObjectType,
     /// What the category covers.
     pub doc: String,
 }
@@ -59,7 +85,7 @@ pub struct CategoryInfo {
 #[derive(Debug, Clone, Deserialize)]
 pub struct CategoryTable {
     /// Which type wins when a label has several categories.
-    pub type_precedence: Vec<String>,
+    pub type_precedence: Vec<ObjectType>,
     /// Category name → info.
     pub categories: IndexMap<String, CategoryInfo>,
     /// Canonical label → categories.
@@ -72,7 +98,7 @@ pub struct CategoryTable {
 #[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
 pub struct SkillSpec {
     /// The Q5 primitive skill.
-    pub skill: String,
+    pub skill: Skill,
     /// The parameter (without `?`) naming the affected node.
     pub target: Option<String>,
     /// The parameter naming the node the hand touches.
@@ -83,7 +109,7 @@ pub struct SkillSpec {
 
 #[derive(Debug, Clone, Deserialize)]
 struct SkillFile {
-    skills: Vec<String>,
+    skills: Vec<Skill>,
     actions: IndexMap<String, SkillSpec>,
 }
 
@@ -95,7 +121,7 @@ pub struct Knowledge {
     /// The category table.
     pub categories: CategoryTable,
     /// The primitive skills.
-    pub skills: Vec<String>,
+    pub skills: Vec<Skill>,
     /// Action schema name → skill.
     pub skill_map: IndexMap<String, SkillSpec>,
 }
@@ -210,7 +236,14 @@ mod tests {
         assert_eq!(k.templates.len(), 8);
         assert!(k.action("control", "remote-on").is_some());
         assert!(k.action("control", "no-such").is_none());
-        assert_eq!(k.skill_map["pull-open"].skill, "pull");
+        assert_eq!(k.skill_map["pull-open"].skill, Skill::Pull);
+        assert_eq!(k.skill_map["navigate"].skill, "navigate");
+        // skills.json lists exactly the Q5 primitives of the enum, in order.
+        assert_eq!(k.skills, Skill::ALL);
+        assert_eq!(
+            k.categories.categories["remote"].pddl_type,
+            ObjectType::Portable
+        );
         assert_eq!(k.categories.synonyms["refrigerator"], "fridge");
     }
 }

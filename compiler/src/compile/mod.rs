@@ -7,14 +7,19 @@
 //! `domains/README.md`; the domain knowledge (schema templates, category
 //! table, skill mapping) is data under `domains/`, embedded at build time.
 
+#[macro_use]
+mod strenum;
+
 pub mod adl;
 pub mod categories;
 pub mod goal;
 pub mod ground;
 pub mod knowledge;
 pub mod names;
+mod phases;
 pub mod places;
 mod rules;
+pub mod state;
 pub mod trace;
 pub mod verify;
 
@@ -26,9 +31,11 @@ use momagraph_graph::TaskGraph;
 use crate::pddl::{Domain, Problem};
 
 pub use goal::GoalError;
-pub use knowledge::KnowledgeError;
+pub use knowledge::{KnowledgeError, Skill};
 pub use rules::DOMAIN_NAME;
-pub use trace::{MapBackError, StepMeaning, Trace, map_back};
+pub use trace::{
+    FactSource, GoalSource, MapBackError, ObjectType, Rule, StepMeaning, Trace, map_back,
+};
 pub use verify::{VerifyError, VerifyReport, verify};
 
 /// Options of a compilation.
@@ -141,7 +148,11 @@ impl Compiled {
     /// A short summary for people: objects, actions, goal and its derivation.
     pub fn summary(&self) -> String {
         let t = &self.trace;
-        let places = t.objects.iter().filter(|o| o.pddl_type == "place").count();
+        let places = t
+            .objects
+            .iter()
+            .filter(|o| o.pddl_type == ObjectType::Place)
+            .count();
         let mut s = format!(
             "objects: {} ({} nodes, {} places)\n",
             t.objects.len(),

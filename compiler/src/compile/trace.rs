@@ -4,7 +4,97 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::knowledge::SkillSpec;
+use super::knowledge::{Skill, SkillSpec};
+
+str_enum! {
+    /// Where an init fact comes from (`trace.json`, `init[].source`).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    pub enum FactSource {
+        /// A functional edge (or its spatial relations) of the graph.
+        Edge = "edge",
+        /// A node's `state`.
+        NodeState = "node_state",
+        /// A documented default where the graph says nothing.
+        Assumption = "assumption",
+        /// Where nodes stand (places, what is in view).
+        Place = "place",
+        /// The robot's start.
+        Robot = "robot",
+        /// Distances and the plan cost.
+        Geometry = "geometry",
+        /// The goal (a setting level the goal asks for).
+        Goal = "goal",
+    }
+}
+
+str_enum! {
+    /// The PDDL type of an object (`trace.json`, `objects[].type`; the
+    /// `type` of a category in `domains/categories.json`).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    pub enum ObjectType {
+        /// Can be grasped and carried.
+        Portable = "portable",
+        /// Stays where it is (the supertype of the four below).
+        Fixed = "fixed",
+        /// An interactive part: handle, knob, button, switch, plug.
+        Part = "part",
+        /// A container, door or window.
+        Container = "container",
+        /// A device: tv, lamp, toaster.
+        Appliance = "appliance",
+        /// Outlet, faucet, drain, burner, furniture.
+        Fixture = "fixture",
+        /// A place the robot stands at.
+        Place = "place",
+        /// A setting level.
+        Level = "level",
+    }
+}
+
+str_enum! {
+    /// Where the goal comes from (`trace.json`, `goal.source`).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    pub enum GoalSource {
+        /// The graph's `goal`.
+        Explicit = "explicit",
+        /// Derived from the instruction, action and function type.
+        Derived = "derived",
+    }
+}
+
+str_enum! {
+    /// The compilation rule an action schema comes from (`trace.json`,
+    /// `actions[].rule`): a functional relation, navigation or grasping.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    pub enum Rule {
+        /// `navigate` (template `base`).
+        Navigation = "navigation",
+        /// `pick-up`, `put-down` (template `grasp`).
+        Grasp = "grasp",
+        /// Template `control`.
+        Control = "control",
+        /// Template `open_or_close`.
+        OpenOrClose = "open_or_close",
+        /// Template `power_by`.
+        PowerBy = "power_by",
+        /// Template `activate`.
+        Activate = "activate",
+        /// Template `adjust`.
+        Adjust = "adjust",
+        /// Template `pair_with`.
+        PairWith = "pair_with",
+    }
+}
+
+impl Rule {
+    /// The rule of a template (`domains/templates/NAME.pddl`).
+    pub fn of_template(template: &str) -> Option<Rule> {
+        match template {
+            "base" => Some(Rule::Navigation),
+            other => Rule::ALL.iter().copied().find(|r| *r == other),
+        }
+    }
+}
 
 /// The full trace of one compilation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -55,7 +145,7 @@ pub struct TraceObject {
     pub name: String,
     /// Its PDDL type.
     #[serde(rename = "type")]
-    pub pddl_type: String,
+    pub pddl_type: ObjectType,
     /// The graph node, for objects made from nodes.
     pub node: Option<String>,
     /// The node's label.
@@ -87,7 +177,7 @@ pub struct TraceAction {
     /// The template file it comes from (`domains/templates/NAME.pddl`).
     pub template: String,
     /// The compilation rule (a functional relation, `navigation` or `grasp`).
-    pub rule: String,
+    pub rule: Rule,
     /// Its parameters, without `?`.
     pub params: Vec<String>,
     /// The static relation atom it reads, as (predicate, parameter names).
@@ -103,8 +193,8 @@ pub struct TraceAction {
 pub struct TraceFact {
     /// The fact as PDDL text.
     pub fact: String,
-    /// `edge`, `node_state`, `assumption`, `place`, `robot` or `geometry`.
-    pub source: String,
+    /// `edge`, `node_state`, `assumption`, `place`, `robot`, `geometry` or `goal`.
+    pub source: FactSource,
     /// Graph nodes involved.
     pub nodes: Vec<String>,
     /// Graph edges involved (relation ids).
@@ -119,7 +209,7 @@ pub struct GoalTrace {
     /// The goal atoms as PDDL text.
     pub facts: Vec<String>,
     /// `explicit` (the graph's `goal`) or `derived`.
-    pub source: String,
+    pub source: GoalSource,
     /// The intent (`switch on`, `open`, ...) for derived goals.
     pub intent: Option<String>,
     /// How the goal was derived, in words.
@@ -213,7 +303,7 @@ pub struct StepMeaning {
     /// The action schema.
     pub action: String,
     /// The Q5 primitive skill that executes it.
-    pub skill: String,
+    pub skill: Skill,
     /// The affected graph node (or the place, for navigation).
     pub target: Option<String>,
     /// The graph node the hand touches.
@@ -304,10 +394,10 @@ pub fn map_back(trace: &Trace, action: &str, args: &[&str]) -> Result<StepMeanin
         }
     }
     let text = match (&part, &target) {
-        _ if a.skill.skill == "navigate" => {
+        _ if a.skill.skill == Skill::Navigate => {
             format!("navigate to {}", target.as_deref().unwrap_or("?"))
         }
-        (Some(p), Some(t)) if a.skill.skill == "insert" && p != t => {
+        (Some(p), Some(t)) if a.skill.skill == Skill::Insert && p != t => {
             format!("insert the plug of {t} into {p} ({})", a.name)
         }
         (Some(p), Some(t)) if p != t => format!("{} {p} ({} {t})", a.skill.skill, a.name),

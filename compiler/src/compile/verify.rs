@@ -111,7 +111,10 @@ pub fn verify(c: &Compiled) -> Result<VerifyReport, VerifyError> {
                 o.name
             )));
         };
-        if to.node.is_none() && to.pddl_type != "place" && to.pddl_type != "level" {
+        if to.node.is_none()
+            && to.pddl_type != super::trace::ObjectType::Place
+            && to.pddl_type != super::trace::ObjectType::Level
+        {
             return Err(VerifyError::Untraced(format!(
                 "object {} maps to no node",
                 o.name
@@ -136,7 +139,7 @@ pub fn verify(c: &Compiled) -> Result<VerifyReport, VerifyError> {
     let edge_used: FxHashSet<&str> = t
         .init
         .iter()
-        .filter(|f| f.source == "edge")
+        .filter(|f| f.source == super::trace::FactSource::Edge)
         .flat_map(|f| f.edges.iter().map(String::as_str))
         .collect();
     let edge_in_action: FxHashSet<&str> = t

@@ -1,0 +1,135 @@
+//! Objects: the nodes that take part in a used edge or the goal become
+//! PDDL objects with names from the bijective name table; the others are
+//! listed with the reason.
+
+use momagraph_graph::TaskGraph;
+
+use super::super::goal::GoalPlan;
+use super::super::names::NameTable;
+use super::super::trace::OmittedNode;
+use super::edges::Use;
+
+/// The objects phase's result.
+#[derive(Debug, Clone)]
+pub(crate) struct Objects {
+    /// Whether each node is an object.
+    pub is_object: Vec<bool>,
+    /// Node id → PDDL name, for the objects.
+    pub names: NameTable,
+    /// The nodes that are no objects, with the reason, in node order.
+    pub omitted: Vec<OmittedNode>,
+    /// The PDDL name of each node (`?` for a node that is no object).
+    pub pnames: Vec<String>,
+}
+
+impl Objects {
+    /// The PDDL name of node `i`.
+    pub fn pn(&self, i: usize) -> String {
+        self.pnames[i].clone()
+    }
+
+    /// The object nodes' indices, in node order.
+    pub fn nodes(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.is_object.len()).filter(|&i| self.is_object[i])
+    }
+}
+
+/// Picks and names the objects.
+pub(crate) fn select(graph: &TaskGraph, uses: &[Use], goal: &GoalPlan) -> Objects {
+    let n = graph.nodes.len();
+    let mut is_object = vec![false; n];
+    for u in uses {
+        // The touched part is named in the trace, not an object.
+        is_object[u.trigger] = true;
+        is_object[u.target] = true;
+    }
+    for a in &goal.atoms {
+        for &i in &a.args {
+            is_object[i] = true;
+        }
+    }
+    let mut names = NameTable::new();
+    for (i, node) in graph.nodes.iter().enumerate() {
+        if is_object[i] {
+            names.intern(&node.id, &node.id);
+        }
+    }
+    let mut touched = vec![false; n];
+    for t in uses.iter().filter_map(|u| u.touched) {
+        touched[t] = true;
+    }
+    let omitted = graph
+        .nodes
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !is_object[*i])
+        .map(|(i, node)| OmittedNode {
+            node: node.id.clone(),
+            reason: if touched[i] {
+                "a part of a held object: pressed through its whole".into()
+            } else {
+                "takes part in no functional edge and no goal".into()
+            },
+        })
+        .collect();
+    let pnames = graph
+        .nodes
+        .iter()
+        .map(|node| names.pddl(&node.id).unwrap_or("?").to_string())
+        .collect();
+    Objects {
+        is_object,
+        names,
+        omitted,
+        pnames,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::super::goal::GoalPlan;
+    use super::super::super::trace::GoalSource;
+    use super::super::testing;
+    use super::super::{Cx, edges};
+    use super::*;
+
+    #[test]
+    fn used_nodes_are_objects_with_pddl_names_and_the_rest_is_explained() {
+        let g = testing::graph(
+            r#"{"task_instruction": "Turn on the TV.",
+              "nodes": [{"id": "TV (1)", "label": "tv"}, {"id": "remote", "label": "remote"},
+                        {"id": "power_button", "label": "button", "kind": "part", "part_of": "remote"},
+                        {"id": "sofa", "label": "sofa"}],
+              "edges": [{"relation_id": "e1", "functional_relationship": "control",
+                         "object1": {"id": "power_button", "label": "button"}, "object2": {"id": "TV (1)", "label": "tv"},
+                         "spatial_relations": ["far"], "is_touching": false}]}"#,
+        );
+        let cx = Cx::new(&g, testing::opts()).unwrap();
+        let e = edges::classify(&cx);
+        let goal = GoalPlan {
+            atoms: vec![],
+            source: GoalSource::Derived,
+            intent: None,
+            derivation: String::new(),
+        };
+        let o = select(&g, &e.uses, &goal);
+        assert_eq!(o.is_object, [true, true, false, false]);
+        assert_eq!(o.pnames, ["tv-1", "remote", "?", "?"]);
+        assert_eq!(o.nodes().collect::<Vec<_>>(), [0, 1]);
+        let omitted: Vec<(&str, &str)> = o
+            .omitted
+            .iter()
+            .map(|x| (x.node.as_str(), x.reason.as_str()))
+            .collect();
+        assert_eq!(
+            omitted,
+            [
+                (
+                    "power_button",
+                    "a part of a held object: pressed through its whole"
+                ),
+                ("sofa", "takes part in no functional edge and no goal")
+            ]
+        );
+    }
+}
