@@ -27,42 +27,30 @@ pub enum Fluent {
     Power,
 }
 
-/// What the task asks for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Intent {
-    /// Switch on, start, light, turn water on.
-    On,
-    /// Switch off, stop, put out, turn water off.
-    Off,
-    /// Open (a container, door, window; a tap; a drain).
-    Open,
-    /// Close or shut.
-    Close,
-    /// Fill: water on, drains closed.
-    Fill,
-    /// Set or change a parameter.
-    Adjust,
-    /// Plug in, connect, charge.
-    Plug,
-    /// Put A on or into B.
-    Pair,
+str_enum! {
+    /// What the task asks for (`trace.json`, `goal.intent`, in words).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+    pub enum Intent {
+        /// Switch on, start, light, turn water on.
+        On = "switch on",
+        /// Switch off, stop, put out, turn water off.
+        Off = "switch off",
+        /// Open (a container, door, window; a tap; a drain).
+        Open = "open",
+        /// Close or shut.
+        Close = "close",
+        /// Fill: water on, drains closed.
+        Fill = "fill",
+        /// Set or change a parameter.
+        Adjust = "adjust",
+        /// Plug in, connect, charge.
+        Plug = "plug in",
+        /// Put A on or into B.
+        Pair = "put together",
+    }
 }
 
 impl Intent {
-    /// In words, for the trace.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Intent::On => "switch on",
-            Intent::Off => "switch off",
-            Intent::Open => "open",
-            Intent::Close => "close",
-            Intent::Fill => "fill",
-            Intent::Adjust => "adjust",
-            Intent::Plug => "plug in",
-            Intent::Pair => "put together",
-        }
-    }
-
     fn missing(self) -> &'static str {
         match self {
             Intent::On => {

@@ -156,7 +156,7 @@ pub fn build(
         goal: GoalTrace {
             facts: goal_atoms.iter().map(ToString::to_string).collect(),
             source: goal.source,
-            intent: goal.intent.map(|i| i.as_str().to_string()),
+            intent: goal.intent,
             derivation: goal.derivation,
             nodes: goal_nodes.into_iter().collect(),
         },

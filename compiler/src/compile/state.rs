@@ -30,7 +30,8 @@ use momagraph_graph::{NodeState, OnOff, OpenClosed};
 
 pub use super::goal::Fluent;
 use super::goal::level_key;
-use super::trace::FactSource;
+use super::trace::{FactSource, ObjectType, Trace};
+use crate::pddl::{Atom, Name, Term};
 
 /// One init fact about a node, before its PDDL name is known.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -47,6 +48,36 @@ pub struct StateFact {
 }
 
 impl StateFact {
+    /// The fact as a PDDL atom, given the node's PDDL name and, for a
+    /// `setting`, the level's.
+    pub fn atom(&self, node: &str, level: Option<&str>) -> Atom {
+        let mut args = vec![Term::Const(Name::new(node))];
+        args.extend(level.map(|l| Term::Const(Name::new(l))));
+        Atom {
+            predicate: Name::new(self.predicate),
+            args,
+        }
+    }
+
+    /// The fact as a PDDL atom of a compiled task, naming the node (a graph
+    /// id) and the level through the trace; `None` when the task has no
+    /// object for the node, or no level object for the setting.
+    pub fn atom_in(&self, trace: &Trace, node: &str) -> Option<Atom> {
+        let n = trace.pddl_of(node)?;
+        let level = match &self.level {
+            None => None,
+            Some(key) => Some(
+                trace
+                    .objects
+                    .iter()
+                    .find(|o| o.pddl_type == ObjectType::Level && o.label.as_deref() == Some(key))?
+                    .name
+                    .as_str(),
+            ),
+        };
+        Some(self.atom(n, level))
+    }
+
     fn new(predicate: &'static str, source: FactSource, detail: impl Into<String>) -> StateFact {
         StateFact {
             predicate,
@@ -356,6 +387,39 @@ mod tests {
                 ("on", FactSource::Assumption)
             ]
         );
+    }
+
+    #[test]
+    fn facts_name_their_node_and_level_through_the_trace() {
+        let g = momagraph_graph::parse_graph(
+            r#"{"task_instruction": "Put the burner on low.",
+              "nodes": [{"id": "burner", "label": "burner", "state": {"power": "off", "setting": "off"}},
+                        {"id": "knob", "label": "knob"}],
+              "edges": [{"relation_id": "e1", "functional_relationship": "adjust",
+                         "object1": {"id": "knob", "label": "knob"}, "object2": {"id": "burner", "label": "burner"},
+                         "spatial_relations": ["close"], "is_touching": false}],
+              "goal": [{"node": "burner", "state": {"power": "on", "setting": "low"}}]}"#,
+        )
+        .unwrap();
+        let c = super::super::compile(&g).unwrap();
+        let mut observed = g.nodes[0].state.clone();
+        observed.power = Some(OnOff::On);
+        observed.setting = Some("low".into());
+        let lit = node_facts(&[Fluent::Burner], &observed, None);
+        let atom = lit[0].atom_in(&c.trace, "burner").unwrap();
+        assert_eq!(atom.to_string(), "(lit burner)");
+        let low = setting_fact(&observed).atom_in(&c.trace, "burner").unwrap();
+        assert_eq!(low.to_string(), "(setting burner low)");
+        // The compiled init holds the facts of the graph's own state.
+        let init: Vec<String> = c.trace.init.iter().map(|f| f.fact.clone()).collect();
+        let off = setting_fact(&g.nodes[0].state)
+            .atom_in(&c.trace, "burner")
+            .unwrap();
+        assert!(init.contains(&off.to_string()), "{init:?}");
+        // A level the task has no object for, or a node that is no object.
+        observed.setting = Some("high".into());
+        assert_eq!(setting_fact(&observed).atom_in(&c.trace, "burner"), None);
+        assert_eq!(lit[0].atom_in(&c.trace, "stove"), None);
     }
 
     #[test]

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::goal::Intent;
 use super::knowledge::{Skill, SkillSpec};
 
 str_enum! {
@@ -211,7 +212,7 @@ pub struct GoalTrace {
     /// `explicit` (the graph's `goal`) or `derived`.
     pub source: GoalSource,
     /// The intent (`switch on`, `open`, ...) for derived goals.
-    pub intent: Option<String>,
+    pub intent: Option<Intent>,
     /// How the goal was derived, in words.
     pub derivation: String,
     /// The graph nodes the goal is about.

@@ -295,7 +295,7 @@ pub(crate) fn power_links(cx: &Cx<'_>, edges: &Edges, fluents: &Fluents) -> Vec<
 fn add_state_facts(b: &mut InitBuilder, pn: &str, id: &str, facts: Vec<StateFact>) {
     for f in facts {
         b.add(
-            atom(f.predicate, &[pn]),
+            f.atom(pn, None),
             f.source,
             vec![id.to_string()],
             vec![],
@@ -326,7 +326,7 @@ fn levels(cx: &Cx<'_>, inp: &InitInput<'_>, b: &mut InitBuilder) {
         let cur = state::setting_fact(&cx.graph.nodes[d].state);
         let source = cur.source;
         b.add(
-            atom("setting", &[&pn, &names[&levels[0]]]),
+            cur.atom(&pn, Some(&names[&levels[0]])),
             source,
             vec![id.clone()],
             vec![],
