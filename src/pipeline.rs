@@ -9,7 +9,9 @@
 
 use std::path::Path;
 
-use momagraph_compiler::compile::{Compiled, MapBackError, StepMeaning, compile, map_back};
+use momagraph_compiler::compile::{
+    Compiled, MapBackError, ObjectType, StepMeaning, compile, map_back,
+};
 use momagraph_compiler::pddl::{Domain, Problem};
 use momagraph_graph::TaskGraph;
 use momagraph_graph::json::{load_graph, parse_graph};
@@ -284,7 +286,8 @@ pub fn explain_plan(compiled: &Compiled, plan: &Plan) -> Result<Vec<StepMeaning>
             let level = |p: &str| {
                 let (_, obj) = m.bindings.iter().find(|(q, _)| q == p)?;
                 let o = compiled.trace.object(obj)?;
-                (o.pddl_type == "level").then(|| o.label.clone().unwrap_or_else(|| o.name.clone()))
+                (o.pddl_type == ObjectType::Level)
+                    .then(|| o.label.clone().unwrap_or_else(|| o.name.clone()))
             };
             if let (Some(from), Some(to)) = (level("from"), level("to")) {
                 m.text.push_str(&format!(" from {from} to {to}"));

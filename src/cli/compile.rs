@@ -98,7 +98,11 @@ pub fn pddl_texts(c: &Compiled) -> String {
 /// edges left unused, unknown labels, verification.
 pub fn summary_json(c: &Compiled) -> Value {
     let t = &c.trace;
-    let places = t.objects.iter().filter(|o| o.pddl_type == "place").count();
+    let places = t
+        .objects
+        .iter()
+        .filter(|o| o.pddl_type == momagraph_compiler::compile::ObjectType::Place)
+        .count();
     json!({
         "domain": t.domain,
         "problem": t.problem,

@@ -6,6 +6,7 @@ use rustc_hash::FxHashMap;
 
 use super::categories::{Categorized, normalize};
 use super::knowledge::CategoryTable;
+use super::trace::GoalSource;
 
 /// A state variable the compiler gives a node because of its edges.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -26,42 +27,30 @@ pub enum Fluent {
     Power,
 }
 
-/// What the task asks for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Intent {
-    /// Switch on, start, light, turn water on.
-    On,
-    /// Switch off, stop, put out, turn water off.
-    Off,
-    /// Open (a container, door, window; a tap; a drain).
-    Open,
-    /// Close or shut.
-    Close,
-    /// Fill: water on, drains closed.
-    Fill,
-    /// Set or change a parameter.
-    Adjust,
-    /// Plug in, connect, charge.
-    Plug,
-    /// Put A on or into B.
-    Pair,
+str_enum! {
+    /// What the task asks for (`trace.json`, `goal.intent`, in words).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+    pub enum Intent {
+        /// Switch on, start, light, turn water on.
+        On = "switch on",
+        /// Switch off, stop, put out, turn water off.
+        Off = "switch off",
+        /// Open (a container, door, window; a tap; a drain).
+        Open = "open",
+        /// Close or shut.
+        Close = "close",
+        /// Fill: water on, drains closed.
+        Fill = "fill",
+        /// Set or change a parameter.
+        Adjust = "adjust",
+        /// Plug in, connect, charge.
+        Plug = "plug in",
+        /// Put A on or into B.
+        Pair = "put together",
+    }
 }
 
 impl Intent {
-    /// In words, for the trace.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Intent::On => "switch on",
-            Intent::Off => "switch off",
-            Intent::Open => "open",
-            Intent::Close => "close",
-            Intent::Fill => "fill",
-            Intent::Adjust => "adjust",
-            Intent::Plug => "plug in",
-            Intent::Pair => "put together",
-        }
-    }
-
     fn missing(self) -> &'static str {
         match self {
             Intent::On => {
@@ -103,7 +92,7 @@ pub struct GoalPlan {
     /// Atoms.
     pub atoms: Vec<GoalAtom>,
     /// `explicit` or `derived`.
-    pub source: &'static str,
+    pub source: GoalSource,
     /// The intent, for derived goals.
     pub intent: Option<Intent>,
     /// In words.
@@ -307,7 +296,7 @@ fn explicit(
     atoms.dedup();
     Ok(GoalPlan {
         atoms,
-        source: "explicit",
+        source: GoalSource::Explicit,
         intent: None,
         derivation: "the graph's goal field".into(),
     })
@@ -666,7 +655,7 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
         if parts.len() > 1 {
             return Ok(GoalPlan {
                 atoms,
-                source: "derived",
+                source: GoalSource::Derived,
                 intent: Some(intent),
                 derivation: format!("compound instruction, per clause: {}", parts.join("; ")),
             });
@@ -702,7 +691,7 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
             .collect();
         return Ok(GoalPlan {
             atoms,
-            source: "derived",
+            source: GoalSource::Derived,
             intent: Some(intent),
             derivation: format!("{why} → {}; target: {how}", intent.as_str()),
         });
@@ -763,7 +752,7 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
     }
     Ok(GoalPlan {
         atoms,
-        source: "derived",
+        source: GoalSource::Derived,
         intent: Some(intent),
         derivation: format!("{why} → {}; target: {how}", intent.as_str()),
     })
