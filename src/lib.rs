@@ -5,13 +5,12 @@
 //! layer, IPC plans, the lifted plan validator), [`compiler`] (graph
 //! compilation; it re-exports [`pddl`] as `compiler::pddl`) and [`planner`]
 //! (grounding, search).
-//! It also holds what spans them: [`pipeline`], the Graph-then-Plan path
-//! (graph → validated, compiled, verified task → validated, explained plan)
-//! that the command line, executors and benchmark harnesses call.
-
-pub mod pipeline;
+//! [`pipeline`] is the Graph-then-Plan path over them (graph → validated,
+//! compiled, verified task → validated, explained plan) that the command
+//! line, executors and benchmark harnesses call.
 
 pub use momagraph_compiler as compiler;
 pub use momagraph_graph as graph;
 pub use momagraph_pddl as pddl;
+pub use momagraph_pipeline as pipeline;
 pub use momagraph_planner as planner;

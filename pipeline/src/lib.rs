@@ -1,9 +1,9 @@
-//! The Graph-then-Plan pipeline as a library: read a task scene graph,
+//! momagraph-pipeline: the Graph-then-Plan pipeline as a library: read a task scene graph,
 //! validate it, compile and verify it ([`prepare`]), then plan, validate the
 //! plan independently and explain each step on the graph ([`Prepared::solve`]).
 //!
-//! The command line (`plan`, `compile`, `demo`), the executor and the
-//! benchmark harness call these functions; they print nothing. Failures are
+//! The command line (`plan`, `compile`, `demo`), the executor (`skills`) and
+//! the benchmark harness call these functions; they print nothing. Failures are
 //! a typed [`PipelineError`]; a search that ends without a plan is an
 //! [`Solution`] variant, not an error.
 
@@ -12,10 +12,10 @@ use std::path::Path;
 use momagraph_compiler::compile::{
     Compiled, MapBackError, ObjectType, StepMeaning, compile, map_back,
 };
-use momagraph_compiler::pddl::{Domain, Problem};
 use momagraph_graph::TaskGraph;
 use momagraph_graph::json::{load_graph, parse_graph};
 use momagraph_graph::validate::{Diagnostic, has_errors, validate};
+use momagraph_pddl::{Domain, Problem};
 use momagraph_planner::api::Stats;
 use momagraph_planner::plan::format_cost;
 use momagraph_planner::{
@@ -313,7 +313,7 @@ mod tests {
     use super::*;
     use momagraph_planner::default_search;
 
-    const FRIDGE: &str = include_str!("../examples/graphs/kitchen_t1_open_fridge_handle.json");
+    const FRIDGE: &str = include_str!("../../examples/graphs/kitchen_t1_open_fridge_handle.json");
 
     #[test]
     fn a_prepared_graph_solves_to_a_validated_explained_plan() {
