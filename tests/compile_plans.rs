@@ -12,7 +12,7 @@ mod compile_common;
 
 use std::path::PathBuf;
 
-use compile_common::{optimal_plan, replay, show, steps};
+use compile_common::{optimal_cost, optimal_plan, replay, show, steps};
 use momagraph::compiler::compile::{
     CompileError, CompileOptions, GoalError, compile, compile_with, map_back,
 };
@@ -687,8 +687,9 @@ fn example_files() -> Vec<PathBuf> {
 }
 
 /// Every example graph: its optimal plan (the planner's A* with LM-cut)
-/// replays on the lifted task with the planner's cost, and the plan without
-/// its last step does not reach the goal. The compiler's own verification
+/// replays on the lifted task with the planner's cost, that cost is the
+/// optimum found by an independent uniform-cost search over lifted states,
+/// and the plan without its last step does not reach the goal. The compiler's own verification
 /// report is not trusted here: the replay shares no code with the compiler
 /// or the planner.
 #[test]
@@ -703,6 +704,15 @@ fn every_example_plan_replays_independently_with_its_cost() {
             failures.push(format!("{name}: no plan"));
             continue;
         };
+        // The optimum itself, from a search that shares nothing with the
+        // planner: uniform-cost search over lifted states.
+        match optimal_cost(&c.domain, &c.problem, 200_000) {
+            Some(best) if (best - found.cost).abs() < 1e-6 => {}
+            other => failures.push(format!(
+                "{name}: lifted uniform-cost search gives {other:?}, astar-lmcut {}",
+                found.cost
+            )),
+        }
         match replay(&c.domain, &c.problem, &found.steps) {
             Ok(cost) if (cost - found.cost).abs() < 1e-6 => {}
             Ok(cost) => failures.push(format!(

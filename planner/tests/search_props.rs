@@ -1,7 +1,9 @@
 //! Property tests on generated small STRIPS tasks (with negative
 //! preconditions and action costs), written as PDDL ASTs so that the whole
-//! pipeline runs: A* with LM-cut (and with h_max) finds the same cost as
-//! blind uniform-cost search; relevance pruning changes neither solvability
+//! pipeline runs: A* with LM-cut, with h_max and blind find the optimum that
+//! an independent uniform-cost search over lifted states finds
+//! (`tests/lifted`, sharing no code with the planner's grounder, successor
+//! generator or heuristics); relevance pruning changes neither solvability
 //! nor optimal cost; every plan of every configuration validates.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -15,6 +17,9 @@ use momagraph_planner::relevance::prune;
 use momagraph_planner::search::{Engine, HeuristicKind, SearchResult, run_search};
 use momagraph_planner::{Limits, Outcome, find_search, plan, validate_plan};
 use proptest::prelude::*;
+
+#[path = "../../tests/lifted/mod.rs"]
+mod lifted;
 
 #[derive(Debug, Clone)]
 struct GenOp {
@@ -184,9 +189,11 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
 
     #[test]
-    fn lmcut_and_hmax_match_blind_search(t in gen_task()) {
+    fn optimal_searches_match_an_independent_lifted_search(t in gen_task()) {
         let (d, p) = to_pddl(&t);
-        let blind = optimal_cost("astar-blind", &d, &p);
+        // The reference: uniform-cost search on the lifted task (at most 2^6 states).
+        let blind = lifted::optimal_cost(&d, &p, 1 << 12);
+        prop_assert_eq!(optimal_cost("astar-blind", &d, &p), blind);
         prop_assert_eq!(optimal_cost("astar-lmcut", &d, &p), blind);
         prop_assert_eq!(optimal_cost("astar-hmax", &d, &p), blind);
         // Satisficing configurations agree on solvability and never beat the optimum.
