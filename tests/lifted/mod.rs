@@ -6,7 +6,7 @@
 //! (`tests/compile_common`) and the planner's property tests.
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
-use std::collections::{BTreeMap, BTreeSet, BinaryHeap, HashMap};
+use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 
 use momagraph_pddl::{
     Atom, Domain, Effect, Formula, InitElem, NumExpr, Problem, Term, Type, Typed,
@@ -205,8 +205,7 @@ pub fn optimal_cost(domain: &Domain, problem: &Problem, max_states: usize) -> Op
     // Dijkstra on (cost in thousandths, insertion order) for determinism.
     let mut heap = BinaryHeap::new();
     let mut states: Vec<BTreeSet<String>> = vec![init.clone()];
-    // Lookup only: the map's iteration order never affects the result.
-    let mut seen: HashMap<BTreeSet<String>, usize> = HashMap::from([(init, 0)]);
+    let mut seen: BTreeMap<BTreeSet<String>, usize> = BTreeMap::from([(init, 0)]);
     let mut best: Vec<u64> = vec![0];
     heap.push(std::cmp::Reverse((0u64, 0usize)));
     while let Some(std::cmp::Reverse((g, i))) = heap.pop() {
