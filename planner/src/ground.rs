@@ -55,14 +55,17 @@ impl Clock {
     }
 }
 
-/// Counts from one grounding run.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+/// Counts from one grounding run. Serializes as the `facts` and
+/// `operators` of `plan --json`'s `statistics` (the bindings are left out).
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
 pub struct GroundStats {
     /// Reachable fluent facts.
     pub facts: usize,
     /// Ground operators (after splitting disjunctions).
+    #[serde(rename = "operators")]
     pub ops: usize,
     /// Relaxed-reachable action bindings found by the fixpoint.
+    #[serde(skip)]
     pub bindings: usize,
 }
 

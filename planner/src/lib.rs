@@ -55,7 +55,7 @@ pub mod state;
 pub mod task;
 pub mod validate;
 
-pub use api::{Outcome, PreparedTask, Stats, ground_task, plan};
+pub use api::{Outcome, PlanSteps, PreparedTask, Stats, Status, Timings, ground_task, plan};
 pub use error::PlannerError;
 pub use ground::ground;
 pub use heuristic::Estimate;

@@ -19,16 +19,22 @@
 
 use crate::task::{CondEffect, Condition, FactId, Operator, Task};
 
-/// What relevance analysis removed.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+/// What relevance analysis removed. Serializes as the
+/// `relevant_operators` of `plan --json`'s `statistics` (the counts before
+/// pruning are the grounding's; the relevant facts are left out).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct RelevanceStats {
     /// Facts before.
+    #[serde(skip)]
     pub facts_before: usize,
     /// Facts after.
+    #[serde(skip)]
     pub facts_after: usize,
     /// Operators before.
+    #[serde(skip)]
     pub ops_before: usize,
     /// Operators after.
+    #[serde(rename = "relevant_operators")]
     pub ops_after: usize,
 }
 

@@ -33,8 +33,10 @@ pub struct Limits {
     pub memory_bytes: Option<usize>,
 }
 
-/// Which limit stopped the search.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Which limit stopped the search; serializes as its [`std::fmt::Display`]
+/// text (`"time"`, `"memory"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum LimitKind {
     /// The time limit.
     Time,
@@ -51,15 +53,16 @@ impl std::fmt::Display for LimitKind {
     }
 }
 
-/// Search statistics.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+/// Search statistics. Serializes as the search counts of `plan --json`'s
+/// `statistics`, in its order (the initial heuristic value is left out).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct SearchStats {
     /// States expanded.
     pub expanded: u64,
-    /// Successor states generated.
-    pub generated: u64,
     /// Heuristic evaluations.
     pub evaluated: u64,
+    /// Successor states generated.
+    pub generated: u64,
     /// States recognized as dead ends.
     pub dead_ends: u64,
     /// States stored in the visited-state registry.
@@ -67,6 +70,7 @@ pub struct SearchStats {
     /// The estimated memory at the end, in bytes.
     pub memory_bytes: u64,
     /// The heuristic value of the initial state (`None`: dead end).
+    #[serde(skip)]
     pub initial_h: Option<f64>,
 }
 
