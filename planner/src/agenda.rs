@@ -6,15 +6,14 @@
 //! much later (in Taskography: an item put down to free the hand); the
 //! stages never do, because each one ends as soon as its goal holds.
 //!
-//! The result is an alternative plan: the caller keeps whichever of the two
-//! is cheaper. The agenda gives up (returns `None`) when a stage fails or
-//! the evaluation budget or deadline is reached, so it never costs more than
+//! The result is an alternative plan: the caller
+//! ([`crate::postprocess::post_optimize`]) keeps whichever of the two is
+//! cheaper. The agenda gives up (returns `None`) when a stage fails or the
+//! evaluation budget or deadline is reached, so it never costs more than
 //! its budget.
 
-use std::time::Instant;
-
 use crate::heuristic::{RelaxedHeuristic, RelaxedKind};
-use crate::search::{EagerParams, SearchResult, SearchStats, eager_search};
+use crate::search::{Budget, EagerParams, SearchResult, SearchStats, eager_search};
 use crate::state::{apply, initial_state, test, true_facts};
 use crate::task::{Condition, FactId, OpId, Task};
 
@@ -51,22 +50,10 @@ fn goal_order(task: &Task, plan: &[OpId]) -> Vec<FactId> {
 /// Evaluations every stage may spend on top of its share of the budget.
 const STAGE_EXTRA_EVALUATIONS: u64 = 100;
 
-/// The limits of one goal-agenda run.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AgendaLimits {
-    /// Give up after this many heuristic evaluations over all stages.
-    pub max_evaluations: u64,
-    /// Give up at this instant.
-    pub deadline: Option<Instant>,
-    /// The approximate memory limit of each stage's search, in bytes.
-    pub memory_bytes: Option<usize>,
-    /// Give up once the plan so far costs this much (the plan to beat).
-    pub max_cost: f64,
-}
-
-/// Runs the goal agenda in the goal order of `plan` (the first plan): a
-/// plan for `task` cheaper than `limits.max_cost`, or `None` when a stage
-/// failed, a limit was reached or the stages so far cost too much,
+/// Runs the goal agenda in the goal order of `plan` (the first plan) on
+/// `budget` (its evaluations over all stages; none given: no limit): a plan
+/// for `task` cheaper than `max_cost` (the plan to beat), or `None` when a
+/// stage failed, a limit was reached or the stages so far cost too much,
 /// and the stages' search statistics summed. Each stage is A* with h_FF and
 /// its helpful actions in a second queue (the helpful actions cut the
 /// evaluations of long stages by an order of magnitude at the same plan
@@ -75,7 +62,8 @@ pub struct AgendaLimits {
 pub fn improve_by_agenda(
     task: &mut Task,
     plan: &[OpId],
-    limits: AgendaLimits,
+    budget: &Budget,
+    max_cost: f64,
 ) -> (Option<Vec<OpId>>, SearchStats) {
     let mut stats = SearchStats::default();
     if task.goal.pos.len() < 2 {
@@ -85,10 +73,26 @@ pub fn improve_by_agenda(
     let mut h = RelaxedHeuristic::new(task, RelaxedKind::FF);
     let init = std::mem::take(&mut task.init);
     let goal = std::mem::take(&mut task.goal);
+    let limits = StageLimits {
+        budget,
+        max_evaluations: budget.evaluations.unwrap_or(u64::MAX),
+        max_cost,
+    };
     let result = stages(task, &mut h, (&init, &goal), &order, limits, &mut stats);
     task.init = init;
     task.goal = goal;
     (result, stats)
+}
+
+/// What all stages together may spend.
+#[derive(Clone, Copy)]
+struct StageLimits<'b> {
+    /// Deadline and memory of every stage.
+    budget: &'b Budget,
+    /// Heuristic evaluations over all stages.
+    max_evaluations: u64,
+    /// Give up once the plan so far costs this much.
+    max_cost: f64,
 }
 
 /// The stages, from the task's real initial state and toward its real goal
@@ -98,7 +102,7 @@ fn stages(
     h: &mut RelaxedHeuristic,
     start: (&[FactId], &Condition),
     order: &[FactId],
-    limits: AgendaLimits,
+    limits: StageLimits<'_>,
     total: &mut SearchStats,
 ) -> Option<Vec<OpId>> {
     let (init, goal) = start;
@@ -132,16 +136,16 @@ fn stages(
             weight_h: 1.0,
             reopen: false,
             preferred: true,
-            max_evaluations: Some(
-                limits
-                    .max_evaluations
-                    .saturating_sub(total.evaluated)
-                    .min(stage_budget),
-            ),
             name_order: false,
         };
-        let (r, stats) = eager_search(task, &mut *h, params, limits.deadline, limits.memory_bytes);
-        crate::api::add_counts(total, &stats);
+        let budget = limits.budget.with_evaluations(
+            limits
+                .max_evaluations
+                .saturating_sub(total.evaluated)
+                .min(stage_budget),
+        );
+        let (r, stats) = eager_search(task, &mut *h, params, &budget);
+        total.add_counts(&stats);
         let SearchResult::Solved(segment) = r else {
             return None;
         };

@@ -52,7 +52,7 @@ pub enum PlannerError {
     #[error("unknown search configuration `{0}` (see --list-searches)")]
     UnknownSearch(String),
     /// The deadline of [`crate::ground::GroundOptions`] passed while
-    /// grounding ([`crate::plan`] reports it as a reached time limit).
+    /// grounding ([`crate::plan()`] reports it as a reached time limit).
     #[error("time limit reached while grounding")]
     TimeLimit,
 }

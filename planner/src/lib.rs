@@ -12,7 +12,7 @@
 //!
 //! - [`normalize`]: objects, typed domains (subtypes, `either`), static
 //!   predicates, formulas in NNF with variable slots.
-//! - [`ground`]: semi-naive relaxed-reachability grounding; statics folded;
+//! - [`mod@ground`]: semi-naive relaxed-reachability grounding; statics folded;
 //!   disjunctions split into alternatives; conditional effects kept.
 //! - [`relevance`]: safe backward relevance over literals (proof in the
 //!   module doc).
@@ -26,11 +26,18 @@
 //!   ([`heuristic::landmarks`]).
 //! - [`search`]: A*, weighted A*, eager and lazy GBFS with preferred-operator
 //!   queues, lama-first's lazy search alternating h_FF and h_LM queues,
-//!   enforced hill-climbing; limits.
+//!   enforced hill-climbing (whose getting stuck is its own outcome); the
+//!   budget.
 //! - [`postprocess`], [`agenda`]: post-optimization of satisficing plans
 //!   (shortcuts and action elimination; a goal agenda that reaches the goal
 //!   facts one at a time, kept when cheaper).
+//! - [`compose`]: searches as trees of parts (engines; hill-climbing then
+//!   another search; a portfolio; post-optimization), run on one
+//!   [`search::Budget`].
 //! - [`registry`]: the one table of named configurations.
+//! - `drive`: the one focus-levels driver of [`plan()`] and [`Session`].
+//! - [`outcome`]: [`Outcome`] and [`Stats`], serializable as `plan --json`
+//!   prints them.
 //! - [`session`]: re-planning on a kept ground task.
 //! - [`validate`]: the independent lifted plan validator.
 //!
@@ -40,11 +47,14 @@
 
 pub mod agenda;
 pub mod api;
+pub mod compose;
+mod drive;
 pub mod error;
 pub mod focus;
 pub mod ground;
 pub mod heuristic;
 pub mod normalize;
+pub mod outcome;
 pub mod plan;
 pub mod postprocess;
 pub mod registry;
@@ -56,11 +66,12 @@ pub mod task;
 pub mod validate;
 
 pub use api::{Outcome, PlanSteps, PreparedTask, Stats, Status, Timings, ground_task, plan};
+pub use compose::Search;
 pub use error::PlannerError;
 pub use ground::ground;
 pub use heuristic::Estimate;
 pub use plan::{Plan, PlanParseError, PlanStep};
 pub use registry::{SEARCHES, SearchConfig, default_search, find_search};
-pub use search::{LimitKind, Limits};
+pub use search::{Budget, LimitKind, Limits};
 pub use session::Session;
 pub use validate::{ValidPlan, ValidationError, Validator, validate_plan};

@@ -1,11 +1,82 @@
-//! Plan post-optimization for satisficing configurations: greedy action
-//! elimination (Nakhost and Müller 2010). Each step is tried out: it is
-//! removed together with every later step that then becomes inapplicable;
-//! if the rest still reaches the goal at no higher cost, the removal is kept.
+//! Plan post-optimization for satisficing configurations
+//! ([`post_optimize`], the registry's `PostOptimized` step): plan-neighbourhood
+//! shortcuts ([`shortcut`]), greedy action elimination (Nakhost and Müller
+//! 2010, [`eliminate_actions`]: each step is tried out, removed together
+//! with every later step that then becomes inapplicable; if the rest still
+//! reaches the goal at no higher cost, the removal is kept), the goal
+//! agenda ([`crate::agenda`]) and optionally weighted A*.
 
 use std::time::Instant;
 
+use crate::agenda::improve_by_agenda;
+use crate::search::{Budget, EagerParams, HeuristicKind, SearchResult, SearchStats, eager_search};
 use crate::task::{OpId, Task};
+
+/// How many times the first search's heuristic evaluations (plus
+/// [`AGENDA_EXTRA_EVALUATIONS`]) the goal agenda may spend.
+const AGENDA_EVALUATIONS_PER_FIRST: u64 = 2;
+/// The goal agenda's evaluations on top of its share of the first search's.
+const AGENDA_EXTRA_EVALUATIONS: u64 = 1000;
+
+/// The steps after a satisficing search's first plan, each kept only if
+/// its plan is cheaper: polishing (plan-neighbourhood shortcuts, then
+/// action elimination), the goal agenda ([`crate::agenda`]) on a budget of
+/// the first search's evaluations (`first_stats`), and with `improve > 0`,
+/// weighted A* (w = 3) on `improve` times them. Every step stops at the
+/// deadline of `budget` (the call's [`Budget::for_post_optimization`]) with
+/// the plan so far, so the result is always a valid plan no costlier than
+/// `first`. Returns the plan and the statistics of the extra searches.
+pub fn post_optimize(
+    task: &mut Task,
+    first: Vec<OpId>,
+    improve: u32,
+    first_stats: &SearchStats,
+    budget: &Budget,
+) -> (Vec<OpId>, SearchStats) {
+    let deadline = budget.deadline;
+    let polish = |task: &Task, ops: &[OpId]| {
+        let ops = shortcut(task, ops, 2, deadline);
+        eliminate_actions(task, &ops, deadline)
+    };
+    let mut extra = SearchStats::default();
+    let mut best = polish(task, &first);
+    let agenda_budget = budget.with_evaluations(
+        first_stats
+            .evaluated
+            .saturating_mul(AGENDA_EVALUATIONS_PER_FIRST)
+            .saturating_add(AGENDA_EXTRA_EVALUATIONS),
+    );
+    let max_cost = task.cost_of(&best);
+    let (other, s) = improve_by_agenda(task, &best, &agenda_budget, max_cost);
+    extra.add_counts(&s);
+    if let Some(other) = other {
+        let other = polish(task, &other);
+        if task.cost_of(&other) < task.cost_of(&best) {
+            best = other;
+        }
+    }
+    if improve > 0 {
+        let mut h = HeuristicKind::FF.build(task);
+        let params = EagerParams {
+            weight_g: 1.0,
+            weight_h: 3.0,
+            reopen: false,
+            preferred: true,
+            name_order: false,
+        };
+        let wa_budget =
+            budget.with_evaluations(first_stats.evaluated.saturating_mul(u64::from(improve)));
+        let (r, s) = eager_search(task, h.as_mut(), params, &wa_budget);
+        extra.add_counts(&s);
+        if let SearchResult::Solved(other) = r {
+            let other = polish(task, &other);
+            if task.cost_of(&other) < task.cost_of(&best) {
+                best = other;
+            }
+        }
+    }
+    (best, extra)
+}
 
 fn expired(deadline: Option<Instant>) -> bool {
     deadline.is_some_and(|d| Instant::now() >= d)

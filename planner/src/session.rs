@@ -8,14 +8,14 @@ use std::time::{Duration, Instant};
 use momagraph_compiler::pddl::{Atom, Domain, InitElem, Name, Problem, Term};
 use rustc_hash::FxHashSet;
 
-use crate::api::{Outcome, Stats, add_counts, post_optimize, post_optimize_deadline, search_task};
+use crate::drive::drive;
 use crate::error::PlannerError;
-use crate::focus::focus_levels;
-use crate::ground::ground;
+use crate::ground::{GroundStats, ground};
+use crate::outcome::{Outcome, PreparedTask};
 use crate::plan::PlanStep;
 use crate::registry::SearchConfig;
 use crate::relevance::{prune_subset, reachable_ops};
-use crate::search::{Limits, SearchResult};
+use crate::search::{Budget, Limits};
 use crate::task::{FactId, FactName, OpId, Task};
 
 /// A re-planning session on one task.
@@ -28,7 +28,7 @@ pub struct Session {
     disabled: FxHashSet<PlanStep>,
     config: &'static SearchConfig,
     /// Whether some condition is universally quantified (focusing is then
-    /// unsound and skipped, as in [`crate::plan`]).
+    /// unsound and skipped, as in [`crate::plan()`]).
     universal_conditions: bool,
     /// Each operator's objects, as indices into the domain's constants
     /// followed by the problem's objects (the order focusing numbers them).
@@ -217,85 +217,46 @@ impl Session {
 
     /// Plans from the current state; the latency is kept in `last_latency`.
     ///
-    /// Like [`crate::plan`], configurations with focusing first search the
-    /// actions over the objects related to the goal in the current state
-    /// (cut out of the kept ground task, not re-grounded), widening until
-    /// solved; only the whole task proves unsolvability. Satisficing plans
-    /// are post-optimized as [`crate::plan`] does.
+    /// Through the focus-levels driver that [`crate::plan()`] uses:
+    /// configurations with focusing first search the actions over the
+    /// objects related to the goal in the current state (cut out of the
+    /// kept ground task, not re-grounded; the statistics' grounding counts
+    /// stay 0 and its time is the cutting's), widening until solved; only
+    /// the whole task proves unsolvability. Satisficing plans are
+    /// post-optimized as the configuration's search says.
     pub fn replan(&mut self, limits: Limits) -> Outcome {
         let start = Instant::now();
-        let deadline = limits.time.map(|d| start + d);
+        let budget = Budget::for_call(start, limits);
         let init: Vec<FactId> = (0..self.task.num_facts())
             .filter(|&i| self.state[i])
             .map(|i| FactId(i as u32))
             .collect();
-        let mut levels: Vec<Option<Vec<bool>>> = Vec::new();
-        if self.config.focus && !self.universal_conditions {
-            levels.extend(
-                focus_levels(&self.domain, &self.current_problem())
-                    .into_iter()
-                    .map(Some),
-            );
-        }
-        levels.push(None);
-        let mut stats = Stats::default();
-        let mut end = SearchResult::Unsolvable;
-        for allowed in &levels {
+        let now = (self.config.focus && !self.universal_conditions).then(|| self.current_problem());
+        let focus = now.as_ref().map(|p| (&self.domain, p));
+        let outcome = drive(self.config, focus, &budget, |allowed| {
             let keep: Vec<bool> = self
                 .task
                 .ops
                 .iter()
                 .zip(&self.op_objects)
                 .map(|(o, objs)| {
-                    allowed
-                        .as_ref()
-                        .is_none_or(|a| objs.iter().all(|&x| a[x as usize]))
+                    allowed.is_none_or(|a| objs.iter().all(|&x| a[x as usize]))
                         && (self.disabled.is_empty() || !self.disabled.contains(&o.step))
                 })
                 .collect();
             let keep = reachable_ops(&self.task, &keep, &init);
-            let (mut pruned, _, relevance) = prune_subset(&self.task, Some(&keep), &init);
-            stats.relevance = relevance;
-            stats.focus_levels += usize::from(allowed.is_some());
-            let (result, search) = search_task(&pruned, self.config, deadline, limits.memory_bytes);
-            add_counts(&mut stats.search, &search);
-            stats.search.initial_h = search.initial_h;
-            match result {
-                SearchResult::Solved(ops) => {
-                    let ops = if self.config.admissible {
-                        ops
-                    } else {
-                        let (ops, extra) = post_optimize(
-                            &mut pruned,
-                            ops,
-                            self.config,
-                            &search,
-                            post_optimize_deadline(start, limits),
-                            limits,
-                        );
-                        add_counts(&mut stats.search, &extra);
-                        ops
-                    };
-                    stats.search_time_s = start.elapsed().as_secs_f64();
-                    self.last_latency = start.elapsed();
-                    return Outcome::Solved {
-                        plan: pruned.plan_of(&ops),
-                        cost: pruned.cost_of(&ops),
-                        stats,
-                    };
-                }
-                SearchResult::Unsolvable if allowed.is_some() => {}
-                other => {
-                    end = other;
-                    break;
-                }
-            }
-        }
-        stats.search_time_s = start.elapsed().as_secs_f64();
+            let (task, _, relevance) = prune_subset(&self.task, Some(&keep), &init);
+            Ok::<_, std::convert::Infallible>(Some(PreparedTask {
+                task,
+                ground: GroundStats::default(),
+                relevance,
+                universal_conditions: self.universal_conditions,
+            }))
+        });
         self.last_latency = start.elapsed();
-        match end {
-            SearchResult::Limit(which) => Outcome::LimitReached { which, stats },
-            _ => Outcome::Unsolvable { stats },
+        match outcome {
+            Ok(outcome) => outcome,
+            Err(never) => match never {},
         }
     }
 }

@@ -9,37 +9,25 @@
 
 mod peers;
 
-use momagraph_planner::agenda::{AgendaLimits, improve_by_agenda};
+use momagraph_planner::agenda::improve_by_agenda;
 use momagraph_planner::ground_task;
 use momagraph_planner::postprocess::{eliminate_actions, shortcut};
-use momagraph_planner::search::{Engine, HeuristicKind, SearchResult, run_search};
+use momagraph_planner::search::{AlternationParams, Budget, SearchResult, alternation_search};
 use momagraph_planner::task::{OpId, Task};
 use momagraph_planner::validate_plan;
 
 /// Lama-first's plan, polished as `momagraph plan` polishes it.
 fn first_plan(task: &Task) -> Vec<OpId> {
-    let SearchResult::Solved(ops) = run_search(
-        task,
-        Engine::LazyFfLandmarks,
-        HeuristicKind::FF,
-        true,
-        None,
-        None,
-    )
-    .0
+    let lama_first = AlternationParams::FF_LANDMARKS;
+    let SearchResult::Solved(ops) = alternation_search(task, lama_first, &Budget::default()).0
     else {
         panic!("lazy-ff-lm found no plan");
     };
     eliminate_actions(task, &shortcut(task, &ops, 2, None), None)
 }
 
-fn limits(max_evaluations: u64) -> AgendaLimits {
-    AgendaLimits {
-        max_evaluations,
-        deadline: None,
-        memory_bytes: None,
-        max_cost: f64::INFINITY,
-    }
+fn limits(max_evaluations: u64) -> Budget {
+    Budget::default().with_evaluations(max_evaluations)
 }
 
 /// How many pick-up steps pick up an item that was picked up before.
@@ -70,7 +58,7 @@ fn the_agenda_picks_every_item_up_once_and_shortens_taskography_plans() {
         let mut task = ground_task(&d, &p, None).unwrap().task;
         let first = first_plan(&task);
         parked += repeated_pickups(&task, &first);
-        let (agenda, stats) = improve_by_agenda(&mut task, &first, limits(100_000));
+        let (agenda, stats) = improve_by_agenda(&mut task, &first, &limits(100_000), f64::INFINITY);
         let agenda = agenda.unwrap_or_else(|| panic!("{name}: the agenda gave up"));
         assert!(stats.evaluated > 0, "{name}: no stage searched");
         assert_eq!(
@@ -108,7 +96,7 @@ fn the_agenda_gives_up_within_its_budget_and_restores_the_task() {
     let mut task = ground_task(&d, &p, None).unwrap().task;
     let first = first_plan(&task);
     let (init, goal) = (task.init.clone(), task.goal.clone());
-    let (agenda, stats) = improve_by_agenda(&mut task, &first, limits(5));
+    let (agenda, stats) = improve_by_agenda(&mut task, &first, &limits(5), f64::INFINITY);
     assert_eq!(agenda, None, "five evaluations cannot deliver ten items");
     // The budget is checked before each expansion, so one expansion's
     // successors may go over it; a full run takes hundreds.
@@ -128,7 +116,7 @@ fn agenda_plans_on_ipc_tasks_are_valid_whenever_the_agenda_succeeds() {
         let (d, p) = peers::load_task(dom, prob);
         let mut task = ground_task(&d, &p, None).unwrap().task;
         let first = first_plan(&task);
-        let (agenda, _) = improve_by_agenda(&mut task, &first, limits(50_000));
+        let (agenda, _) = improve_by_agenda(&mut task, &first, &limits(50_000), f64::INFINITY);
         let Some(agenda) = agenda else { continue };
         succeeded += 1;
         assert_eq!(

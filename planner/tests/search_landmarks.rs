@@ -312,8 +312,7 @@ fn landmark_count_is_zero_exactly_in_goal_states() {
                 preferred: true,
                 landmark_preferred: false,
             },
-            None,
-            None,
+            &momagraph_planner::Budget::default(),
         )
         .0;
         let momagraph_planner::search::SearchResult::Solved(ops) = plan else {
@@ -389,14 +388,15 @@ fn lama_solves_the_ipc_problems_it_used_to_miss() {
 #[test]
 fn portfolio_resumes_its_searches_where_they_stopped() {
     use momagraph_planner::search::{
-        AlternationParams, SearchResult, alternation_search, portfolio_search,
+        AlternationParams, Budget, SearchResult, alternation_search, portfolio_search,
     };
     // depot p03: lazy-lm needs a tenth of lazy-ff-lm's evaluations.
     let task = ipc("depot", "p03.pddl");
     let ff_lm = AlternationParams::FF_LANDMARKS;
     let lm_only = AlternationParams::LANDMARKS;
-    let (r_ff, s_ff) = alternation_search(&task, ff_lm, None, None);
-    let (r_lm, s_lm) = alternation_search(&task, lm_only, None, None);
+    let unlimited = Budget::default();
+    let (r_ff, s_ff) = alternation_search(&task, ff_lm, &unlimited);
+    let (r_lm, s_lm) = alternation_search(&task, lm_only, &unlimited);
     assert!(matches!(r_ff, SearchResult::Solved(_)), "{r_ff:?}");
     assert!(matches!(r_lm, SearchResult::Solved(_)), "{r_lm:?}");
     assert!(
@@ -411,7 +411,8 @@ fn portfolio_resumes_its_searches_where_they_stopped() {
     // uninterrupted run with the same evaluations, after lazy-ff-lm used
     // its whole budget of the same turn.
     let slice = (s_lm.evaluated / 8).max(1);
-    let (r, s) = portfolio_search(&task, slice, None, None);
+    let members = [ff_lm, lm_only];
+    let (r, s) = portfolio_search(&task, &members, slice, &unlimited);
     assert_eq!(r, r_lm);
     let mut budget = slice;
     let mut turn = slice;
@@ -422,7 +423,7 @@ fn portfolio_resumes_its_searches_where_they_stopped() {
     assert!(budget < s_ff.evaluated);
     assert_eq!(s.evaluated, budget + s_lm.evaluated);
     // A first slice that lazy-ff-lm needs no more than: its own plan.
-    let (r, s) = portfolio_search(&task, s_ff.evaluated, None, None);
+    let (r, s) = portfolio_search(&task, &members, s_ff.evaluated, &unlimited);
     assert_eq!(r, r_ff);
     assert_eq!(s.evaluated, s_ff.evaluated);
 }
@@ -431,14 +432,14 @@ fn portfolio_resumes_its_searches_where_they_stopped() {
 fn hill_climbing_gives_up_within_its_budgets() {
     use momagraph_planner::heuristic::{RelaxedHeuristic, RelaxedKind};
     use momagraph_planner::search::{
-        EHC_MAX_EVALUATIONS, EHC_MAX_STEP_STATES, SearchResult, ehc_search,
+        Budget, EHC_MAX_EVALUATIONS, EHC_MAX_STEP_STATES, EhcResult, ehc_search,
     };
     // openstacks p04: one step, then a plateau that no helpful action
     // leaves (2003 evaluations with the earlier limit of 2000 states).
     let task = ipc("openstacks-sat08-adl", "p04.pddl");
     let mut h = RelaxedHeuristic::new(&task, RelaxedKind::FF);
-    let (r, s) = ehc_search(&task, &mut h, None, None);
-    assert_eq!(r, SearchResult::Unsolvable);
+    let (r, s) = ehc_search(&task, &mut h, &Budget::default());
+    assert_eq!(r, EhcResult::Stuck);
     assert!(
         s.evaluated <= EHC_MAX_STEP_STATES as u64 + 50,
         "{} evaluations",
@@ -448,8 +449,8 @@ fn hill_climbing_gives_up_within_its_budgets() {
     // (11.7k evaluations with the earlier limits) before it is stuck.
     let task = ipc("visitall-sat11-strips", "problem16.pddl");
     let mut h = RelaxedHeuristic::new(&task, RelaxedKind::FF);
-    let (r, s) = ehc_search(&task, &mut h, None, None);
-    assert_eq!(r, SearchResult::Unsolvable);
+    let (r, s) = ehc_search(&task, &mut h, &Budget::default());
+    assert_eq!(r, EhcResult::Stuck);
     assert!(
         s.evaluated <= EHC_MAX_EVALUATIONS + 50,
         "{} evaluations",

@@ -12,7 +12,7 @@ use momagraph_compiler::pddl::{
 };
 use momagraph_planner::ground::ground;
 use momagraph_planner::relevance::prune;
-use momagraph_planner::search::{Engine, HeuristicKind, SearchResult, run_search};
+use momagraph_planner::search::{Budget, EagerParams, HeuristicKind, SearchResult, eager_search};
 use momagraph_planner::{Limits, Outcome, find_search, plan, validate_plan};
 use proptest::prelude::*;
 
@@ -197,7 +197,8 @@ proptest! {
         let (pruned, _, stats) = prune(&full);
         prop_assert!(stats.ops_after <= stats.ops_before);
         let solve = |task: &momagraph_planner::task::Task| {
-            match run_search(task, Engine::Astar, HeuristicKind::Blind, false, None, None).0 {
+            let mut h = HeuristicKind::Blind.build(task);
+            match eager_search(task, h.as_mut(), EagerParams::ASTAR, &Budget::default()).0 {
                 SearchResult::Solved(ops) => {
                     prop_assert_eq!(task.simulate(&ops), Ok(()));
                     Ok(Some(task.cost_of(&ops)))

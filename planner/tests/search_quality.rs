@@ -10,7 +10,7 @@ mod peers;
 
 use momagraph_planner::ground_task;
 use momagraph_planner::postprocess::{eliminate_actions, shortcut};
-use momagraph_planner::search::{Engine, HeuristicKind, SearchResult, run_search};
+use momagraph_planner::search::{Budget, EagerParams, HeuristicKind, SearchResult, eager_search};
 use momagraph_planner::task::{OpId, Task};
 use momagraph_planner::validate_plan;
 
@@ -21,15 +21,10 @@ fn polishing_keeps_plans_valid_and_never_costlier() {
     for &(dom, prob) in peers::SMALL_IPC_TASKS {
         let (d, p) = peers::load_task(dom, prob);
         let task = ground_task(&d, &p, None).unwrap().task;
-        let SearchResult::Solved(ops) = run_search(
-            &task,
-            Engine::EagerGreedy,
-            HeuristicKind::GoalCount,
-            false,
-            None,
-            None,
-        )
-        .0
+        let mut h = HeuristicKind::GoalCount.build(&task);
+        let greedy = EagerParams::greedy(false);
+        let SearchResult::Solved(ops) =
+            eager_search(&task, h.as_mut(), greedy, &Budget::default()).0
         else {
             panic!("{prob}: greedy search found no plan");
         };

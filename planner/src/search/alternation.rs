@@ -9,9 +9,8 @@
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
-use std::time::Instant;
 
-use super::{Key, SearchResult, SearchStats, Space};
+use super::{Budget, Key, LimitKind, SearchResult, SearchStats, Space};
 use crate::heuristic::{Estimate, Heuristic, LandmarkCount, RelaxedHeuristic, RelaxedKind};
 use crate::state::{StateId, apply};
 use crate::task::{OpId, Task};
@@ -62,73 +61,102 @@ const FF_PREF: usize = 1;
 const LM: usize = 2;
 const LM_PREF: usize = 3;
 
-/// Lazy greedy search alternating between h_FF and h_LM queues.
+/// Lazy greedy search alternating between h_FF and h_LM queues. It stops
+/// with [`LimitKind::Evaluations`] once it has made as many evaluations as
+/// the budget allows.
 pub fn alternation_search(
     task: &Task,
     p: AlternationParams,
-    deadline: Option<Instant>,
-    memory: Option<usize>,
+    budget: &Budget,
 ) -> (SearchResult, SearchStats) {
-    let lm = p.landmarks.then(|| LandmarkCount::new(task, deadline));
-    let mut s = Alternation::new(task, p, lm, deadline, memory);
-    let r = s.run(None, 0);
-    (r.unwrap_or(SearchResult::Unsolvable), s.sp.stats)
+    let lm = p
+        .landmarks
+        .then(|| LandmarkCount::new(task, budget.deadline));
+    let mut s = Alternation::new(task, p, lm, budget);
+    let r = s.run(budget.evaluations, 0);
+    (
+        r.unwrap_or(SearchResult::Limit(LimitKind::Evaluations)),
+        s.sp.stats,
+    )
 }
 
-/// Evaluations the `lazy-ff-lm` member of [`portfolio_search`] gets before
-/// the `lazy-lm` member first runs; each later turn doubles the slice.
-/// Every IPC-subset problem `lazy-ff-lm` solves within 60 s takes at most
-/// 27k evaluations (depot p05); most take a few thousand.
+/// Evaluations the first member of [`portfolio_search`] (`lazy-ff-lm` in
+/// the registry) gets before the second first runs; each later turn
+/// doubles the slice. Every IPC-subset problem `lazy-ff-lm` solves within
+/// 60 s takes at most 27k evaluations (depot p05); most take a few
+/// thousand.
 pub const PORTFOLIO_FIRST_SLICE: u64 = 32_000;
 
-/// `lazy-ff-lm` and `lazy-lm` (landmark queues with h_LM's preferred
-/// operators) as two independent searches run in turns, each resumed where
-/// it stopped: `lazy-ff-lm` first for `first_slice` evaluations
-/// ([`PORTFOLIO_FIRST_SLICE`] in the registry), then `lazy-lm` for as many,
-/// then each again for twice the last slice. The first plan found wins; either search exhausting its
-/// queues proves the task unsolvable. Slices count evaluations, not time,
-/// so the result is deterministic. Neither member dominates: on depot
-/// `lazy-lm` needs 3-10x fewer evaluations (p06: 9k, where `lazy-ff-lm`
-/// finds nothing in 120 s), on barman, assembly and childsnack it fails
-/// where `lazy-ff-lm` needs a few hundred to 21k.
+/// Alternating searches (`members`, in the registry `lazy-ff-lm` and
+/// `lazy-lm`: landmark queues with h_LM's preferred operators) as
+/// independent searches run in turns, each resumed where it stopped: the
+/// first for `first_slice` evaluations ([`PORTFOLIO_FIRST_SLICE`] in the
+/// registry), then the next for as many, and so on; then each again for
+/// twice the last slice. Each member is set up when its first turn comes
+/// and shares one landmark graph with the others. The first plan found
+/// wins; any search exhausting its queues proves the task unsolvable. Slices count
+/// evaluations, not time, so the result is deterministic. Neither of the
+/// registry's members dominates: on depot `lazy-lm` needs 3-10x fewer
+/// evaluations (p06: 9k, where `lazy-ff-lm` finds nothing in 120 s), on
+/// barman, assembly and childsnack it fails where `lazy-ff-lm` needs a few
+/// hundred to 21k. The budget's evaluation limit is checked between turns;
+/// an empty portfolio stops at once with [`LimitKind::Evaluations`].
 pub fn portfolio_search(
     task: &Task,
+    members: &[AlternationParams],
     first_slice: u64,
-    deadline: Option<Instant>,
-    memory: Option<usize>,
+    budget: &Budget,
 ) -> (SearchResult, SearchStats) {
-    let graph = LandmarkCount::new(task, deadline);
-    let ff_lm = AlternationParams::FF_LANDMARKS;
-    let lm_only = AlternationParams::LANDMARKS;
-    let mut a = Alternation::new(task, ff_lm, Some(graph.clone()), deadline, memory);
-    let mut b: Option<Alternation<'_>> = None;
+    if members.is_empty() {
+        return (
+            SearchResult::Limit(LimitKind::Evaluations),
+            SearchStats::default(),
+        );
+    }
+    let graph = members
+        .iter()
+        .any(|m| m.landmarks)
+        .then(|| LandmarkCount::new(task, budget.deadline));
+    let mut runs: Vec<Alternation<'_>> = Vec::with_capacity(members.len());
+    let mut budgets = vec![0u64; members.len()];
     let mut slice = first_slice.max(1);
-    let mut a_budget = slice;
-    let mut b_budget = 0;
     loop {
-        let b_bytes = b.as_ref().map_or(0, Alternation::bytes);
-        if let Some(r) = a.run(Some(a_budget), b_bytes) {
-            return (r, sum_stats(&a, b.as_ref()));
-        }
-        b_budget += slice;
-        let bs = b.get_or_insert_with(|| {
-            Alternation::new(task, lm_only, Some(graph.clone()), deadline, memory)
-        });
-        if let Some(r) = bs.run(Some(b_budget), a.bytes()) {
-            return (r, sum_stats(&a, b.as_ref()));
+        for (i, &p) in members.iter().enumerate() {
+            if budget.over_evaluations(runs.iter().map(|r| r.sp.stats.evaluated).sum()) {
+                return (
+                    SearchResult::Limit(LimitKind::Evaluations),
+                    sum_stats(&runs),
+                );
+            }
+            budgets[i] += slice;
+            if runs.len() == i {
+                runs.push(Alternation::new(task, p, graph.clone(), budget));
+            }
+            let other_bytes = runs
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, r)| r.bytes())
+                .sum();
+            if let Some(r) = runs[i].run(Some(budgets[i]), other_bytes) {
+                return (r, sum_stats(&runs));
+            }
         }
         slice *= 2;
-        a_budget += slice;
     }
 }
 
 /// The statistics of the portfolio's members, summed (states and memory
-/// counted now: a member stopped by its budget has not recorded them).
-fn sum_stats(a: &Alternation<'_>, b: Option<&Alternation<'_>>) -> SearchStats {
+/// counted now: a member stopped by its budget has not recorded them); the
+/// initial heuristic value is the first member's.
+fn sum_stats(runs: &[Alternation<'_>]) -> SearchStats {
+    let Some((a, rest)) = runs.split_first() else {
+        return SearchStats::default();
+    };
     let mut s = a.sp.stats;
     s.states = a.sp.reg.len() as u64;
     s.memory_bytes = a.bytes() as u64;
-    if let Some(b) = b {
+    for b in rest {
         let t = &b.sp.stats;
         s.expanded += t.expanded;
         s.generated += t.generated;
@@ -169,8 +197,7 @@ impl<'t> Alternation<'t> {
         task: &'t Task,
         p: AlternationParams,
         lm: Option<LandmarkCount>,
-        deadline: Option<Instant>,
-        memory: Option<usize>,
+        budget: &Budget,
     ) -> Self {
         let p = AlternationParams {
             ff: p.ff || !p.landmarks,
@@ -183,7 +210,7 @@ impl<'t> Alternation<'t> {
             lm.set_preferred(p.preferred && p.landmark_preferred);
             lm
         });
-        let mut sp = Space::new(task, &mut ff, deadline, memory);
+        let mut sp = Space::new(task, &mut ff, budget);
         sp.heuristic_bytes += lm.as_ref().map_or(0, |l| l.bytes());
         let own_heuristic_bytes = sp.heuristic_bytes;
         let words = lm.as_ref().map_or(0, |l| l.words());

@@ -3,11 +3,10 @@
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
-use std::time::Instant;
 
 use rustc_hash::FxHashMap;
 
-use super::{Key, SearchResult, SearchStats, Space};
+use super::{Budget, Key, LimitKind, SearchResult, SearchStats, Space};
 use crate::heuristic::{Estimate, Heuristic};
 use crate::state::{StateId, apply};
 use crate::task::{OpId, Task};
@@ -23,8 +22,6 @@ pub struct EagerParams {
     pub reopen: bool,
     /// Whether preferred operators feed a second, alternating queue.
     pub preferred: bool,
-    /// Stop (as if at a limit) after this many heuristic evaluations.
-    pub max_evaluations: Option<u64>,
     /// Generate successors in the order of their operators' names (action,
     /// then arguments) instead of operator ids: Fast Downward's translator
     /// sorts operators by name, so ties among equal priorities break the
@@ -35,15 +32,49 @@ pub struct EagerParams {
 
 type Entry = Reverse<(Key, Key, u64, u32)>;
 
-/// Eager best-first search; see [`EagerParams`].
+impl EagerParams {
+    /// A*: `f = g + h`, re-opening, successors in name order.
+    pub const ASTAR: EagerParams = EagerParams {
+        weight_g: 1.0,
+        weight_h: 1.0,
+        reopen: true,
+        preferred: false,
+        name_order: true,
+    };
+
+    /// Weighted A*: `f = g + w h`, re-opening.
+    pub const fn weighted(w: f64, preferred: bool) -> EagerParams {
+        EagerParams {
+            weight_g: 1.0,
+            weight_h: w,
+            reopen: true,
+            preferred,
+            name_order: false,
+        }
+    }
+
+    /// Greedy best-first search: `f = h`, no re-opening.
+    pub const fn greedy(preferred: bool) -> EagerParams {
+        EagerParams {
+            weight_g: 0.0,
+            weight_h: 1.0,
+            reopen: false,
+            preferred,
+            name_order: false,
+        }
+    }
+}
+
+/// Eager best-first search; see [`EagerParams`]. It stops with
+/// [`LimitKind::Evaluations`] once it has made more evaluations than the
+/// budget allows.
 pub fn eager_search(
     task: &Task,
     h: &mut dyn Heuristic,
     p: EagerParams,
-    deadline: Option<Instant>,
-    memory: Option<usize>,
+    budget: &Budget,
 ) -> (SearchResult, SearchStats) {
-    let mut sp = Space::new(task, &mut *h, deadline, memory);
+    let mut sp = Space::new(task, &mut *h, budget);
     let rank = p.name_order.then(|| name_ranks(task));
     let mut pref = Vec::new();
     let (root, _, h0) = match sp.evaluate_root(&mut *h, &mut pref) {
@@ -70,9 +101,9 @@ pub fn eager_search(
             sp.finish(open_len);
             return (SearchResult::Limit(l), sp.stats);
         }
-        if p.max_evaluations.is_some_and(|m| sp.stats.evaluated > m) {
+        if sp.over_evaluations() {
             sp.finish(open_len);
-            return (SearchResult::Limit(super::LimitKind::Time), sp.stats);
+            return (SearchResult::Limit(LimitKind::Evaluations), sp.stats);
         }
         let use_pref =
             p.preferred && !open_pref.is_empty() && (open.is_empty() || prio_pref <= prio_reg);

@@ -1,12 +1,12 @@
 //! Enforced hill-climbing (Hoffmann and Nebel 2001): from the current state,
 //! breadth-first search over helpful actions until a strictly better state
-//! is found, then commit to it. Getting stuck proves nothing: the caller
-//! falls back to a complete search.
+//! is found, then commit to it. Getting stuck proves nothing: it is its own
+//! outcome ([`EhcResult::Stuck`]), and the configurations built in
+//! [`crate::compose`] fall back to a complete search.
 
 use std::collections::VecDeque;
-use std::time::Instant;
 
-use super::{LimitKind, SearchResult, SearchStats, Space};
+use super::{Budget, LimitKind, SearchResult, SearchStats, Space};
 use crate::heuristic::{Estimate, Heuristic};
 use crate::state::{StateRegistry, apply, initial_state, words_for};
 use crate::task::{OpId, Task};
@@ -30,15 +30,23 @@ pub const EHC_MAX_STEP_STATES: usize = 1000;
 /// stuck, where the fallback search needs 0.4k-1.3k.
 pub const EHC_MAX_EVALUATIONS: u64 = 4000;
 
-/// Enforced hill-climbing; `Unsolvable` means "stuck" unless the initial
-/// state is a dead end.
-pub fn ehc_search(
-    task: &Task,
-    h: &mut dyn Heuristic,
-    deadline: Option<Instant>,
-    memory: Option<usize>,
-) -> (SearchResult, SearchStats) {
-    let mut sp = Space::new(task, &mut *h, deadline, memory);
+/// How enforced hill-climbing ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EhcResult {
+    /// A plan, a proof of unsolvability (the initial state is a dead end)
+    /// or a limit of the budget.
+    Ended(SearchResult),
+    /// No improving state within [`EHC_MAX_STEP_STATES`] states of a step,
+    /// or [`EHC_MAX_EVALUATIONS`] evaluations in all: nothing is proven.
+    Stuck,
+}
+
+/// Enforced hill-climbing; see [`EhcResult`]. It stops with
+/// [`LimitKind::Evaluations`] once it has made more evaluations than the
+/// budget allows.
+pub fn ehc_search(task: &Task, h: &mut dyn Heuristic, budget: &Budget) -> (EhcResult, SearchStats) {
+    use EhcResult::Ended;
+    let mut sp = Space::new(task, &mut *h, budget);
     let mut cur = initial_state(task);
     let mut pref = Vec::new();
     let e0 = h.evaluate(task, &cur, &mut pref);
@@ -46,10 +54,10 @@ pub fn ehc_search(
     sp.stats.initial_h = e0.value();
     if h.interrupted() {
         sp.finish(0);
-        return (SearchResult::Limit(LimitKind::Time), sp.stats);
+        return (Ended(SearchResult::Limit(LimitKind::Time)), sp.stats);
     }
     let Estimate::Value(mut cur_h) = e0 else {
-        return (SearchResult::Unsolvable, sp.stats);
+        return (Ended(SearchResult::Unsolvable), sp.stats);
     };
     let mut plan: Vec<OpId> = Vec::new();
     let mut ops = Vec::new();
@@ -58,7 +66,7 @@ pub fn ehc_search(
     'climb: loop {
         if sp.is_goal(&cur) {
             sp.finish(0);
-            return (SearchResult::Solved(plan), sp.stats);
+            return (Ended(SearchResult::Solved(plan)), sp.stats);
         }
         let mut reg = StateRegistry::new(words_for(task.num_facts()));
         let mut back: Vec<(u32, u32)> = Vec::new();
@@ -73,7 +81,11 @@ pub fn ehc_search(
             }
             if let Some(l) = sp.check(queue.len()) {
                 sp.finish(queue.len());
-                return (SearchResult::Limit(l), sp.stats);
+                return (Ended(SearchResult::Limit(l)), sp.stats);
+            }
+            if sp.over_evaluations() {
+                sp.finish(queue.len());
+                return (Ended(SearchResult::Limit(LimitKind::Evaluations)), sp.stats);
             }
             let state = reg.get(crate::state::StateId(id)).to_vec();
             sp.stats.expanded += 1;
@@ -96,7 +108,7 @@ pub fn ehc_search(
                 if let Some(l) = sp.check_after_eval(&*h, queue.len()) {
                     sp.stats.states += reg.len() as u64;
                     sp.finish(queue.len());
-                    return (SearchResult::Limit(l), sp.stats);
+                    return (Ended(SearchResult::Limit(l)), sp.stats);
                 }
                 match e {
                     Estimate::DeadEnd => sp.stats.dead_ends += 1,
@@ -124,6 +136,6 @@ pub fn ehc_search(
         }
         sp.stats.states += reg.len() as u64;
         sp.finish(0);
-        return (SearchResult::Unsolvable, sp.stats);
+        return (EhcResult::Stuck, sp.stats);
     }
 }

@@ -5,9 +5,8 @@
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
-use std::time::Instant;
 
-use super::{Key, SearchResult, SearchStats, Space};
+use super::{Budget, Key, LimitKind, SearchResult, SearchStats, Space};
 use crate::heuristic::{Estimate, Heuristic};
 use crate::state::{StateId, apply};
 use crate::task::{OpId, Task};
@@ -17,15 +16,15 @@ type Entry = Reverse<(Key, u64, u32, u32)>;
 /// How much a preferred queue is boosted on progress (as in Fast Downward).
 const BOOST: i64 = 1000;
 
-/// Lazy greedy best-first search.
+/// Lazy greedy best-first search. It stops with [`LimitKind::Evaluations`]
+/// once it has made more evaluations than the budget allows.
 pub fn lazy_search(
     task: &Task,
     h: &mut dyn Heuristic,
     preferred: bool,
-    deadline: Option<Instant>,
-    memory: Option<usize>,
+    budget: &Budget,
 ) -> (SearchResult, SearchStats) {
-    let mut sp = Space::new(task, &mut *h, deadline, memory);
+    let mut sp = Space::new(task, &mut *h, budget);
     let mut pref = Vec::new();
     let (root, s0, h0) = match sp.evaluate_root(&mut *h, &mut pref) {
         Ok(r) => r,
@@ -67,6 +66,10 @@ pub fn lazy_search(
         if let Some(l) = sp.check(open_len) {
             sp.finish(open_len);
             return (SearchResult::Limit(l), sp.stats);
+        }
+        if sp.over_evaluations() {
+            sp.finish(open_len);
+            return (SearchResult::Limit(LimitKind::Evaluations), sp.stats);
         }
         let use_pref =
             preferred && !open_pref.is_empty() && (open.is_empty() || prio_pref <= prio_reg);

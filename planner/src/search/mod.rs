@@ -1,8 +1,9 @@
 //! Search engines on the ground task: A* and weighted A*, eager and lazy
 //! greedy best-first search with a second queue for preferred operators,
 //! enforced hill-climbing with helpful actions, LAMA-first-style lazy search
-//! alternating between h_FF and landmark-count queues, all with time and
-//! memory limits checked while searching.
+//! alternating between h_FF and landmark-count queues, each run on one
+//! [`Budget`] (deadline, memory, evaluations) checked while searching.
+//! [`crate::compose`] builds the registry's configurations from them.
 
 mod alternation;
 mod eager;
@@ -21,16 +22,81 @@ pub use alternation::{
     AlternationParams, PORTFOLIO_FIRST_SLICE, alternation_search, portfolio_search,
 };
 pub use eager::{EagerParams, eager_search};
-pub use ehc::{EHC_MAX_EVALUATIONS, EHC_MAX_STEP_STATES, ehc_search};
+pub use ehc::{EHC_MAX_EVALUATIONS, EHC_MAX_STEP_STATES, EhcResult, ehc_search};
 pub use lazy::lazy_search;
 
-/// Resource limits for one planner call.
+/// Resource limits for one planner call, as a user gives them (durations
+/// from the start of the call); [`Budget::for_call`] turns them into
+/// instants.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Limits {
     /// Wall-clock limit (whole call: grounding and search).
     pub time: Option<Duration>,
     /// Approximate memory limit in bytes (states, open lists, heuristic data).
     pub memory_bytes: Option<usize>,
+}
+
+/// What one search may spend, passed by reference to every engine and
+/// post-step: stop at the deadline, above the memory or after the
+/// evaluations.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Budget {
+    /// Stop once this instant has passed ([`LimitKind::Time`]).
+    pub deadline: Option<Instant>,
+    /// Stop once the search's estimated memory exceeds this many bytes
+    /// ([`LimitKind::Memory`]).
+    pub memory: Option<usize>,
+    /// Stop after about this many heuristic evaluations
+    /// ([`LimitKind::Evaluations`]).
+    pub evaluations: Option<u64>,
+    /// When post-optimization stops: a little before `deadline`, so that a
+    /// plan found late is still validated and printed within the limit
+    /// ([`Budget::for_post_optimization`]).
+    pub post_deadline: Option<Instant>,
+}
+
+impl Budget {
+    /// The budget of a planner call that started at `start`: the time limit
+    /// as a deadline, post-optimization stopping 5% of the limit (at most a
+    /// second) before it; no evaluation limit.
+    pub fn for_call(start: Instant, limits: Limits) -> Budget {
+        Budget {
+            deadline: limits.time.map(|t| start + t),
+            memory: limits.memory_bytes,
+            evaluations: None,
+            post_deadline: limits
+                .time
+                .map(|t| start + t - (t / 20).min(Duration::from_secs(1))),
+        }
+    }
+
+    /// This budget with at most `evaluations` heuristic evaluations.
+    pub fn with_evaluations(&self, evaluations: u64) -> Budget {
+        Budget {
+            evaluations: Some(evaluations),
+            ..*self
+        }
+    }
+
+    /// The budget of the steps after a first plan: until the post deadline,
+    /// with this memory, no evaluation limit (each step sets its own).
+    pub fn for_post_optimization(&self) -> Budget {
+        Budget {
+            deadline: self.post_deadline,
+            evaluations: None,
+            ..*self
+        }
+    }
+
+    /// Whether the deadline has passed.
+    pub fn expired(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    /// Whether `evaluated` evaluations exceed the evaluation limit.
+    pub fn over_evaluations(&self, evaluated: u64) -> bool {
+        self.evaluations.is_some_and(|m| evaluated > m)
+    }
 }
 
 /// Which limit stopped the search; serializes as its [`std::fmt::Display`]
@@ -42,6 +108,9 @@ pub enum LimitKind {
     Time,
     /// The memory limit.
     Memory,
+    /// The evaluation limit of a [`Budget`] (set on post-optimization's
+    /// searches, never on a call's main search).
+    Evaluations,
 }
 
 impl std::fmt::Display for LimitKind {
@@ -49,6 +118,7 @@ impl std::fmt::Display for LimitKind {
         f.write_str(match self {
             LimitKind::Time => "time",
             LimitKind::Memory => "memory",
+            LimitKind::Evaluations => "evaluations",
         })
     }
 }
@@ -74,6 +144,20 @@ pub struct SearchStats {
     pub initial_h: Option<f64>,
 }
 
+impl SearchStats {
+    /// Adds the counts of a later search of the same task (a fallback or an
+    /// improvement step); the initial state's heuristic value stays this
+    /// search's, the memory is the larger of the two.
+    pub fn add_counts(&mut self, b: &SearchStats) {
+        self.expanded += b.expanded;
+        self.generated += b.generated;
+        self.evaluated += b.evaluated;
+        self.dead_ends += b.dead_ends;
+        self.states += b.states;
+        self.memory_bytes = self.memory_bytes.max(b.memory_bytes);
+    }
+}
+
 /// How a search ended, as operator ids of the searched task.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SearchResult {
@@ -83,40 +167,6 @@ pub enum SearchResult {
     Unsolvable,
     /// A limit was reached.
     Limit(LimitKind),
-}
-
-/// The engines of the registry.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Engine {
-    /// A* (`f = g + h`), re-opening states reached more cheaply.
-    Astar,
-    /// Weighted A* (`f = g + w h`).
-    WeightedAstar(f64),
-    /// Eager greedy best-first search (`f = h`), preferred operators in a
-    /// second queue when the configuration uses them.
-    EagerGreedy,
-    /// Lazy greedy best-first search (successors get their parent's value,
-    /// evaluated when expanded), preferred operators in a boosted second queue.
-    LazyGreedy,
-    /// Enforced hill-climbing with helpful actions, falling back to eager
-    /// greedy search when it gets stuck.
-    HillClimbing,
-    /// Enforced hill-climbing first (FF style), then lazy greedy search with
-    /// boosted preferred operators (lama-first style) when it gets stuck.
-    HillClimbingThenLazy,
-    /// Lazy greedy search alternating between h_FF and landmark-count
-    /// (h_LM) queues, each with a boosted preferred-operator queue (the
-    /// lama-first search); the configuration's heuristic is not used.
-    LazyFfLandmarks,
-    /// Lazy greedy search on landmark-count queues only (h_FF still prunes
-    /// dead ends and contributes helpful actions).
-    LazyLandmarks,
-    /// [`Engine::LazyFfLandmarks`] and [`Engine::LazyLandmarks`] run in
-    /// turns, each resumed where it stopped ([`portfolio_search`]).
-    LazyPortfolio,
-    /// Enforced hill-climbing with h_FF first, then [`Engine::LazyPortfolio`]
-    /// when it gets stuck.
-    HillClimbingThenLazyFfLandmarks,
 }
 
 /// The heuristics of the registry.
@@ -170,21 +220,15 @@ pub(crate) struct Space<'t> {
     pub reg: StateRegistry,
     pub nodes: Vec<Node>,
     pub stats: SearchStats,
-    deadline: Option<Instant>,
-    memory: Option<usize>,
+    budget: Budget,
     pub heuristic_bytes: usize,
     ticks: u32,
 }
 
 impl<'t> Space<'t> {
     /// A search space; its heuristic gets the same deadline.
-    pub fn new(
-        task: &'t Task,
-        h: &mut dyn Heuristic,
-        deadline: Option<Instant>,
-        memory: Option<usize>,
-    ) -> Self {
-        h.set_deadline(deadline);
+    pub fn new(task: &'t Task, h: &mut dyn Heuristic, budget: &Budget) -> Self {
+        h.set_deadline(budget.deadline);
         let heuristic_bytes = h.bytes();
         Space {
             task,
@@ -192,8 +236,7 @@ impl<'t> Space<'t> {
             reg: StateRegistry::new(words_for(task.num_facts())),
             nodes: Vec::new(),
             stats: SearchStats::default(),
-            deadline,
-            memory,
+            budget: *budget,
             heuristic_bytes,
             ticks: 0,
         }
@@ -299,17 +342,21 @@ impl<'t> Space<'t> {
 
     /// Checks the limits now.
     pub fn check_now(&mut self, open_entries: usize) -> Option<LimitKind> {
-        if let Some(d) = self.deadline
-            && Instant::now() >= d
-        {
+        if self.budget.expired() {
             return Some(LimitKind::Time);
         }
-        if let Some(m) = self.memory
+        if let Some(m) = self.budget.memory
             && self.bytes(open_entries) > m
         {
             return Some(LimitKind::Memory);
         }
         None
+    }
+
+    /// Whether the evaluations so far exceed the budget's evaluation limit
+    /// (engines check it once per expansion).
+    pub fn over_evaluations(&self) -> bool {
+        self.budget.over_evaluations(self.stats.evaluated)
     }
 
     pub fn finish(&mut self, open_entries: usize) {
@@ -333,89 +380,41 @@ impl Ord for Key {
     }
 }
 
-/// Runs one engine with one heuristic on a task.
-pub fn run_search(
-    task: &Task,
-    engine: Engine,
-    heuristic: HeuristicKind,
-    preferred: bool,
-    deadline: Option<Instant>,
-    memory: Option<usize>,
-) -> (SearchResult, SearchStats) {
-    let mut h = heuristic.build(task);
-    let params = |wg: f64, wh: f64, reopen: bool, preferred: bool| EagerParams {
-        weight_g: wg,
-        weight_h: wh,
-        reopen,
-        preferred,
-        max_evaluations: None,
-        name_order: false,
-    };
-    match engine {
-        Engine::Astar => eager_search(
-            task,
-            h.as_mut(),
-            EagerParams {
-                name_order: true,
-                ..params(1.0, 1.0, true, false)
-            },
-            deadline,
-            memory,
-        ),
-        Engine::WeightedAstar(w) => eager_search(
-            task,
-            h.as_mut(),
-            params(1.0, w, true, preferred),
-            deadline,
-            memory,
-        ),
-        Engine::EagerGreedy => eager_search(
-            task,
-            h.as_mut(),
-            params(0.0, 1.0, false, preferred),
-            deadline,
-            memory,
-        ),
-        Engine::LazyGreedy => lazy_search(task, h.as_mut(), preferred, deadline, memory),
-        Engine::LazyFfLandmarks | Engine::LazyLandmarks => alternation_search(
-            task,
-            AlternationParams {
-                ff: engine == Engine::LazyFfLandmarks,
-                landmarks: true,
-                preferred,
-                landmark_preferred: engine == Engine::LazyLandmarks,
-            },
-            deadline,
-            memory,
-        ),
-        Engine::LazyPortfolio => portfolio_search(task, PORTFOLIO_FIRST_SLICE, deadline, memory),
-        Engine::HillClimbing
-        | Engine::HillClimbingThenLazy
-        | Engine::HillClimbingThenLazyFfLandmarks => {
-            let (r, s1) = ehc_search(task, h.as_mut(), deadline, memory);
-            match r {
-                SearchResult::Unsolvable if s1.initial_h.is_some() => {
-                    // Stuck is not a proof: fall back to a complete search.
-                    let (r2, mut s2) = match engine {
-                        Engine::HillClimbing => eager_search(
-                            task,
-                            h.as_mut(),
-                            params(0.0, 1.0, false, true),
-                            deadline,
-                            memory,
-                        ),
-                        Engine::HillClimbingThenLazyFfLandmarks => {
-                            portfolio_search(task, PORTFOLIO_FIRST_SLICE, deadline, memory)
-                        }
-                        _ => lazy_search(task, h.as_mut(), true, deadline, memory),
-                    };
-                    s2.expanded += s1.expanded;
-                    s2.generated += s1.generated;
-                    s2.evaluated += s1.evaluated;
-                    (r2, s2)
-                }
-                r => (r, s1),
-            }
-        }
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn post_optimization_stops_before_the_time_limit() {
+        let start = Instant::now();
+        let at = |secs: f64| {
+            let limits = Limits {
+                time: Some(Duration::from_secs_f64(secs)),
+                memory_bytes: Some(1 << 20),
+            };
+            let budget = Budget::for_call(start, limits);
+            assert_eq!(budget.deadline, Some(start + Duration::from_secs_f64(secs)));
+            assert_eq!(budget.memory, Some(1 << 20));
+            assert_eq!(budget.evaluations, None);
+            let post = budget.for_post_optimization();
+            assert_eq!(post.deadline, budget.post_deadline);
+            assert_eq!(post.memory, budget.memory);
+            post.deadline.map(|d| (d - start).as_secs_f64())
+        };
+        assert_eq!(at(60.0), Some(59.0));
+        assert_eq!(at(10.0), Some(9.5));
+        assert_eq!(at(0.0), Some(0.0));
+        let unlimited = Budget::for_call(start, Limits::default());
+        assert_eq!(unlimited, Budget::default());
+        assert!(!unlimited.expired());
+    }
+
+    #[test]
+    fn the_evaluation_limit_is_exceeded_only_above_it() {
+        let b = Budget::default().with_evaluations(10);
+        assert!(!b.over_evaluations(10));
+        assert!(b.over_evaluations(11));
+        assert!(!Budget::default().over_evaluations(u64::MAX));
+        assert_eq!(b.for_post_optimization().evaluations, None);
     }
 }
