@@ -47,8 +47,8 @@ pub enum Search {
     },
     /// Enforced hill-climbing with a heuristic's helpful actions
     /// ([`ehc_search`]); when it gets stuck (which proves nothing), `then`
-    /// runs on the same budget and shares the heuristic where it uses the
-    /// same one.
+    /// runs on the rest of the budget (the evaluations the climb left) and
+    /// shares the heuristic where it uses the same one.
     HillClimbing {
         /// The heuristic (and its helpful actions).
         heuristic: HeuristicKind,
@@ -99,7 +99,14 @@ impl Search {
                 match r {
                     EhcResult::Ended(r) => (r, climb),
                     EhcResult::Stuck => {
-                        let (r, mut s) = then.run_sharing(task, budget, hs);
+                        // The fallback gets the evaluations the climb left.
+                        let rest = Budget {
+                            evaluations: budget
+                                .evaluations
+                                .map(|m| m.saturating_sub(climb.evaluated)),
+                            ..*budget
+                        };
+                        let (r, mut s) = then.run_sharing(task, &rest, hs);
                         // The fallback's statistics, with the climb's work
                         // added (its states and dead ends are not).
                         s.expanded += climb.expanded;

@@ -429,6 +429,45 @@ fn portfolio_resumes_its_searches_where_they_stopped() {
 }
 
 #[test]
+fn hill_climbing_that_gets_stuck_runs_its_fallback_on_the_same_budget() {
+    use momagraph_planner::Search;
+    use momagraph_planner::heuristic::{RelaxedHeuristic, RelaxedKind};
+    use momagraph_planner::search::{
+        Budget, EagerParams, EhcResult, HeuristicKind, LimitKind, SearchResult, ehc_search,
+    };
+    const GBFS_FF: Search = Search::Eager {
+        heuristic: HeuristicKind::FF,
+        params: EagerParams::greedy(true),
+    };
+    // openstacks p04: hill-climbing gets stuck, which proves nothing.
+    let mut task = ipc("openstacks-sat08-adl", "p04.pddl");
+    let unlimited = Budget::default();
+    let mut h = RelaxedHeuristic::new(&task, RelaxedKind::FF);
+    let (r, climb) = ehc_search(&task, &mut h, &unlimited);
+    assert_eq!(r, EhcResult::Stuck);
+    let (alone, fallback) = GBFS_FF.run(&mut task, &unlimited);
+    assert!(matches!(alone, SearchResult::Solved(_)), "{alone:?}");
+    let ehc_then_gbfs = Search::HillClimbing {
+        heuristic: HeuristicKind::FF,
+        then: &GBFS_FF,
+    };
+    let (r, s) = ehc_then_gbfs.run(&mut task, &unlimited);
+    assert_eq!(r, alone);
+    assert_eq!(s.evaluated, climb.evaluated + fallback.evaluated);
+    assert_eq!(s.expanded, climb.expanded + fallback.expanded);
+    // One budget for both: the fallback gets the evaluations the climb left.
+    let few = unlimited.with_evaluations(climb.evaluated + 5);
+    let (r, s) = ehc_then_gbfs.run(&mut task, &few);
+    assert_eq!(r, SearchResult::Limit(LimitKind::Evaluations));
+    assert!(fallback.evaluated > climb.evaluated + 5, "{fallback:?}");
+    assert!(
+        s.evaluated > climb.evaluated + 5 && s.evaluated < 2 * climb.evaluated,
+        "{} evaluations",
+        s.evaluated
+    );
+}
+
+#[test]
 fn hill_climbing_gives_up_within_its_budgets() {
     use momagraph_planner::heuristic::{RelaxedHeuristic, RelaxedKind};
     use momagraph_planner::search::{
