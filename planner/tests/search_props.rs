@@ -226,3 +226,197 @@ proptest! {
         prop_assert_eq!(solve(&full)?, solve(&pruned)?);
     }
 }
+
+/// A generated typed task with parameters, quantified and negative
+/// preconditions, conditional effects and universally quantified effects,
+/// written as PDDL text: items and rooms, predicates `(u ?i - item)`,
+/// `(v ?r - room)`, `(r ?i - item ?r - room)` and `(z)`.
+#[derive(Debug, Clone)]
+struct TypedTask {
+    items: usize,
+    rooms: usize,
+    /// Per action: parameter types (true = item), precondition literals,
+    /// effect literals, and optional quantified parts.
+    actions: Vec<TypedAction>,
+    /// Init atoms, indices into [`TypedTask::ground_atoms`].
+    init: Vec<usize>,
+    /// Goal literals: (atom index, positive).
+    goal: Vec<(usize, bool)>,
+    /// The goal is made of init atoms (it already holds).
+    goal_holds: bool,
+}
+
+#[derive(Debug, Clone)]
+struct TypedAction {
+    params: Vec<bool>,
+    pre: Vec<(u8, bool)>,
+    eff: Vec<(u8, bool)>,
+    /// `(exists (?w - room) (v ?w))` (1) or `(forall (?w - item) (u ?w))` (2) in the precondition.
+    quantified_pre: u8,
+    /// `(forall (?w - item) (when (u ?w) (r ?w P)))` with P the first room parameter.
+    conditional: bool,
+}
+
+impl TypedTask {
+    fn ground_atoms(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        for i in 0..self.items {
+            v.push(format!("(u i{i})"));
+        }
+        for r in 0..self.rooms {
+            v.push(format!("(v r{r})"));
+        }
+        for i in 0..self.items {
+            for r in 0..self.rooms {
+                v.push(format!("(r i{i} r{r})"));
+            }
+        }
+        v.push("(z)".to_string());
+        v
+    }
+
+    /// The literals over an action's parameters that `code` can name.
+    fn literal(params: &[bool], code: u8) -> String {
+        let item = params.iter().position(|&p| p).map(|i| format!("?p{i}"));
+        let room = params.iter().position(|&p| !p).map(|i| format!("?p{i}"));
+        match (code % 4, item, room) {
+            (0, Some(i), _) => format!("(u {i})"),
+            (1, _, Some(r)) => format!("(v {r})"),
+            (2, Some(i), Some(r)) => format!("(r {i} {r})"),
+            _ => "(z)".to_string(),
+        }
+    }
+
+    fn to_text(&self) -> (String, String) {
+        let mut d = String::from(
+            "(define (domain typed)\n (:requirements :adl)\n (:types item room - object)\n \
+             (:predicates (u ?i - item) (v ?r - room) (r ?i - item ?r - room) (z))\n",
+        );
+        for (k, a) in self.actions.iter().enumerate() {
+            let params: Vec<String> = a
+                .params
+                .iter()
+                .enumerate()
+                .map(|(i, &item)| format!("?p{i} - {}", if item { "item" } else { "room" }))
+                .collect();
+            let lit = |&(c, pos): &(u8, bool)| {
+                let l = Self::literal(&a.params, c);
+                if pos { l } else { format!("(not {l})") }
+            };
+            let mut pre: Vec<String> = a.pre.iter().map(lit).collect();
+            match a.quantified_pre {
+                1 => pre.push("(exists (?w - room) (v ?w))".into()),
+                2 => pre.push("(forall (?w - item) (u ?w))".into()),
+                _ => {}
+            }
+            let mut eff: Vec<String> = a.eff.iter().map(lit).collect();
+            if a.conditional
+                && let Some(r) = a.params.iter().position(|&p| !p)
+            {
+                eff.push(format!("(forall (?w - item) (when (u ?w) (r ?w ?p{r})))"));
+            }
+            if eff.is_empty() {
+                eff.push("(z)".into());
+            }
+            d.push_str(&format!(
+                " (:action a{k} :parameters ({}) :precondition (and {}) :effect (and {}))\n",
+                params.join(" "),
+                pre.join(" "),
+                eff.join(" ")
+            ));
+        }
+        d.push(')');
+        let atoms = self.ground_atoms();
+        let objects: Vec<String> = (0..self.items)
+            .map(|i| format!("i{i} - item"))
+            .chain((0..self.rooms).map(|r| format!("r{r} - room")))
+            .collect();
+        let init: Vec<&str> = self
+            .init
+            .iter()
+            .map(|&i| atoms[i % atoms.len()].as_str())
+            .collect();
+        let goal: Vec<String> = if self.goal_holds {
+            init.iter().take(2).map(|s| s.to_string()).collect()
+        } else {
+            self.goal
+                .iter()
+                .map(|&(i, pos)| {
+                    let a = &atoms[i % atoms.len()];
+                    if pos { a.clone() } else { format!("(not {a})") }
+                })
+                .collect()
+        };
+        let p = format!(
+            "(define (problem t) (:domain typed)\n (:objects {})\n (:init {})\n (:goal (and {})))",
+            objects.join(" "),
+            init.join(" "),
+            goal.join(" ")
+        );
+        (d, p)
+    }
+}
+
+fn gen_typed_task() -> impl Strategy<Value = TypedTask> {
+    let lits = || proptest::collection::vec((0u8..4, any::<bool>()), 0..3);
+    let action = (
+        proptest::collection::vec(any::<bool>(), 1..3),
+        lits(),
+        proptest::collection::vec((0u8..4, proptest::bool::weighted(0.75)), 1..4),
+        0u8..4,
+        any::<bool>(),
+    )
+        .prop_map(|(params, pre, eff, q, conditional)| TypedAction {
+            params,
+            pre,
+            eff,
+            quantified_pre: q,
+            conditional,
+        });
+    (
+        1usize..3,
+        1usize..3,
+        proptest::collection::vec(action, 3..7),
+        proptest::collection::vec(0usize..16, 0..4),
+        proptest::collection::vec((0usize..16, proptest::bool::weighted(0.85)), 1..4),
+        proptest::bool::weighted(0.15),
+    )
+        .prop_map(
+            |(items, rooms, actions, init, goal, goal_holds)| TypedTask {
+                items,
+                rooms,
+                actions,
+                init,
+                goal,
+                goal_holds,
+            },
+        )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 150, ..ProptestConfig::default() })]
+
+    /// Typed, parameterized ADL tasks (quantifiers, conditional effects,
+    /// goals that already hold): every optimal configuration finds the
+    /// lifted search's optimum, satisficing ones agree on solvability.
+    #[test]
+    fn typed_adl_tasks_match_the_independent_lifted_search(t in gen_typed_task()) {
+        let (dt, pt) = t.to_text();
+        let d = momagraph_pddl::parse_domain(&dt).expect("generated domain parses");
+        let p = momagraph_pddl::parse_problem(&pt).expect("generated problem parses");
+        let best = lifted::optimal_cost(&d, &p, 1 << 14);
+        if t.goal_holds {
+            prop_assert_eq!(best, Some(0.0), "the goal holds initially:\n{}\n{}", dt, pt);
+        }
+        for s in ["astar-blind", "astar-lmcut", "astar-hmax"] {
+            prop_assert_eq!(optimal_cost(s, &d, &p), best, "{}:\n{}\n{}", s, dt, pt);
+        }
+        for s in ["lama", "gbfs-ff", "lazy-ff"] {
+            let c = optimal_cost(s, &d, &p);
+            prop_assert_eq!(c.is_some(), best.is_some(), "{}:\n{}\n{}", s, dt, pt);
+            if let (Some(c), Some(b)) = (c, best) {
+                prop_assert!(c >= b - 1e-9, "{} found {} below the optimum {}", s, c, b);
+            }
+        }
+    }
+}

@@ -59,6 +59,16 @@ pub struct LmCut {
     state_facts: Vec<u32>,
     deadline: Option<Instant>,
     interrupted: bool,
+    /// Per operator, the relaxed operators that are copies of the same real
+    /// operator (one per conditional effect, plus the unconditional part),
+    /// itself included; `None` when it is the only one. Copies share one
+    /// cost: a cut reduces each real operator once, however many of its
+    /// copies it holds, or LM-cut would count one application several times
+    /// and overestimate.
+    copies: Vec<Option<std::rc::Rc<[u32]>>>,
+    /// The operators whose costs the last cut changed (the cut and the other
+    /// copies of its real operators), for the incremental h_max.
+    changed: Vec<u32>,
 }
 
 /// Above this many operators times facts the pair analysis is skipped.
@@ -151,6 +161,7 @@ impl LmCut {
         let mut pre = Vec::new();
         let mut eff = Vec::new();
         let mut base_cost = Vec::new();
+        let mut real = Vec::new();
         let possible = applicable_ops_h2(task);
         for r in &rt.ops {
             if possible.as_ref().is_some_and(|p| !p[r.op as usize]) {
@@ -170,6 +181,19 @@ impl LmCut {
             });
             eff.push(r.eff.clone());
             base_cost.push(r.cost);
+            real.push(r.op);
+        }
+        // Group the copies of each real operator (conditional effects).
+        let mut by_real: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
+        for (i, &r) in real.iter().enumerate() {
+            by_real.entry(r).or_default().push(i as u32);
+        }
+        let mut copies: Vec<Option<std::rc::Rc<[u32]>>> = vec![None; real.len() + 1];
+        for group in by_real.into_values().filter(|g| g.len() > 1) {
+            let shared: std::rc::Rc<[u32]> = group.into();
+            for &i in shared.iter() {
+                copies[i as usize] = Some(shared.clone());
+            }
         }
         pre.push(if rt.goal.is_empty() {
             vec![init]
@@ -219,6 +243,8 @@ impl LmCut {
             state_facts: Vec::new(),
             deadline: None,
             interrupted: false,
+            copies,
+            changed: Vec::new(),
         }
     }
 
@@ -390,7 +416,9 @@ impl Heuristic for LmCut {
             if first {
                 self.hmax(state);
             } else {
-                self.hmax_incremental(&cut);
+                let changed = std::mem::take(&mut self.changed);
+                self.hmax_incremental(&changed);
+                self.changed = changed;
                 #[cfg(test)]
                 self.assert_incremental_hmax(state);
             }
@@ -452,7 +480,18 @@ impl Heuristic for LmCut {
                 break;
             }
             total += m;
+            // The cut's real operators each pay `m` once: every copy of a
+            // real operator in the cut is reduced (copies keep equal costs).
+            self.changed.clear();
             for &o in &cut {
+                match &self.copies[o as usize] {
+                    Some(group) => self.changed.extend(group.iter().copied()),
+                    None => self.changed.push(o),
+                }
+            }
+            self.changed.sort_unstable();
+            self.changed.dedup();
+            for &o in &self.changed {
                 let o = o as usize;
                 self.cost[o] -= m;
                 if self.cost[o] < EPS {
@@ -598,5 +637,35 @@ mod tests {
             h.evaluate(&t, &initial_state(&t), &mut pref),
             Estimate::Value(2.0)
         );
+    }
+
+    /// Found by the typed property test: one application of `a1` adds
+    /// `(u i0)` and, through its conditional effect, `(r i1 r0)`. The two
+    /// are copies of one real operator in the relaxation; a cut holding both
+    /// must pay for `a1` once. Before, h0 was 3 and A* returned a plan of
+    /// cost 3 where 2 is optimal.
+    #[test]
+    fn copies_of_one_operator_with_conditional_effects_pay_once() {
+        let d = parse_domain(
+            "(define (domain typed) (:requirements :adl) (:types item room)
+               (:predicates (u ?i - item) (r ?i - item ?r - room) (z))
+               (:action a0 :parameters (?p0 - room) :precondition (and) :effect (not (z)))
+               (:action a1 :parameters (?p0 - item ?p1 - room) :precondition (and)
+                 :effect (and (u ?p0) (forall (?w - item) (when (u ?w) (r ?w ?p1))))))",
+        )
+        .unwrap();
+        let p = parse_problem(
+            "(define (problem t) (:domain typed) (:objects i0 i1 - item r0 r1 - room)
+               (:init) (:goal (and (u i0) (r i1 r0))))",
+        )
+        .unwrap();
+        let t = crate::api::ground_task(&d, &p, None).unwrap().task;
+        let mut h = LmCut::new(&t);
+        let mut pref = Vec::new();
+        let Estimate::Value(h0) = h.evaluate(&t, &initial_state(&t), &mut pref) else {
+            panic!("dead end");
+        };
+        assert!(h0 <= 2.0 + 1e-9, "h0 = {h0} overestimates the optimum 2");
+        assert!(h0 >= 1.0, "h0 = {h0}");
     }
 }
