@@ -1,0 +1,158 @@
+//! The reward over JSON lines, for RL loops.
+//!
+//! Each input line is an object `{"id": ..., "pred": "<model output>", "gt":
+//! <graph>, "length": N}`: `id` is optional and copied to the output (any
+//! JSON value), `pred` is the raw model output (reasoning and `Answer:`
+//! line), `gt` is the ground-truth graph as a JSON object (either form) or as
+//! a string holding one, and `length` optionally gives the output's length in
+//! the penalty's unit (tokens) when the caller counted it; otherwise the
+//! [`LengthMeasure`] measures `pred`. Blank lines are skipped.
+//!
+//! Each output line is `{"id", "action", "nodes", "edges", "format",
+//! "length", "overall"}`, or `{"id", "line", "error"}` for a line that cannot
+//! be scored (not JSON, no `pred`, an unreadable ground truth): one bad line
+//! never stops the batch.
+
+use std::io::{BufRead, Write};
+
+use momagraph_graph::json::{from_value, parse_graph};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::length::LengthMeasure;
+use crate::reward::{Reward, RewardConfig, ScoreGraph, score_text};
+
+/// Why a batch stopped (only I/O; bad lines are reported in the output).
+#[derive(Debug, thiserror::Error)]
+pub enum BatchError {
+    /// Reading the input failed.
+    #[error("cannot read line {line}: {source}")]
+    Read {
+        /// 1-based line number.
+        line: usize,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Writing the output failed.
+    #[error("cannot write the scores: {0}")]
+    Write(#[source] std::io::Error),
+}
+
+/// Counts of a finished batch.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct BatchSummary {
+    /// Lines scored.
+    pub scored: usize,
+    /// Lines that could not be scored.
+    pub errors: usize,
+    /// Mean overall reward of the scored lines (0 when none).
+    pub mean_overall: f64,
+}
+
+#[derive(Deserialize)]
+struct Line {
+    #[serde(default)]
+    id: Option<Value>,
+    pred: String,
+    gt: Value,
+    #[serde(default)]
+    length: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct Scored<'a> {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    id: Option<&'a Value>,
+    #[serde(flatten)]
+    reward: Reward,
+}
+
+#[derive(Serialize)]
+struct Failed<'a> {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    id: Option<&'a Value>,
+    line: usize,
+    error: String,
+}
+
+/// Scores one input line (see the module documentation); the id comes back
+/// with the result.
+pub fn score_line(
+    line: &str,
+    measure: &LengthMeasure,
+    cfg: &RewardConfig,
+) -> Result<(Option<Value>, Reward), (Option<Value>, String)> {
+    let l: Line =
+        serde_json::from_str(line).map_err(|e| (None, format!("not a score line: {e}")))?;
+    let gt = match l.gt {
+        Value::String(s) => parse_graph(&s),
+        v => from_value(v),
+    };
+    let gt = match gt {
+        Ok(g) => ScoreGraph::from_graph(&g),
+        Err(e) => return Err((l.id, format!("gt: {e}"))),
+    };
+    let len = match l.length {
+        Some(n) => n,
+        None => match measure.measure(&l.pred) {
+            Ok(n) => n,
+            Err(e) => return Err((l.id, e.to_string())),
+        },
+    };
+    Ok((l.id, score_text(&l.pred, &gt, len, cfg)))
+}
+
+/// Scores every line of `input`, writing one JSON line per input line.
+pub fn score_jsonl(
+    input: impl BufRead,
+    mut out: impl Write,
+    measure: &LengthMeasure,
+    cfg: &RewardConfig,
+) -> Result<BatchSummary, BatchError> {
+    let mut summary = BatchSummary::default();
+    let mut total = 0.0;
+    let mut buf = Vec::with_capacity(256);
+    for (i, line) in input.lines().enumerate() {
+        let line = line.map_err(|source| BatchError::Read {
+            line: i + 1,
+            source,
+        })?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        buf.clear();
+        let written = match score_line(&line, measure, cfg) {
+            Ok((id, reward)) => {
+                summary.scored += 1;
+                total += reward.overall;
+                serde_json::to_writer(
+                    &mut buf,
+                    &Scored {
+                        id: id.as_ref(),
+                        reward,
+                    },
+                )
+            }
+            Err((id, error)) => {
+                summary.errors += 1;
+                serde_json::to_writer(
+                    &mut buf,
+                    &Failed {
+                        id: id.as_ref(),
+                        line: i + 1,
+                        error,
+                    },
+                )
+            }
+        };
+        written.map_err(|e| BatchError::Write(e.into()))?;
+        buf.push(b'\n');
+        out.write_all(&buf).map_err(BatchError::Write)?;
+    }
+    out.flush().map_err(BatchError::Write)?;
+    if summary.scored > 0 {
+        summary.mean_overall = total / summary.scored as f64;
+    }
+    Ok(summary)
+}

@@ -1,0 +1,17 @@
+//! momagraph-vlm: the vision-language side of momagraph.
+//!
+//! * [`parse`]: reading a model's output (the graph after the last
+//!   `Answer:`, repaired leniently, with notes; multiple-choice letters);
+//! * [`reward`]: the graph reward of MomaGraph-R1 (Eq. 2), term by term;
+//! * [`batch`]: the reward over JSONL lines, for RL loops;
+//! * [`length`]: output length in tokens (feature `tokenizer`) or characters / 4.
+
+pub mod batch;
+pub mod length;
+pub mod parse;
+pub mod repair;
+pub mod reward;
+
+pub use length::LengthMeasure;
+pub use parse::{Note, ParsedOutput, extract_choice, parse_output};
+pub use reward::{Reward, RewardConfig, ScoreGraph, normalize_label};
