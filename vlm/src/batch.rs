@@ -156,3 +156,51 @@ pub fn score_jsonl(
     }
     Ok(summary)
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn scores_lines_reports_bad_ones_and_keeps_going() {
+        let gt = r#"{"task_instruction": "t", "action_type": "press", "function_type": "device_control", "nodes": ["switch", "lamp"], "edges": []}"#;
+        let pred = format!("Answer: {gt}");
+        let input = format!(
+            "{}\n\nnot json\n{}\n{}\n",
+            serde_json::json!({"id": "a", "pred": pred, "gt": serde_json::from_str::<Value>(gt).unwrap()}),
+            serde_json::json!({"id": 2, "pred": pred, "gt": gt, "length": 3000}),
+            serde_json::json!({"id": 3, "pred": pred, "gt": "{\"nodes\": 1}"}),
+        );
+        let mut out = Vec::new();
+        let s = score_jsonl(
+            input.as_bytes(),
+            &mut out,
+            &LengthMeasure::CharsOver4,
+            &RewardConfig::default(),
+        )
+        .unwrap();
+        assert_eq!((s.scored, s.errors), (2, 2));
+        let lines: Vec<Value> = String::from_utf8(out)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert_eq!(lines.len(), 4);
+        assert_eq!(lines[0]["id"], "a");
+        assert_eq!(lines[0]["overall"], 1.0);
+        assert_eq!(lines[1]["line"], 3);
+        assert!(
+            lines[1]["error"]
+                .as_str()
+                .unwrap()
+                .starts_with("not a score line")
+        );
+        // Over the maximum length: 1 − 0.5 = 0.5.
+        assert_eq!(lines[2]["length"], -1.0);
+        assert_eq!(lines[2]["overall"], 0.5);
+        assert_eq!(lines[3]["id"], 3);
+        assert!(lines[3]["error"].as_str().unwrap().starts_with("gt:"));
+        assert_eq!(s.mean_overall, 0.75);
+    }
+}

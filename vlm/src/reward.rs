@@ -345,7 +345,7 @@ pub fn reward(parsed: &ParsedOutput, gt: &ScoreGraph, len: f64, cfg: &RewardConf
         edges,
         format,
         length,
-        overall: w.accuracy * (action + edges + nodes) / 3.0
+        overall: w.accuracy * ((action + edges + nodes) / 3.0)
             + w.format * format
             + w.length * length,
     }
