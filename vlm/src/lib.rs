@@ -2,6 +2,7 @@
 //!
 //! * [`parse`]: reading a model's output (the graph after the last
 //!   `Answer:`, repaired leniently, with notes; multiple-choice letters);
+//! * [`prompt`]: the MomaGraph prompts (graph with `Answer:`, multiple choice);
 //! * [`reward`]: the graph reward of MomaGraph-R1 (Eq. 2), term by term;
 //! * [`batch`]: the reward over JSONL lines, for RL loops;
 //! * [`length`]: output length in tokens (feature `tokenizer`) or characters / 4.
@@ -9,6 +10,7 @@
 pub mod batch;
 pub mod length;
 pub mod parse;
+pub mod prompt;
 pub mod repair;
 pub mod reward;
 
