@@ -1,5 +1,6 @@
 //! momagraph-vlm: the vision-language side of momagraph.
 //!
+//! * [`backend`]: the backend trait, replay, and OpenAI-compatible HTTP (feature `http`);
 //! * [`parse`]: reading a model's output (the graph after the last
 //!   `Answer:`, repaired leniently, with notes; multiple-choice letters);
 //! * [`prompt`]: the MomaGraph prompts (graph with `Answer:`, multiple choice);
@@ -7,6 +8,7 @@
 //! * [`batch`]: the reward over JSONL lines, for RL loops;
 //! * [`length`]: output length in tokens (feature `tokenizer`) or characters / 4.
 
+pub mod backend;
 pub mod batch;
 pub mod length;
 pub mod parse;
