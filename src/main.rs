@@ -34,6 +34,10 @@ enum Command {
     ValidatePlan(cli::validate_plan::ValidatePlanArgs),
     /// Plan for a PDDL task with a named search; every printed plan is validated first.
     Plan(cli::plan::PlanArgs),
+    /// Score a model output against a ground-truth graph (the graph reward), or a JSONL batch.
+    Score(cli::score::ScoreArgs),
+    /// Ask a VLM backend for the task scene graph of images and an instruction.
+    Perceive(cli::perceive::PerceiveArgs),
 }
 
 fn main() -> ExitCode {
@@ -54,6 +58,8 @@ fn main() -> ExitCode {
         Command::Graph(args) => cli::graph::run(args),
         Command::ValidatePlan(args) => cli::validate_plan::run(args),
         Command::Plan(args) => cli::plan::run(args),
+        Command::Score(args) => cli::score::run(args),
+        Command::Perceive(args) => cli::perceive::run(args),
     };
     ExitCode::from(code)
 }

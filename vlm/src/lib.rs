@@ -3,6 +3,7 @@
 //! * [`backend`]: the backend trait, replay, and OpenAI-compatible HTTP (feature `http`);
 //! * [`parse`]: reading a model's output (the graph after the last
 //!   `Answer:`, repaired leniently, with notes; multiple-choice letters);
+//! * [`perceive`]: images and an instruction through a backend to a graph;
 //! * [`prompt`]: the MomaGraph prompts (graph with `Answer:`, multiple choice);
 //! * [`reward`]: the graph reward of MomaGraph-R1 (Eq. 2), term by term;
 //! * [`batch`]: the reward over JSONL lines, for RL loops;
@@ -12,6 +13,7 @@ pub mod backend;
 pub mod batch;
 pub mod length;
 pub mod parse;
+pub mod perceive;
 pub mod prompt;
 pub mod repair;
 pub mod reward;
