@@ -2,8 +2,10 @@
 //! scores/s). Generates a deterministic batch of realistic lines (a few
 //! hundred characters of reasoning, an `Answer:` graph of 3–6 nodes and 2–4
 //! edges, a ground truth in annotation form), scores it through
-//! [`score_jsonl`] into memory, and prints scores per second; then the same
-//! for [`score_text`] alone with the ground truth reduced once.
+//! [`score_jsonl`] into memory, and prints scores per second, once with a new
+//! ground truth on every line and once with groups of 8 lines sharing one
+//! (the rollouts of a prompt); then [`score_text`] alone (output parse and
+//! reward) with the ground truth reduced up front.
 //!
 //! Run: `cargo bench -p momagraph-vlm --bench reward_batch`
 //! (`-- --lines N` to change the batch size, default 20,000).
@@ -37,6 +39,43 @@ const SPATIAL: [&str; 6] = [
     "left_of",
     "touching",
 ];
+
+/// Nanoseconds this thread has run on a CPU (Linux `schedstat`), so the
+/// rate is per core even when other processes share the machine.
+fn cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+/// Runs `f` three times; the best wall time and the best CPU time in seconds.
+fn best_of_three(mut f: impl FnMut()) -> (f64, Option<f64>) {
+    let (mut wall, mut cpu) = (f64::MAX, None::<f64>);
+    for _ in 0..3 {
+        let (t, c) = (Instant::now(), cpu_ns());
+        f();
+        wall = wall.min(t.elapsed().as_secs_f64());
+        if let (Some(c0), Some(c1)) = (c, cpu_ns()) {
+            let secs = (c1 - c0) as f64 / 1e9;
+            cpu = Some(cpu.map_or(secs, |b: f64| b.min(secs)));
+        }
+    }
+    (wall, cpu)
+}
+
+fn report(what: &str, lines: usize, (wall, cpu): (f64, Option<f64>)) {
+    let cpu = cpu.map_or(String::from("n/a"), |c| {
+        format!(
+            "{:.0} scores/s ({:.2} us/score)",
+            lines as f64 / c,
+            c * 1e6 / lines as f64
+        )
+    });
+    println!(
+        "  {what}: wall {:.0} scores/s ({:.2} us/score); on-CPU {cpu}",
+        lines as f64 / wall,
+        wall * 1e6 / lines as f64
+    );
+}
 
 struct Lcg(u64);
 
@@ -85,15 +124,21 @@ fn graph(rng: &mut Lcg, annotation: bool) -> serde_json::Value {
            "action_type": "insert", "function_type": "power_supply"})
 }
 
-fn batch(lines: usize) -> String {
+/// `lines` lines; every `group` consecutive lines share one ground truth
+/// (the rollouts of one prompt in GRPO-style training).
+fn batch(lines: usize, group: usize) -> String {
     let mut rng = Lcg(7);
     let reasoning = "The toaster must be powered, so its plug goes into the outlet \
         above the counter; the outlet is higher than and close to the toaster. "
         .repeat(3);
     let mut out = String::new();
+    let mut gt = graph(&mut rng, true);
     for i in 0..lines {
+        if i % group == 0 {
+            gt = graph(&mut rng, true);
+        }
         let pred = format!("{reasoning}\nAnswer: {}", graph(&mut rng, false));
-        let line = json!({"id": i, "pred": pred, "gt": graph(&mut rng, true)});
+        let line = json!({"id": i, "pred": pred, "gt": gt});
         out.push_str(&line.to_string());
         out.push('\n');
     }
@@ -108,31 +153,30 @@ fn main() {
         .and_then(|i| args.get(i + 1))
         .and_then(|s| s.parse().ok())
         .unwrap_or(20_000usize);
-    let input = batch(lines);
     let cfg = RewardConfig::default();
     let measure = LengthMeasure::CharsOver4;
-    println!(
-        "batch: {lines} lines, {:.1} MB, mean line {} bytes",
-        input.len() as f64 / 1e6,
-        input.len() / lines
-    );
-
-    // Warm up, then the best of three rounds.
-    let mut sink = Vec::with_capacity(input.len() / 4);
-    score_jsonl(input.as_bytes(), &mut sink, &measure, &cfg).unwrap();
-    let mut best = f64::MAX;
-    for _ in 0..3 {
-        sink.clear();
-        let t = Instant::now();
-        let s = score_jsonl(input.as_bytes(), &mut sink, &measure, &cfg).unwrap();
-        best = best.min(t.elapsed().as_secs_f64());
-        assert_eq!(s.scored, lines);
+    let mut input = String::new();
+    for group in [1, 8] {
+        input = batch(lines, group);
+        println!(
+            "batch: {lines} lines, {:.1} MB, mean line {} bytes, {group} line(s) per ground truth",
+            input.len() as f64 / 1e6,
+            input.len() / lines
+        );
+        let mut sink = Vec::with_capacity(input.len() / 4);
+        // Warm up.
+        score_jsonl(input.as_bytes(), &mut sink, &measure, &cfg).unwrap();
+        let timing = best_of_three(|| {
+            sink.clear();
+            let s = score_jsonl(input.as_bytes(), &mut sink, &measure, &cfg).unwrap();
+            assert_eq!(s.scored, lines);
+        });
+        report(
+            "score_jsonl (line JSON + gt graph + pred parse + reward)",
+            lines,
+            timing,
+        );
     }
-    println!(
-        "score_jsonl (line JSON + gt graph + pred parse + reward): {:.0} scores/s ({:.2} us/score)",
-        lines as f64 / best,
-        best * 1e6 / lines as f64
-    );
 
     // The output parse and reward alone, ground truth reduced once per line up front.
     let items: Vec<(String, ScoreGraph)> = input
@@ -146,17 +190,10 @@ fn main() {
             )
         })
         .collect();
-    let mut best = f64::MAX;
-    for _ in 0..3 {
-        let t = Instant::now();
+    let timing = best_of_three(|| {
         for (pred, gt) in &items {
             black_box(score_text(black_box(pred), gt, 100.0, &cfg));
         }
-        best = best.min(t.elapsed().as_secs_f64());
-    }
-    println!(
-        "score_text (pred parse + reward): {:.0} scores/s ({:.2} us/score)",
-        lines as f64 / best,
-        best * 1e6 / lines as f64
-    );
+    });
+    report("score_text (pred parse + reward)", lines, timing);
 }

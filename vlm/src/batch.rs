@@ -6,7 +6,9 @@
 //! line), `gt` is the ground-truth graph as a JSON object (either form) or as
 //! a string holding one, and `length` optionally gives the output's length in
 //! the penalty's unit (tokens) when the caller counted it; otherwise the
-//! [`LengthMeasure`] measures `pred`. Blank lines are skipped.
+//! [`LengthMeasure`] measures `pred`. Blank lines are skipped. Consecutive
+//! lines with the same `gt` text (the rollouts of one prompt in an RL loop)
+//! read and reduce it once.
 //!
 //! Each output line is `{"id", "action", "nodes", "edges", "format",
 //! "length", "overall"}`, or `{"id", "line", "error"}` for a line that cannot
@@ -18,6 +20,7 @@ use std::io::{BufRead, Write};
 use momagraph_graph::json::{from_value, parse_graph};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
+use serde_json::value::RawValue;
 
 use crate::length::LengthMeasure;
 use crate::reward::{Reward, RewardConfig, ScoreGraph, score_text};
@@ -51,13 +54,39 @@ pub struct BatchSummary {
 }
 
 #[derive(Deserialize)]
-struct Line {
+struct Line<'a> {
     #[serde(default)]
     id: Option<Value>,
     pred: String,
-    gt: Value,
+    #[serde(borrow)]
+    gt: &'a RawValue,
     #[serde(default)]
     length: Option<f64>,
+}
+
+/// The ground truth of the previous line, reduced, keyed by its raw text.
+#[derive(Default)]
+pub struct GtCache {
+    last: Option<(String, ScoreGraph)>,
+}
+
+impl GtCache {
+    fn get(&mut self, raw: &str) -> Result<&ScoreGraph, String> {
+        let hit = self.last.as_ref().is_some_and(|(k, _)| k == raw);
+        if !hit {
+            let v: Value = serde_json::from_str(raw).map_err(|e| e.to_string())?;
+            let g = match v {
+                Value::String(s) => parse_graph(&s),
+                v => from_value(v),
+            }
+            .map_err(|e| e.to_string())?;
+            self.last = Some((raw.to_string(), ScoreGraph::from_graph(&g)));
+        }
+        match &self.last {
+            Some((_, g)) => Ok(g),
+            None => Err("internal: ground truth cache is empty".into()),
+        }
+    }
 }
 
 #[derive(Serialize)]
@@ -80,17 +109,14 @@ struct Failed<'a> {
 /// with the result.
 pub fn score_line(
     line: &str,
+    cache: &mut GtCache,
     measure: &LengthMeasure,
     cfg: &RewardConfig,
 ) -> Result<(Option<Value>, Reward), (Option<Value>, String)> {
     let l: Line =
         serde_json::from_str(line).map_err(|e| (None, format!("not a score line: {e}")))?;
-    let gt = match l.gt {
-        Value::String(s) => parse_graph(&s),
-        v => from_value(v),
-    };
-    let gt = match gt {
-        Ok(g) => ScoreGraph::from_graph(&g),
+    let gt = match cache.get(l.gt.get()) {
+        Ok(g) => g,
         Err(e) => return Err((l.id, format!("gt: {e}"))),
     };
     let len = match l.length {
@@ -100,7 +126,7 @@ pub fn score_line(
             Err(e) => return Err((l.id, e.to_string())),
         },
     };
-    Ok((l.id, score_text(&l.pred, &gt, len, cfg)))
+    Ok((l.id, score_text(&l.pred, gt, len, cfg)))
 }
 
 /// Scores every line of `input`, writing one JSON line per input line.
@@ -113,6 +139,7 @@ pub fn score_jsonl(
     let mut summary = BatchSummary::default();
     let mut total = 0.0;
     let mut buf = Vec::with_capacity(256);
+    let mut cache = GtCache::default();
     for (i, line) in input.lines().enumerate() {
         let line = line.map_err(|source| BatchError::Read {
             line: i + 1,
@@ -122,7 +149,7 @@ pub fn score_jsonl(
             continue;
         }
         buf.clear();
-        let written = match score_line(&line, measure, cfg) {
+        let written = match score_line(&line, &mut cache, measure, cfg) {
             Ok((id, reward)) => {
                 summary.scored += 1;
                 total += reward.overall;
@@ -202,5 +229,28 @@ mod tests {
         assert_eq!(lines[3]["id"], 3);
         assert!(lines[3]["error"].as_str().unwrap().starts_with("gt:"));
         assert_eq!(s.mean_overall, 0.75);
+    }
+
+    #[test]
+    fn consecutive_lines_share_the_cached_ground_truth_only_while_it_is_equal() {
+        let a =
+            r#"{"task_instruction": "t", "action_type": "press", "nodes": ["lamp"], "edges": []}"#;
+        let b =
+            r#"{"task_instruction": "t", "action_type": "press", "nodes": ["tv"], "edges": []}"#;
+        let pred = format!("Answer: {a}");
+        let line = |gt: &str| {
+            serde_json::json!({"pred": pred, "gt": serde_json::from_str::<Value>(gt).unwrap()})
+                .to_string()
+        };
+        let mut cache = GtCache::default();
+        let m = LengthMeasure::CharsOver4;
+        let cfg = RewardConfig::default();
+        let nodes =
+            |gt: &str, cache: &mut GtCache| score_line(&line(gt), cache, &m, &cfg).unwrap().1.nodes;
+        assert_eq!(nodes(a, &mut cache), 1.0);
+        assert_eq!(nodes(a, &mut cache), 1.0);
+        // {lamp} vs {tv}: 0/2.
+        assert_eq!(nodes(b, &mut cache), 0.0);
+        assert_eq!(nodes(a, &mut cache), 1.0);
     }
 }
