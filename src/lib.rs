@@ -5,6 +5,8 @@
 //! graph compilation), [`planner`] (grounding, search, plan validation) and
 //! [`vlm`] (prompts, model-output parsing, backends, the graph reward).
 
+pub mod bench;
+
 pub use momagraph_compiler as compiler;
 pub use momagraph_graph as graph;
 pub use momagraph_planner as planner;

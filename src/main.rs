@@ -38,6 +38,8 @@ enum Command {
     Score(cli::score::ScoreArgs),
     /// Ask a VLM backend for the task scene graph of images and an instruction.
     Perceive(cli::perceive::PerceiveArgs),
+    /// Run multiple-choice bench items through a VLM backend: accuracy per tier and capability.
+    Bench(cli::bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -60,6 +62,7 @@ fn main() -> ExitCode {
         Command::Plan(args) => cli::plan::run(args),
         Command::Score(args) => cli::score::run(args),
         Command::Perceive(args) => cli::perceive::run(args),
+        Command::Bench(args) => cli::bench::run(args),
     };
     ExitCode::from(code)
 }

@@ -273,3 +273,92 @@ fn perceive_openai_error_never_shows_the_key() {
     assert!(err.contains("rejected ***"), "{err}");
     assert!(!err.contains(key) && !out.contains(key), "{err}");
 }
+
+fn bench_args(quality: &str, results: &str, mode: &str) -> Vec<String> {
+    let root = root();
+    vec![
+        "bench".into(),
+        root.join("examples/bench/items.jsonl")
+            .display()
+            .to_string(),
+        "--backend".into(),
+        "replay".into(),
+        "--responses".into(),
+        root.join(format!("examples/bench/replay/{quality}.jsonl"))
+            .display()
+            .to_string(),
+        "--results".into(),
+        results.into(),
+        "--mode".into(),
+        mode.into(),
+        "--json".into(),
+    ]
+}
+
+fn run_strings(args: &[String]) -> (i32, String, String) {
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    run(&refs)
+}
+
+#[test]
+fn bench_builtin_set_orders_the_replay_qualities() {
+    let mut rates = Vec::new();
+    for q in ["good", "mixed", "poor"] {
+        let results = scratch(&format!("bench-{q}.jsonl"));
+        let _ = std::fs::remove_file(&results);
+        let (code, out, err) = run_strings(&bench_args(
+            q,
+            results.to_str().unwrap(),
+            "graph-then-answer",
+        ));
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(v["summary"]["overall"]["items"], 40);
+        assert_eq!(v["summary"]["tiers"].as_object().unwrap().len(), 4);
+        assert_eq!(v["summary"]["capabilities"].as_object().unwrap().len(), 4);
+        let correct = v["summary"]["overall"]["correct"].as_u64().unwrap();
+        rates.push(correct);
+    }
+    // The good replay is right on every item; the others are worse, in order.
+    assert_eq!(rates[0], 40, "{rates:?}");
+    assert!(rates[0] > rates[1] && rates[1] > rates[2], "{rates:?}");
+}
+
+#[test]
+fn a_killed_bench_resumes_without_redoing_items() {
+    let results = scratch("bench-resume.jsonl");
+    let _ = std::fs::remove_file(&results);
+    let args = bench_args("mixed", results.to_str().unwrap(), "direct");
+    let (code, full, err) = run_strings(&args);
+    assert_eq!(code, 0, "{err}");
+    // Simulate a kill after 10 items, in the middle of writing the 11th line.
+    let text = std::fs::read_to_string(&results).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 40);
+    let cut = format!(
+        "{}\n{}",
+        lines[..10].join("\n"),
+        &lines[10][..lines[10].len() / 2]
+    );
+    std::fs::write(&results, cut).unwrap();
+    // The 10 complete lines must survive unchanged; the cut one is redone.
+    let (code, again, err) = run_strings(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("40 items: 10 from"), "{err}");
+    assert!(err.contains("30 run now"), "{err}");
+    let after = std::fs::read_to_string(&results).unwrap();
+    assert_eq!(after.lines().count(), 40);
+    assert_eq!(
+        after.lines().take(10).collect::<Vec<_>>(),
+        lines[..10].to_vec()
+    );
+    // Same summary as the uninterrupted run.
+    let s = |o: &str| serde_json::from_str::<serde_json::Value>(o).unwrap()["summary"].clone();
+    assert_eq!(s(&full), s(&again));
+    // A third run has nothing left to do.
+    let (_, _, err) = run_strings(&args);
+    assert!(
+        err.contains("40 items: 40 from") && err.contains("0 run now"),
+        "{err}"
+    );
+}

@@ -1,5 +1,6 @@
 //! One module per command-line verb; each exposes `XxxArgs` and `run(args) -> u8`.
 
+pub mod bench;
 pub mod compile;
 pub mod demo;
 pub mod graph;

@@ -23,16 +23,9 @@ pub enum BackendKind {
     Replay,
 }
 
-/// Arguments of `momagraph perceive`.
+/// Which backend answers, and its settings (shared by `perceive` and `bench`).
 #[derive(Debug, Args)]
-#[command(
-    after_help = "Prints the graph in canonical JSON on stdout and the parse notes and \
-validation report on stderr. With --plan, the graph is compiled and planned for as `momagraph \
-plan` does, and the plan goes to stdout instead (save the graph with --out). The API key is read \
-from the environment variable named by --api-key-env and never printed. Exit status: 0 a valid \
-graph (and with --plan a plan), 1 no graph, an invalid graph or a backend error, 3/4 as for plan."
-)]
-pub struct PerceiveArgs {
+pub struct BackendOptions {
     /// Which backend answers.
     #[arg(long, value_enum)]
     pub backend: BackendKind,
@@ -60,6 +53,21 @@ pub struct PerceiveArgs {
     /// Recorded outputs: a file, a JSONL of {"id", "output"}, or a directory (replay).
     #[arg(long, value_name = "FILE", required_if_eq("backend", "replay"))]
     pub responses: Option<PathBuf>,
+}
+
+/// Arguments of `momagraph perceive`.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Prints the graph in canonical JSON on stdout and the parse notes and \
+validation report on stderr. With --plan, the graph is compiled and planned for as `momagraph \
+plan` does, and the plan goes to stdout instead (save the graph with --out). The API key is read \
+from the environment variable named by --api-key-env and never printed. Exit status: 0 a valid \
+graph (and with --plan a plan), 1 no graph, an invalid graph or a backend error, 3/4 as for plan."
+)]
+pub struct PerceiveArgs {
+    /// The backend and its settings.
+    #[command(flatten)]
+    pub backend: BackendOptions,
     /// The item's id, to pick its output from a replay JSONL or directory.
     #[arg(long)]
     pub id: Option<String>,
@@ -80,7 +88,8 @@ pub struct PerceiveArgs {
     pub json: bool,
 }
 
-fn make_backend(args: &PerceiveArgs) -> Result<Box<dyn Backend>, String> {
+/// Builds the backend the options name.
+pub fn make_backend(args: &BackendOptions) -> Result<Box<dyn Backend>, String> {
     match args.backend {
         BackendKind::Replay => {
             let path = args
@@ -124,7 +133,7 @@ pub fn run(args: PerceiveArgs) -> u8 {
 }
 
 fn execute(args: &PerceiveArgs) -> Result<u8, String> {
-    let backend = make_backend(args)?;
+    let backend = make_backend(&args.backend)?;
     let images = args
         .images
         .iter()

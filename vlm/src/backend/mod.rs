@@ -186,4 +186,9 @@ pub trait Backend {
     fn name(&self) -> String;
     /// Asks the model.
     fn complete(&self, request: &Request) -> Result<Completion, BackendError>;
+    /// Whether the backend looks at images (a replay does not, so a harness
+    /// need not read them).
+    fn uses_images(&self) -> bool {
+        true
+    }
 }

@@ -130,6 +130,10 @@ impl Backend for Replay {
         format!("replay:{}", self.source.display())
     }
 
+    fn uses_images(&self) -> bool {
+        false
+    }
+
     fn complete(&self, request: &Request) -> Result<Completion, BackendError> {
         if let Some(id) = &request.id {
             if let Some(text) = self.outputs.get(id) {

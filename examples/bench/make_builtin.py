@@ -1,0 +1,128 @@
+#!/usr/bin/env python3
+"""Writes the built-in bench set: items.jsonl (40 MomaGraph-Bench-style
+multiple-choice items, text only) and replay outputs of three qualities in
+replay/: good (every answer right, well-formed graphs), mixed (about 60 %
+right, some choices only as a last "(X)", some missing), poor (about 25 %
+right, broken and truncated graphs). Deterministic: run it again and the
+files do not change.
+
+    python3 examples/bench/make_builtin.py
+"""
+import json
+import random
+from pathlib import Path
+
+HERE = Path(__file__).parent
+
+# (task, trigger, target, functional, spatial of trigger to target, action, function type, goal state)
+SCENES = [
+    ("Power on the toaster.", "electric outlet", "toaster", "power_by", ["higher_than", "close"], "insert", "power_supply", "powered on"),
+    ("Turn on the TV.", "remote control", "tv", "control", ["in_front_of", "far"], "press", "device_control", "on"),
+    ("Open the fridge.", "handle", "fridge", "open_or_close", ["touching", "in_front_of"], "pull", "open_close_control", "open"),
+    ("Turn on the ceiling light.", "light switch", "ceiling light", "control", ["lower_than", "far"], "press", "device_control", "on"),
+    ("Light the front left burner.", "knob", "burner", "adjust", ["in_front_of", "lower_than", "close"], "rotate", "parameter_adjustment", "lit"),
+    ("Turn on the kitchen tap.", "faucet handle", "faucet", "control", ["touching", "higher_than"], "rotate", "water_flow_control", "running"),
+    ("Open the left cabinet door.", "handle", "cabinet door", "open_or_close", ["touching", "right_of"], "pull", "open_close_control", "open"),
+    ("Turn up the air conditioner.", "remote control", "air conditioner", "adjust", ["lower_than", "far"], "press", "parameter_adjustment", "cooler"),
+    ("Close the microwave.", "microwave door", "microwave", "open_or_close", ["touching", "in_front_of"], "push", "open_close_control", "closed"),
+    ("Charge the phone.", "charger", "phone", "power_by", ["close", "left_of"], "insert", "power_supply", "charging"),
+]
+DISTRACTORS = ["sofa", "dining table", "window", "rug", "book shelf", "plant", "mirror", "trash can"]
+ACTIONS = ["press", "rotate", "pull", "push", "open", "close", "insert"]
+SPATIAL_WORDS = {
+    "higher_than": "above", "lower_than": "below", "left_of": "to the left of",
+    "right_of": "to the right of", "in_front_of": "in front of", "touching": "attached to",
+    "close": "next to", "far": "far from",
+}
+CAPABILITIES = ["functional relation", "action type", "spatial relation", "state"]
+LETTERS = "ABCD"
+
+
+def items(rng):
+    out = []
+    for i in range(40):
+        task, trig, tgt, func, spatial, action, ftype, state = SCENES[i % len(SCENES)]
+        cap = CAPABILITIES[i // 10]
+        tier = f"T{(i % 4) + 1}"
+        if cap == "functional relation":
+            q = f"Which object must the robot interact with to carry out the task?"
+            right = f"the {trig}"
+            wrong = [f"the {d}" for d in rng.sample(DISTRACTORS, 3)]
+        elif cap == "action type":
+            q = f"Which primitive action should the robot perform on the {trig}?"
+            right = action
+            wrong = rng.sample([a for a in ACTIONS if a != action], 3)
+        elif cap == "spatial relation":
+            word = SPATIAL_WORDS[spatial[0]]
+            q = f"Where is the {trig} relative to the {tgt}?"
+            right = f"{word} the {tgt}"
+            others = [w for k, w in SPATIAL_WORDS.items() if k not in spatial]
+            wrong = [f"{w} the {tgt}" for w in rng.sample(others, 3)]
+        else:
+            q = f"What state should the {tgt} be in when the task is done?"
+            right = state
+            wrong = rng.sample([s for *_, s in SCENES if s != state], 3)
+        options = wrong[:]
+        pos = rng.randrange(4)
+        options.insert(pos, right)
+        item = {
+            "idx": i,
+            "images": [],
+            "task_instruction": task,
+            "question": q,
+            "options": options if i % 5 else " ".join(f"({LETTERS[k]}) {o}" for k, o in enumerate(options)),
+            "correct_answer": f"({LETTERS[pos]})" if i % 2 else LETTERS[pos],
+            "tier": tier,
+            "capability": cap,
+        }
+        out.append((item, SCENES[i % len(SCENES)]))
+    return out
+
+
+def graph(scene, quality, rng):
+    task, trig, tgt, func, spatial, action, ftype, _ = scene
+    g = {
+        "task_instruction": task,
+        "nodes": [trig, tgt],
+        "edges": [{"functional_relationship": func, "object1": trig, "object2": tgt,
+                   "spatial_relations": spatial, "is_touching": "touching" in spatial}],
+        "action_type": action,
+        "function_type": ftype,
+    }
+    text = json.dumps(g)
+    if quality == "poor" and rng.random() < 0.5:
+        return f"The {trig} is probably relevant.\nAnswer: {text[: len(text) // 2]}"
+    if quality == "mixed" and rng.random() < 0.3:
+        single = text.replace('"', "'")
+        return f"Looking at the scene.\nAnswer: ```json\n{single}\n```"
+    return f"The {trig} {func.replace('_', ' ')} the {tgt}.\nAnswer: {text}"
+
+
+def answer(item, quality, rng):
+    correct = item["correct_answer"].strip("()")
+    p_right = {"good": 1.0, "mixed": 0.6, "poor": 0.25}[quality]
+    letter = correct if rng.random() < p_right else rng.choice([l for l in LETTERS if l != correct])
+    style = rng.random()
+    if quality == "good" or style < 0.6:
+        return f"Considering the task and the options, option ({letter}) fits.\nFinal Choice: ({letter})"
+    if style < 0.85:
+        return f"I think the answer is ({letter})"
+    return "I cannot tell from the views."
+
+
+def main():
+    rng = random.Random(15)
+    its = items(rng)
+    with open(HERE / "items.jsonl", "w") as f:
+        for item, _ in its:
+            f.write(json.dumps(item) + "\n")
+    for quality in ["good", "mixed", "poor"]:
+        qrng = random.Random(f"{quality}-15")
+        with open(HERE / "replay" / f"{quality}.jsonl", "w") as f:
+            for item, scene in its:
+                f.write(json.dumps({"id": f"{item['idx']}:graph", "output": graph(scene, quality, qrng)}) + "\n")
+                f.write(json.dumps({"id": item["idx"], "output": answer(item, quality, qrng)}) + "\n")
+
+
+if __name__ == "__main__":
+    main()
