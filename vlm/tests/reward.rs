@@ -360,6 +360,51 @@ fn hand_computed_cases() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// The JSONL batch path (what `momagraph score --batch` and RL loops use)
+/// gives the same numbers as the table, line for line.
+#[test]
+fn the_batch_scorer_reproduces_the_table() {
+    let cases: Vec<Case> = cases()
+        .into_iter()
+        .filter(|c| c.weights == Weights::default())
+        .collect();
+    let mut input = String::new();
+    for c in &cases {
+        let gt: serde_json::Value = serde_json::from_str(&c.gt).unwrap();
+        input.push_str(
+            &serde_json::json!({"id": c.name, "pred": c.pred, "gt": gt, "length": c.len})
+                .to_string(),
+        );
+        input.push('\n');
+    }
+    let mut out = Vec::new();
+    let summary = momagraph_vlm::batch::score_jsonl(
+        input.as_bytes(),
+        &mut out,
+        &momagraph_vlm::LengthMeasure::CharsOver4,
+        &RewardConfig::default(),
+    )
+    .unwrap();
+    assert_eq!(summary.scored, cases.len());
+    let text = String::from_utf8(out).unwrap();
+    for (c, line) in cases.iter().zip(text.lines()) {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert_eq!(v["id"], c.name);
+        let got: Vec<f64> = ["action", "nodes", "edges", "format", "length", "overall"]
+            .iter()
+            .map(|k| v[k].as_f64().unwrap())
+            .collect();
+        for (g, w) in got.iter().zip(c.want) {
+            assert!(
+                (g - w).abs() < 1e-5,
+                "{}: got {got:?}, want {:?}",
+                c.name,
+                c.want
+            );
+        }
+    }
+}
+
 #[test]
 fn the_reward_is_symmetric_in_nodes_but_not_in_edges() {
     let a = parse_graph(&gt_model(NODES2, &outlet_edge("power_by", ""), "insert")).unwrap();
