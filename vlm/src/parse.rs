@@ -192,21 +192,39 @@ fn locate(text: &str, notes: &mut Vec<Note>) -> String {
     region.to_string()
 }
 
+/// The first JSON value of `region` when it is strict JSON already (the
+/// common case, read without the repair pass); text after it is ignored.
+fn strict_value(region: &str) -> Option<Value> {
+    let start = region.find(['{', '['])?;
+    if region.len() as u64 > ParseOptions::default().max_bytes {
+        return None;
+    }
+    serde_json::Deserializer::from_str(&region[start..])
+        .into_iter::<Value>()
+        .next()?
+        .ok()
+}
+
 /// Parses a model output (reasoning, then `Answer: {json}`), or a bare graph.
 pub fn parse_output(text: &str) -> ParsedOutput {
     let mut notes = Vec::new();
     let region = locate(text, &mut notes);
-    let Some(repaired) = repair_json(&region) else {
-        notes.push(Note::NoJson);
-        return ParsedOutput { graph: None, notes };
-    };
-    notes.extend(repaired.repairs.iter().copied().map(Note::Repaired));
-    let truncated = repaired.repairs.contains(&Repair::Truncated);
-    let mut value = match parse_value_with(&repaired.json, &ParseOptions::default()) {
-        Ok(v) => v,
-        Err(e) => {
-            notes.push(Note::Json(e.to_string()));
-            return ParsedOutput { graph: None, notes };
+    let (mut value, truncated) = match strict_value(&region) {
+        Some(v) => (v, false),
+        None => {
+            let Some(repaired) = repair_json(&region) else {
+                notes.push(Note::NoJson);
+                return ParsedOutput { graph: None, notes };
+            };
+            notes.extend(repaired.repairs.iter().copied().map(Note::Repaired));
+            let truncated = repaired.repairs.contains(&Repair::Truncated);
+            match parse_value_with(&repaired.json, &ParseOptions::default()) {
+                Ok(v) => (v, truncated),
+                Err(e) => {
+                    notes.push(Note::Json(e.to_string()));
+                    return ParsedOutput { graph: None, notes };
+                }
+            }
         }
     };
     let Some(map) = value.as_object_mut() else {
