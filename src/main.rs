@@ -48,6 +48,12 @@ enum Command {
     ValidatePlan(cli::validate_plan::ValidatePlanArgs),
     /// Plan for a task scene graph or a PDDL task; every printed plan is validated first.
     Plan(cli::plan::PlanArgs),
+    /// Score a model output against a ground-truth graph (the graph reward), or a JSONL batch.
+    Score(cli::score::ScoreArgs),
+    /// Ask a VLM backend for the task scene graph of images and an instruction.
+    Perceive(cli::perceive::PerceiveArgs),
+    /// Run multiple-choice bench items through a VLM backend: accuracy per tier and capability.
+    Bench(cli::bench::BenchArgs),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
     Completions(CompletionsArgs),
 }
@@ -81,6 +87,9 @@ fn main() -> ExitCode {
         Command::Graph(args) => cli::graph::run(args),
         Command::ValidatePlan(args) => cli::validate_plan::run(args),
         Command::Plan(args) => cli::plan::run(args),
+        Command::Score(args) => cli::score::run(args),
+        Command::Perceive(args) => cli::perceive::run(args),
+        Command::Bench(args) => cli::bench::run(args),
         Command::Completions(args) => {
             use clap::CommandFactory;
             let mut buf = Vec::new();
