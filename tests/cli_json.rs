@@ -419,3 +419,41 @@ fn graph_show_marks_values_it_could_not_understand() {
         "{stdout}"
     );
 }
+
+#[test]
+fn a_run_longer_than_a_second_reports_progress_unless_quiet() {
+    let d = p("tests/data/benchmarks/taskography/v2/domain.pddl");
+    let q = p(
+        "tests/data/benchmarks/taskography/v2/medium10/AdairsvilleTaskographyv2Rearrangement124.pddl",
+    );
+    // Blind A* cannot finish this task in 1.5 s: the run lasts until the limit.
+    let args = [
+        "plan",
+        "--search",
+        "astar-blind",
+        "--time-limit",
+        "1.5",
+        "--domain",
+        &d,
+        "--problem",
+        &q,
+    ];
+    let (code, _, stderr) = run(&args);
+    assert_eq!(code, 4, "{stderr}");
+    let line = stderr
+        .lines()
+        .find(|l| l.starts_with("[t=1."))
+        .unwrap_or_else(|| panic!("no progress line after a second:\n{stderr}"));
+    assert!(
+        line.contains("] searching: ") && line.contains(" expanded, ") && line.contains("best h "),
+        "{line}"
+    );
+    let mut quiet = args.to_vec();
+    quiet.push("--quiet");
+    let (code, _, stderr) = run(&quiet);
+    assert_eq!(code, 4);
+    assert!(
+        !stderr.contains("[t="),
+        "--quiet prints no progress:\n{stderr}"
+    );
+}

@@ -19,7 +19,8 @@ use momagraph_pddl::{Domain, Problem};
 use momagraph_planner::api::Stats;
 use momagraph_planner::plan::format_cost;
 use momagraph_planner::{
-    LimitKind, Limits, Outcome, Plan, PlannerError, SearchConfig, ValidationError, validate_plan,
+    LimitKind, Limits, Outcome, Plan, PlannerError, Progress, SearchConfig, ValidationError,
+    validate_plan,
 };
 
 /// Why the pipeline stopped before a plan could be searched for or trusted.
@@ -230,12 +231,24 @@ pub fn solve_pddl(
     limits: Limits,
     source_name: &str,
 ) -> Result<Solution, PipelineError> {
-    let outcome = momagraph_planner::plan(domain, problem, config, limits).map_err(|error| {
-        PipelineError::Planner {
+    solve_pddl_observed(domain, problem, config, limits, source_name, None)
+}
+
+/// [`solve_pddl`], with the planner writing live counters to `progress`
+/// for a reporter (the command line's progress lines).
+pub fn solve_pddl_observed(
+    domain: &Domain,
+    problem: &Problem,
+    config: &SearchConfig,
+    limits: Limits,
+    source_name: &str,
+    progress: Option<&'static Progress>,
+) -> Result<Solution, PipelineError> {
+    let outcome = momagraph_planner::plan_observed(domain, problem, config, limits, progress)
+        .map_err(|error| PipelineError::Planner {
             source_name: source_name.to_string(),
             error,
-        }
-    })?;
+        })?;
     Ok(match outcome {
         Outcome::Solved { plan, cost, stats } => {
             let valid =

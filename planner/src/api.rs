@@ -14,7 +14,7 @@ use crate::ground::{GroundOptions, ground_with};
 use crate::plan::Plan;
 use crate::registry::SearchConfig;
 use crate::relevance::prune;
-use crate::search::{Budget, Limits};
+use crate::search::{Budget, Limits, Phase, Progress};
 use crate::task::{OpId, Task};
 
 pub use crate::outcome::{Outcome, PlanSteps, PreparedTask, Stats, Status, Timings};
@@ -65,8 +65,26 @@ pub fn plan(
     config: &SearchConfig,
     limits: Limits,
 ) -> Result<Outcome, PlannerError> {
-    let budget = Budget::for_call(Instant::now(), limits);
+    plan_observed(domain, problem, config, limits, None)
+}
+
+/// [`plan`], writing live counters to `progress` (phase, expansions,
+/// evaluations, states, best heuristic value) for a reporter to read.
+pub fn plan_observed(
+    domain: &Domain,
+    problem: &Problem,
+    config: &SearchConfig,
+    limits: Limits,
+    progress: Option<&'static Progress>,
+) -> Result<Outcome, PlannerError> {
+    let budget = Budget {
+        progress,
+        ..Budget::for_call(Instant::now(), limits)
+    };
     drive(config, Some((domain, problem)), &budget, |allowed| {
+        if let Some(p) = progress {
+            p.set_phase(Phase::Grounding);
+        }
         let allowed = allowed.map(<[bool]>::to_vec);
         match ground_task_until(domain, problem, allowed, budget.deadline) {
             Ok(prepared) => Ok(Some(prepared)),

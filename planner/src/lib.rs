@@ -65,7 +65,9 @@ pub mod session;
 pub mod state;
 pub mod task;
 
-pub use api::{Outcome, PlanSteps, PreparedTask, Stats, Status, Timings, ground_task, plan};
+pub use api::{
+    Outcome, PlanSteps, PreparedTask, Stats, Status, Timings, ground_task, plan, plan_observed,
+};
 pub use compose::Search;
 pub use error::PlannerError;
 pub use ground::ground;
@@ -75,5 +77,5 @@ pub use momagraph_pddl::{
     validate_plan,
 };
 pub use registry::{SEARCHES, SearchConfig, default_search, find_search};
-pub use search::{Budget, LimitKind, Limits};
+pub use search::{Budget, LimitKind, Limits, Phase, Progress, ProgressSnapshot};
 pub use session::Session;

@@ -11,11 +11,13 @@ use std::time::{Duration, Instant};
 
 use clap::Args;
 use clap::builder::PossibleValuesParser;
-use momagraph::pipeline::{Solution, Solved, solve_pddl};
+use momagraph::pipeline::{Solution, Solved, solve_pddl, solve_pddl_observed};
 use momagraph_compiler::compile::StepMeaning;
 use momagraph_pddl::{parse_domain, parse_problem};
 use momagraph_planner::api::Stats;
-use momagraph_planner::{Limits, SEARCHES, SearchConfig, default_search, find_search};
+use momagraph_planner::{
+    Limits, Phase, Progress, ProgressSnapshot, SEARCHES, SearchConfig, default_search, find_search,
+};
 use serde_json::{Value, json};
 
 use super::compile::pddl_texts;
@@ -33,7 +35,9 @@ GRAPH.json (or one of the PDDL files) may be `-` for standard input. \
 Prints the plan in IPC form, one `(action arg...)` a line, then `; cost = N (unit cost)` \
 or `(general cost)`; for a graph, each step is then explained as a comment naming the \
 graph nodes and the Q5 skill that executes it. Every printed plan has passed the \
-independent lifted plan validator. Statistics go to stderr (not with --quiet).",
+independent lifted plan validator. Statistics go to stderr; a run longer than a second \
+prints a progress line there each second (phase, states expanded, best heuristic value). \
+--quiet silences both.",
     after_help = "Exit status: 0 plan found and valid, 1 bad input (or an internal error), \
 2 usage error, 3 task proven unsolvable, 4 time or memory limit reached."
 )]
@@ -71,7 +75,7 @@ pub struct PlanArgs {
     /// Print one JSON object (plan, cost, statistics, timings) instead; errors too.
     #[arg(long)]
     pub json: bool,
-    /// Print no statistics on stderr.
+    /// Print no statistics and no progress lines on stderr.
     #[arg(long, short)]
     pub quiet: bool,
 }
@@ -199,8 +203,21 @@ fn execute(args: &PlanArgs) -> Result<u8, Failure> {
             .memory_limit
             .map(|mb| (mb as usize).saturating_mul(1 << 20)),
     };
-    let mut solution = solve_pddl(&input.domain, &input.problem, config, limits, &input.name)
-        .map_err(|e| failure(&e))?;
+    let mut solution = if args.quiet {
+        solve_pddl(&input.domain, &input.problem, config, limits, &input.name)
+    } else {
+        with_progress_lines(start, |board| {
+            solve_pddl_observed(
+                &input.domain,
+                &input.problem,
+                config,
+                limits,
+                &input.name,
+                Some(board),
+            )
+        })
+    }
+    .map_err(|e| failure(&e))?;
     if let (Solution::Solved(s), Some(p)) = (&mut solution, &input.prepared) {
         s.steps =
             momagraph::pipeline::explain_plan(&p.compiled, &s.plan).map_err(|e| failure(&e))?;
@@ -265,6 +282,48 @@ fn execute(args: &PlanArgs) -> Result<u8, Failure> {
                 eprintln!("{which} limit reached before a plan was found");
             }
             Ok(4)
+        }
+    }
+}
+
+/// Runs `work` with a progress board; a reporter thread prints a progress
+/// line on stderr each second once the run has taken longer than a second
+/// (`[t=2.0s] searching: 1234 expanded, 2345 evaluated, 3456 states, best h 7`),
+/// as Fast Downward prints its progress.
+fn with_progress_lines<T>(start: Instant, work: impl FnOnce(&'static Progress) -> T) -> T {
+    // One board per command: leaked so the planner may hold it as 'static.
+    let board: &'static Progress = Box::leak(Box::new(Progress::new()));
+    let done = std::sync::atomic::AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        scope.spawn(|| {
+            let mut next = 1.0;
+            while !done.load(std::sync::atomic::Ordering::Relaxed) {
+                std::thread::sleep(Duration::from_millis(20));
+                let t = start.elapsed().as_secs_f64();
+                if t < next {
+                    continue;
+                }
+                next = t.floor() + 1.0;
+                eprintln!("{}", progress_line(t, &board.snapshot()));
+            }
+        });
+        let out = work(board);
+        done.store(true, std::sync::atomic::Ordering::Relaxed);
+        out
+    })
+}
+
+/// One progress line for a snapshot taken `t` seconds into the run.
+pub fn progress_line(t: f64, p: &ProgressSnapshot) -> String {
+    match p.phase {
+        Phase::Grounding => format!("[t={t:.1}s] grounding"),
+        Phase::Idle => format!("[t={t:.1}s] parsing"),
+        Phase::Searching => {
+            let h = p.best_h.map_or("-".to_string(), |h| format!("{h}"));
+            format!(
+                "[t={t:.1}s] searching: {} expanded, {} evaluated, {} states, best h {h}",
+                p.expanded, p.evaluated, p.states
+            )
         }
     }
 }

@@ -379,6 +379,7 @@ impl<'t> Alternation<'t> {
             }
             self.sp.stats.evaluated += 1;
             let e = self.ff.evaluate(task, &succ, &mut ff_pref);
+            self.sp.note(&e);
             if let Some(l) = self.sp.check_after_eval(&self.ff, open_len) {
                 self.sp.finish(open_len);
                 return Some(SearchResult::Limit(l));

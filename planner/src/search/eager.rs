@@ -154,6 +154,7 @@ pub fn eager_search(
             if new {
                 sp.stats.evaluated += 1;
                 let e = h.evaluate(task, &succ, &mut child_pref);
+                sp.note(&e);
                 let open_len = open.len() + open_pref.len();
                 if let Some(l) = sp.check_after_eval(&*h, open_len) {
                     sp.finish(open_len);

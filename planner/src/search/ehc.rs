@@ -105,6 +105,7 @@ pub fn ehc_search(task: &Task, h: &mut dyn Heuristic, budget: &Budget) -> (EhcRe
                 helpful.push(Vec::new());
                 sp.stats.evaluated += 1;
                 let e = h.evaluate(task, &succ, &mut child_pref);
+                sp.note(&e);
                 if let Some(l) = sp.check_after_eval(&*h, queue.len()) {
                     sp.stats.states += reg.len() as u64;
                     sp.finish(queue.len());

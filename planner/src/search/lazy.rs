@@ -97,6 +97,7 @@ pub fn lazy_search(
         }
         sp.stats.evaluated += 1;
         let e = h.evaluate(task, &succ, &mut pref);
+        sp.note(&e);
         if let Some(l) = sp.check_after_eval(&*h, open_len) {
             sp.finish(open_len);
             return (SearchResult::Limit(l), sp.stats);

@@ -53,6 +53,117 @@ pub struct Budget {
     /// plan found late is still validated and printed within the limit
     /// ([`Budget::for_post_optimization`]).
     pub post_deadline: Option<Instant>,
+    /// Live counters another thread may read to report progress.
+    pub progress: Option<&'static Progress>,
+}
+
+/// What a planner call is doing, for progress reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Not started, or between steps.
+    Idle,
+    /// Grounding (and pruning) a focus level.
+    Grounding,
+    /// Searching (the first plan or a post-optimization step).
+    Searching,
+}
+
+/// Live counters of a running planner call: the searches write them at
+/// their limit checks, a watcher thread reads them (the command line prints
+/// a progress line every second, as Fast Downward does). Counts are those of
+/// the search running now; `best_h` is the lowest heuristic value any
+/// evaluation of the call has seen.
+#[derive(Debug)]
+pub struct Progress {
+    phase: std::sync::atomic::AtomicU8,
+    expanded: std::sync::atomic::AtomicU64,
+    evaluated: std::sync::atomic::AtomicU64,
+    states: std::sync::atomic::AtomicU64,
+    best_h: std::sync::atomic::AtomicU64,
+}
+
+/// One reading of [`Progress`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProgressSnapshot {
+    /// What the call is doing.
+    pub phase: Phase,
+    /// States expanded by the running search.
+    pub expanded: u64,
+    /// Heuristic evaluations of the running search.
+    pub evaluated: u64,
+    /// States stored by the running search.
+    pub states: u64,
+    /// The lowest heuristic value seen so far (`None`: none yet).
+    pub best_h: Option<f64>,
+}
+
+impl Default for Progress {
+    fn default() -> Self {
+        Progress::new()
+    }
+}
+
+impl PartialEq for Progress {
+    /// Two boards are equal when they are the same board.
+    fn eq(&self, other: &Self) -> bool {
+        std::ptr::eq(self, other)
+    }
+}
+
+impl Progress {
+    /// A fresh board: idle, no counts.
+    pub const fn new() -> Self {
+        use std::sync::atomic::{AtomicU8, AtomicU64};
+        Progress {
+            phase: AtomicU8::new(0),
+            expanded: AtomicU64::new(0),
+            evaluated: AtomicU64::new(0),
+            states: AtomicU64::new(0),
+            best_h: AtomicU64::new(f64::INFINITY.to_bits()),
+        }
+    }
+
+    /// The counters now.
+    pub fn snapshot(&self) -> ProgressSnapshot {
+        use std::sync::atomic::Ordering::Relaxed;
+        let h = f64::from_bits(self.best_h.load(Relaxed));
+        ProgressSnapshot {
+            phase: match self.phase.load(Relaxed) {
+                1 => Phase::Grounding,
+                2 => Phase::Searching,
+                _ => Phase::Idle,
+            },
+            expanded: self.expanded.load(Relaxed),
+            evaluated: self.evaluated.load(Relaxed),
+            states: self.states.load(Relaxed),
+            best_h: h.is_finite().then_some(h),
+        }
+    }
+
+    /// Records what the call is doing.
+    pub fn set_phase(&self, phase: Phase) {
+        let v = match phase {
+            Phase::Idle => 0,
+            Phase::Grounding => 1,
+            Phase::Searching => 2,
+        };
+        self.phase.store(v, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    fn record(&self, stats: &SearchStats, states: u64) {
+        use std::sync::atomic::Ordering::Relaxed;
+        self.phase.store(2, Relaxed);
+        self.expanded.store(stats.expanded, Relaxed);
+        self.evaluated.store(stats.evaluated, Relaxed);
+        self.states.store(states, Relaxed);
+    }
+
+    fn note_h(&self, h: f64) {
+        use std::sync::atomic::Ordering::Relaxed;
+        let _ = self.best_h.fetch_update(Relaxed, Relaxed, |b| {
+            (h < f64::from_bits(b)).then(|| h.to_bits())
+        });
+    }
 }
 
 impl Budget {
@@ -67,6 +178,7 @@ impl Budget {
             post_deadline: limits
                 .time
                 .map(|t| start + t - (t / 20).min(Duration::from_secs(1))),
+            progress: None,
         }
     }
 
@@ -340,8 +452,18 @@ impl<'t> Space<'t> {
         self.check(open_entries)
     }
 
-    /// Checks the limits now.
+    /// Records a heuristic estimate for progress reports.
+    pub fn note(&self, e: &Estimate) {
+        if let (Some(p), Estimate::Value(h)) = (self.budget.progress, e) {
+            p.note_h(*h);
+        }
+    }
+
+    /// Checks the limits now (and updates the progress board).
     pub fn check_now(&mut self, open_entries: usize) -> Option<LimitKind> {
+        if let Some(p) = self.budget.progress {
+            p.record(&self.stats, self.reg.len() as u64);
+        }
         if self.budget.expired() {
             return Some(LimitKind::Time);
         }
