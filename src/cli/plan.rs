@@ -360,18 +360,8 @@ fn json_report(status: &str, solved: Option<&Solved>, s: Stats, t: &Timings, gra
     let mut v = json!({
         "status": status,
         "search": t.search,
-        "statistics": {
-            "facts": s.ground.facts,
-            "operators": s.ground.ops,
-            "relevant_operators": s.relevance.ops_after,
-            "focus_levels": s.focus_levels,
-            "expanded": s.search.expanded,
-            "evaluated": s.search.evaluated,
-            "generated": s.search.generated,
-            "dead_ends": s.search.dead_ends,
-            "states": s.search.states,
-            "memory_bytes": s.search.memory_bytes,
-        },
+        // Derived from the planner's serializable statistics.
+        "statistics": serde_json::to_value(&s).unwrap_or(Value::Null),
         "timings": {
             "parse_s": t.parse_s,
             "ground_s": s.ground_time_s,
