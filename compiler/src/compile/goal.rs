@@ -6,6 +6,7 @@ use rustc_hash::FxHashMap;
 
 use super::categories::{Categorized, normalize};
 use super::knowledge::CategoryTable;
+use super::refer::{self, Grounding, Phrase, Prep, Scene};
 use super::trace::GoalSource;
 
 /// A state variable the compiler gives a node because of its edges.
@@ -97,6 +98,8 @@ pub struct GoalPlan {
     pub intent: Option<Intent>,
     /// In words.
     pub derivation: String,
+    /// How each noun phrase was grounded, in clause order.
+    pub groundings: Vec<Grounding>,
 }
 
 /// Why no goal could be found.
@@ -134,6 +137,29 @@ pub enum GoalError {
         intent: String,
         /// What is missing.
         missing: String,
+    },
+    /// A clause of the instruction cannot be grounded.
+    #[error("cannot ground the clause {clause:?} of {instruction:?} ({intent}): {reason}")]
+    UngroundedClause {
+        /// The instruction.
+        instruction: String,
+        /// The clause.
+        clause: String,
+        /// What it asks for.
+        intent: String,
+        /// Why.
+        reason: String,
+    },
+    /// A noun phrase names no node, or several where it names one.
+    #[error("cannot ground the clause {clause:?} of {instruction:?}: {error}")]
+    Refer {
+        /// The instruction.
+        instruction: String,
+        /// The clause.
+        clause: String,
+        /// What is wrong with the phrase.
+        #[source]
+        error: Box<refer::ReferError>,
     },
     /// Neither the instruction nor the action or function type says what to do.
     #[error(
@@ -299,6 +325,7 @@ fn explicit(
         source: GoalSource::Explicit,
         intent: None,
         derivation: "the graph's goal field".into(),
+        groundings: Vec::new(),
     })
 }
 
@@ -520,41 +547,61 @@ fn atoms_for(inp: &GoalInput<'_>, intent: Intent, node: usize) -> Vec<(GoalAtom,
     v
 }
 
-/// Whether the instruction mentions a node (label, numbered/plural form,
-/// canonical label, a synonym or the head noun).
-fn mentions(inp: &GoalInput<'_>, w: &[String], node: usize) -> bool {
-    let mut phrases: Vec<String> = Vec::new();
-    for n in 1..=3usize {
-        for win in w.windows(n) {
-            let p = win.join("_");
-            phrases.push(p.clone());
-            if let Some(s) = p.strip_suffix('s') {
-                phrases.push(s.to_string());
-            }
-        }
-    }
+/// Where the clause's words name a node: the longest window `[start, end)`
+/// that spells its label, canonical label or a synonym (numbered or plural),
+/// the last one when several do; with whether the plural form matched.
+/// Node ids are not spellings: renaming them changes nothing.
+fn mention_span(inp: &GoalInput<'_>, w: &[String], node: usize) -> Option<(usize, usize, bool)> {
     let nd = &inp.graph.nodes[node];
-    let mut spellings = vec![normalize(&nd.label), normalize(&nd.id)];
-    let stripped: Vec<String> = spellings
-        .iter()
-        .map(|s| {
-            s.trim_end_matches(|c: char| c.is_ascii_digit() || c == '_')
-                .to_string()
-        })
-        .collect();
-    spellings.extend(stripped);
+    let label = normalize(&nd.label);
+    let mut spellings = vec![
+        label
+            .trim_end_matches(|c: char| c.is_ascii_digit() || c == '_')
+            .to_string(),
+        label.clone(),
+    ];
     if let Some(c) = &inp.cats[node].canonical {
         spellings.extend(inp.table.spellings(c));
     }
     spellings.retain(|s| !s.is_empty());
-    spellings.iter().any(|s| phrases.contains(s))
+    let mut best: Option<(usize, usize, bool)> = None;
+    for n in (1..=3usize).rev() {
+        for (start, win) in w.windows(n).enumerate() {
+            let p = win.join("_");
+            let plural = singular_forms(&p).iter().any(|s| spellings.contains(s));
+            if spellings.contains(&p) || plural {
+                let plural = plural && !spellings.contains(&p);
+                if best.is_none_or(|b| b.1 - b.0 == n) {
+                    best = Some((start, start + n, plural));
+                }
+            }
+        }
+        if best.is_some() {
+            break;
+        }
+    }
+    best
+}
+
+fn singular_forms(p: &str) -> Vec<String> {
+    let mut v = Vec::new();
+    if let Some(s) = p.strip_suffix("ies") {
+        v.push(format!("{s}y"));
+    }
+    if let Some(s) = p.strip_suffix("es") {
+        v.push(s.to_string());
+    }
+    if let Some(s) = p.strip_suffix('s') {
+        v.push(s.to_string());
+    }
+    v
 }
 
 /// Splits an instruction into clauses at "and", "then", commas and semicolons.
 fn split_clauses(instruction: &str) -> Vec<String> {
     let lower = instruction.to_lowercase();
     let mut out = Vec::new();
-    for part in lower.split([';', ',', '.']) {
+    for part in lower.split([';', ',', '.', ':']) {
         let mut cur: Vec<&str> = Vec::new();
         for w in part.split_whitespace() {
             if w == "and" || w == "then" {
@@ -573,7 +620,349 @@ fn split_clauses(instruction: &str) -> Vec<String> {
     out
 }
 
-/// The goal for a graph: explicit when given, else derived.
+/// One noun phrase of a clause with the nodes its head noun spells.
+struct Np {
+    phrase: Phrase,
+    nodes: Vec<usize>,
+}
+
+/// The clause's noun phrases, in order of their head nouns.
+fn noun_phrases(inp: &GoalInput<'_>, cw: &[String]) -> Vec<Np> {
+    let mut by_end: std::collections::BTreeMap<usize, (usize, bool, Vec<usize>)> =
+        std::collections::BTreeMap::new();
+    for node in 0..inp.graph.nodes.len() {
+        if let Some((s, e, pl)) = mention_span(inp, cw, node) {
+            // The shortest spelling is the head; words before it in a
+            // longer label ("red" of "red kettle") are modifiers.
+            let g = by_end.entry(e).or_insert((s, false, Vec::new()));
+            g.0 = g.0.max(s);
+            g.1 |= pl;
+            g.2.push(node);
+        }
+    }
+    by_end
+        .into_iter()
+        .map(|(e, (s, pl, nodes))| Np {
+            phrase: refer::parse(cw, s, e, pl),
+            nodes,
+        })
+        .collect()
+}
+
+/// Resolves a phrase among `cands`, its relation's reference first.
+fn resolve_np(
+    scene: &Scene<'_>,
+    nps: &[Np],
+    np: &Np,
+    cands: &[usize],
+    adjunct: Option<usize>,
+) -> Result<(Vec<usize>, Vec<String>), refer::ReferError> {
+    let mut phrase = np.phrase.clone();
+    let reference = match phrase.relation {
+        Some((_, (rs, re))) => nps
+            .iter()
+            .rev()
+            .find(|o| o.phrase.head.1 > rs && o.phrase.head.1 <= re)
+            .map(|o| resolve_np(scene, nps, o, &o.nodes, None))
+            .transpose()?,
+        None => match adjunct {
+            // "the nightstand drawer": the drawer of the nightstand.
+            Some(k) => {
+                phrase.relation = Some((Prep::Of, nps[k].phrase.head));
+                // "both wardrobe doors": the quantifier is the head's.
+                let mut adj = Np {
+                    phrase: nps[k].phrase.clone(),
+                    nodes: nps[k].nodes.clone(),
+                };
+                adj.phrase.quantifier = None;
+                adj.phrase.plural = false;
+                Some(resolve_np(scene, nps, &adj, &adj.nodes, None)?)
+            }
+            None => None,
+        },
+    };
+    if reference.is_none() {
+        phrase.relation = None;
+    }
+    let (set, mut evidence) =
+        scene.resolve(&phrase, cands, reference.as_ref().map(|r| r.0.as_slice()))?;
+    if let Some((rs, rev)) = reference {
+        let _ = rs;
+        evidence.extend(rev.into_iter().map(|e| format!("(reference) {e}")));
+    }
+    Ok((set, evidence))
+}
+
+/// The atoms, groundings and words of one clause.
+struct ClauseGoal {
+    atoms: Vec<GoalAtom>,
+    groundings: Vec<Grounding>,
+    picked: Vec<usize>,
+    words: String,
+}
+
+fn primary_atom(inp: &GoalInput<'_>, intent: Intent, node: usize) -> Option<GoalAtom> {
+    let opts = atoms_for(inp, intent, node);
+    opts.iter()
+        .find(|x| x.1)
+        .or(opts.first())
+        .map(|x| x.0.clone())
+}
+
+fn ids(inp: &GoalInput<'_>, v: &[usize]) -> Vec<String> {
+    v.iter().map(|&i| inp.graph.nodes[i].id.clone()).collect()
+}
+
+#[allow(clippy::too_many_arguments)]
+fn ground_clause(
+    inp: &GoalInput<'_>,
+    scene: &Scene<'_>,
+    instruction: &str,
+    clause: &str,
+    intent: Intent,
+    verb: &str,
+    single: bool,
+    prev: Option<&ClauseGoal>,
+) -> Result<ClauseGoal, GoalError> {
+    let cw = words(clause);
+    let mut out = ClauseGoal {
+        atoms: Vec::new(),
+        groundings: Vec::new(),
+        picked: Vec::new(),
+        words: String::new(),
+    };
+    let ungrounded = |reason: String| GoalError::UngroundedClause {
+        instruction: instruction.to_string(),
+        clause: clause.to_string(),
+        intent: intent.as_str().into(),
+        reason,
+    };
+    if intent == Intent::Pair {
+        if inp.pairs.is_empty() {
+            return Err(ungrounded(intent.missing().into()));
+        }
+        let mut chosen: Vec<(usize, usize)> = inp
+            .pairs
+            .iter()
+            .copied()
+            .filter(|&(a, b)| {
+                mention_span(inp, &cw, a).is_some() || mention_span(inp, &cw, b).is_some()
+            })
+            .collect();
+        let how = if chosen.is_empty() {
+            if !single {
+                return Err(ungrounded("it names no node of a pair_with edge".into()));
+            }
+            chosen.push(inp.pairs[0]);
+            "the first pair_with edge (none is named)"
+        } else {
+            "the pair_with edges whose nodes it names"
+        };
+        for (a, b) in chosen {
+            out.atoms.push(GoalAtom {
+                level: None,
+                predicate: "paired",
+                args: vec![a, b],
+            });
+            out.picked.extend([a, b]);
+            out.groundings.push(Grounding {
+                clause: clause.to_string(),
+                phrase: clause.to_string(),
+                intent: intent.as_str().into(),
+                plural: false,
+                candidates: ids(inp, &[a, b]),
+                picked: ids(inp, &[a, b]),
+                evidence: vec![how.to_string()],
+            });
+        }
+        let named: Vec<String> = out
+            .picked
+            .chunks(2)
+            .map(|p| ids(inp, p).join(" with "))
+            .collect();
+        out.words = format!("{verb} → {} {} ({how})", intent.as_str(), named.join(", "));
+        return Ok(out);
+    }
+    // The verb's own word is no noun ("switch on the lamp", "light the burner").
+    let verb_at = verb
+        .split('\'')
+        .nth(1)
+        .unwrap_or("")
+        .split_whitespace()
+        .next()
+        .and_then(|v| cw.iter().position(|x| x == v));
+    let nps: Vec<Np> = noun_phrases(inp, &cw)
+        .into_iter()
+        .filter(|np| verb_at.is_none_or(|k| !(np.phrase.head.0 <= k && k < np.phrase.head.1)))
+        .collect();
+    // Instruments ("with the remote") and references ("on the nightstand")
+    // are not targets; neither is a noun before another noun ("sink faucet").
+    let instrument_from = cw.iter().position(|x| x == "with" || x == "using");
+    let in_relation = |np: &Np| {
+        nps.iter().any(|o| {
+            o.phrase
+                .relation
+                .is_some_and(|(_, (s, e))| np.phrase.head.1 > s && np.phrase.head.1 <= e)
+        })
+    };
+    let mut adjunct_of: Vec<Option<usize>> = vec![None; nps.len()];
+    let mut is_adjunct = vec![false; nps.len()];
+    for (i, np) in nps.iter().enumerate() {
+        if let Some(j) = nps.iter().position(|o| o.phrase.head.0 == np.phrase.head.1) {
+            is_adjunct[i] = true;
+            adjunct_of[j] = Some(i);
+        }
+    }
+    for (i, np) in nps.iter().enumerate() {
+        if is_adjunct[i] || in_relation(np) || instrument_from.is_some_and(|k| np.phrase.head.0 > k)
+        {
+            continue;
+        }
+        let mut cands: Vec<usize> = np
+            .nodes
+            .iter()
+            .copied()
+            .filter(|&n| primary_atom(inp, intent, n).is_some())
+            .collect();
+        let mut via_parts = false;
+        if cands.is_empty() {
+            // "turn on the stove": the parts of the stove that can be.
+            cands = (0..inp.graph.nodes.len())
+                .filter(|&n| {
+                    scene.whole_of(n).is_some_and(|w| np.nodes.contains(&w))
+                        && primary_atom(inp, intent, n).is_some()
+                })
+                .collect();
+            via_parts = true;
+        }
+        if cands.is_empty() {
+            continue;
+        }
+        let (set, mut evidence) =
+            resolve_np(scene, &nps, np, &cands, adjunct_of[i]).map_err(|error| {
+                GoalError::Refer {
+                    instruction: instruction.to_string(),
+                    clause: clause.to_string(),
+                    error: Box::new(error),
+                }
+            })?;
+        if via_parts {
+            evidence.insert(
+                0,
+                format!(
+                    "{} cannot be {} itself: its parts can",
+                    ids(inp, &np.nodes).join(", "),
+                    intent.as_str()
+                ),
+            );
+        }
+        for &n in &set {
+            if let Some(a) = primary_atom(inp, intent, n) {
+                if !out.atoms.contains(&a) {
+                    out.atoms.push(a);
+                }
+            }
+        }
+        out.groundings.push(Grounding {
+            clause: clause.to_string(),
+            phrase: np.phrase.text.clone(),
+            intent: intent.as_str().into(),
+            plural: np.phrase.plural,
+            candidates: ids(inp, &cands),
+            picked: ids(inp, &set),
+            evidence,
+        });
+        out.picked.extend(set);
+    }
+    if out.atoms.is_empty() {
+        let pronoun = cw.iter().any(|x| matches!(x.as_str(), "it" | "them"));
+        if let (true, Some(p)) = (pronoun, prev) {
+            let set: Vec<usize> = p
+                .picked
+                .iter()
+                .copied()
+                .filter(|&n| primary_atom(inp, intent, n).is_some())
+                .collect();
+            for &n in &set {
+                if let Some(a) = primary_atom(inp, intent, n) {
+                    out.atoms.push(a);
+                }
+            }
+            if !set.is_empty() {
+                out.groundings.push(Grounding {
+                    clause: clause.to_string(),
+                    phrase: "it".into(),
+                    intent: intent.as_str().into(),
+                    plural: false,
+                    candidates: ids(inp, &p.picked),
+                    picked: ids(inp, &set),
+                    evidence: vec!["the pronoun names what the previous clause picked".into()],
+                });
+                out.picked = set;
+            }
+        }
+    }
+    if out.atoms.is_empty() {
+        if !single {
+            return Err(ungrounded(format!(
+                "it names nothing that can be {}",
+                intent.as_str()
+            )));
+        }
+        // One clause naming nothing: the only candidate, else the first.
+        let mut cands: Vec<(usize, GoalAtom, bool)> = Vec::new();
+        for node in 0..inp.graph.nodes.len() {
+            for (a, primary) in atoms_for(inp, intent, node) {
+                cands.push((node, a, primary));
+            }
+        }
+        let primary: Vec<&(usize, GoalAtom, bool)> = cands.iter().filter(|c| c.2).collect();
+        let pool: Vec<&(usize, GoalAtom, bool)> = if primary.is_empty() {
+            cands.iter().collect()
+        } else {
+            primary
+        };
+        let Some(first) = pool.first() else {
+            return Err(GoalError::Ungroundable {
+                instruction: instruction.to_string(),
+                intent: intent.as_str().into(),
+                missing: intent.missing().into(),
+            });
+        };
+        out.atoms.push(first.1.clone());
+        out.picked.push(first.0);
+        let mut nodes: Vec<usize> = pool.iter().map(|c| c.0).collect();
+        nodes.dedup();
+        let how = if nodes.len() == 1 {
+            format!("the only candidate, {}", inp.graph.nodes[first.0].id)
+        } else {
+            format!(
+                "{} (first of {} candidates; the instruction names none)",
+                inp.graph.nodes[first.0].id,
+                nodes.len()
+            )
+        };
+        out.groundings.push(Grounding {
+            clause: clause.to_string(),
+            phrase: String::new(),
+            intent: intent.as_str().into(),
+            plural: false,
+            candidates: ids(inp, &nodes),
+            picked: ids(inp, &[first.0]),
+            evidence: vec![how.clone()],
+        });
+        out.words = format!("{verb} → {}; target: {how}", intent.as_str());
+        return Ok(out);
+    }
+    out.words = format!(
+        "{verb} → {} {}",
+        intent.as_str(),
+        ids(inp, &out.picked).join(", ")
+    );
+    Ok(out)
+}
+
+/// The goal for a graph: explicit when given, else derived clause by clause.
 pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
     if let Some(specs) = &inp.graph.goal {
         return explicit(inp, specs);
@@ -586,160 +975,82 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
         .ok_or_else(|| GoalError::NoIntent {
             instruction: instruction.clone(),
         })?;
-    let ungroundable = || GoalError::Ungroundable {
-        instruction: instruction.clone(),
-        intent: intent.as_str().into(),
-        missing: intent.missing().into(),
-    };
-    // Compound instructions ("close the curtains and switch on the lamp"):
-    // each clause with a verb contributes the nodes it names.
-    let clauses = split_clauses(&instruction);
-    if clauses.len() > 1 {
-        let mut atoms: Vec<GoalAtom> = Vec::new();
-        let mut parts = Vec::new();
-        for c in &clauses {
-            let cw = words(c);
-            let Some((ci, verb)) = intent_from_words(&cw) else {
-                continue;
-            };
-            let mut named_nodes = Vec::new();
-            if ci == Intent::Pair {
-                // "cover the pot", "put the cup under the spout": the
-                // pair_with edges whose nodes the clause names.
-                for &(a, b) in inp.pairs {
-                    if !(mentions(inp, &cw, a) || mentions(inp, &cw, b)) {
-                        continue;
+    let scene = Scene::new(inp.graph, inp.index);
+    let mut clauses = split_clauses(&instruction);
+    if clauses.is_empty() {
+        clauses.push(instruction.to_lowercase());
+    }
+    // Clauses that ask for something: a verb, or a noun phrase continuing
+    // the previous verb ("turn on the lamp and the fan").
+    let mut asks: Vec<(String, Intent, String)> = Vec::new();
+    let mut ignored = Vec::new();
+    for c in &clauses {
+        let cw = words(c);
+        match intent_from_words(&cw) {
+            Some((i, v)) => asks.push((
+                c.clone(),
+                i,
+                format!(
+                    "{}'{v}'",
+                    if clauses.len() == 1 {
+                        "instruction verb "
+                    } else {
+                        ""
                     }
-                    let g = GoalAtom {
-                        level: None,
-                        predicate: "paired",
-                        args: vec![a, b],
-                    };
-                    if !atoms.contains(&g) {
-                        atoms.push(g);
-                        named_nodes.push(format!(
-                            "{} with {}",
-                            inp.graph.nodes[a].id, inp.graph.nodes[b].id
-                        ));
+                ),
+            )),
+            None => {
+                let names = (0..inp.graph.nodes.len()).any(|n| mention_span(inp, &cw, n).is_some());
+                let det = cw
+                    .first()
+                    .is_some_and(|f| matches!(f.as_str(), "the" | "a" | "an" | "both" | "all"));
+                match asks.last().cloned() {
+                    Some((_, i, v)) if names && det => asks.push((c.clone(), i, v)),
+                    _ if names && clauses.len() > 1 => {
+                        return Err(GoalError::UngroundedClause {
+                            instruction: instruction.clone(),
+                            clause: c.clone(),
+                            intent: "unknown".into(),
+                            reason: "it names a node but no verb the compiler knows (e.g. turn on, open, close, fill, put, plug in, set)".into(),
+                        });
                     }
-                }
-                if !named_nodes.is_empty() {
-                    parts.push(format!(
-                        "'{verb}' → {} {}",
-                        ci.as_str(),
-                        named_nodes.join(", ")
-                    ));
-                }
-                continue;
-            }
-            for node in 0..inp.graph.nodes.len() {
-                if !mentions(inp, &cw, node) {
-                    continue;
-                }
-                let opts = atoms_for(inp, ci, node);
-                if let Some((a, _)) = opts.iter().find(|x| x.1).or(opts.first()) {
-                    if !atoms.contains(a) {
-                        atoms.push(a.clone());
-                        named_nodes.push(inp.graph.nodes[node].id.clone());
-                    }
+                    _ => ignored.push(c.clone()),
                 }
             }
-            if !named_nodes.is_empty() {
-                parts.push(format!(
-                    "'{verb}' → {} {}",
-                    ci.as_str(),
-                    named_nodes.join(", ")
-                ));
-            }
-        }
-        if parts.len() > 1 {
-            return Ok(GoalPlan {
-                atoms,
-                source: GoalSource::Derived,
-                intent: Some(intent),
-                derivation: format!("compound instruction, per clause: {}", parts.join("; ")),
-            });
         }
     }
-    if intent == Intent::Pair {
-        if inp.pairs.is_empty() {
-            return Err(ungroundable());
-        }
-        let mentioned: Vec<&(usize, usize)> = inp
-            .pairs
-            .iter()
-            .filter(|(a, b)| mentions(inp, &w, *a) || mentions(inp, &w, *b))
-            .collect();
-        let (chosen, how) = if mentioned.is_empty() {
-            (
-                vec![&inp.pairs[0]],
-                "the first pair_with edge (none is named)".to_string(),
-            )
-        } else {
-            (
-                mentioned,
-                "the pair_with edges whose nodes it names".to_string(),
-            )
-        };
-        let atoms = chosen
-            .into_iter()
-            .map(|(a, b)| GoalAtom {
-                level: None,
-                predicate: "paired",
-                args: vec![*a, *b],
-            })
-            .collect();
-        return Ok(GoalPlan {
-            atoms,
-            source: GoalSource::Derived,
-            intent: Some(intent),
-            derivation: format!("{why} → {}; target: {how}", intent.as_str()),
-        });
+    if asks.is_empty() {
+        // No verb in any clause: the action or function type says what.
+        ignored.clear();
+        asks.push((instruction.to_lowercase(), intent, why.clone()));
     }
-    // Candidates in node order.
-    let mut cands: Vec<(usize, GoalAtom, bool)> = Vec::new();
-    for node in 0..inp.graph.nodes.len() {
-        for (a, primary) in atoms_for(inp, intent, node) {
-            cands.push((node, a, primary));
-        }
-    }
-    if cands.is_empty() {
-        return Err(ungroundable());
-    }
-    let named: Vec<&(usize, GoalAtom, bool)> =
-        cands.iter().filter(|c| mentions(inp, &w, c.0)).collect();
+    let single = asks.len() == 1;
     let mut atoms: Vec<GoalAtom> = Vec::new();
-    let how = if !named.is_empty() {
-        // Per named node, its primary atom (or its first one).
-        let mut nodes: Vec<usize> = named.iter().map(|c| c.0).collect();
-        nodes.dedup();
-        for n in nodes {
-            let mine: Vec<&&(usize, GoalAtom, bool)> = named.iter().filter(|c| c.0 == n).collect();
-            let pick = mine.iter().find(|c| c.2).unwrap_or(&mine[0]);
-            atoms.push(pick.1.clone());
+    let mut groundings = Vec::new();
+    let mut parts = Vec::new();
+    let mut prev: Option<ClauseGoal> = None;
+    for (c, ci, verb) in &asks {
+        let g = ground_clause(
+            inp,
+            &scene,
+            &instruction,
+            c,
+            *ci,
+            verb,
+            single,
+            prev.as_ref(),
+        )?;
+        for a in &g.atoms {
+            if !atoms.contains(a) {
+                atoms.push(a.clone());
+            }
         }
-        "the nodes the instruction names".to_string()
-    } else {
-        let primary: Vec<&(usize, GoalAtom, bool)> = cands.iter().filter(|c| c.2).collect();
-        let pool = if primary.is_empty() {
-            cands.iter().collect()
-        } else {
-            primary
-        };
-        let first = pool[0];
-        atoms.push(first.1.clone());
-        let others = pool.iter().filter(|c| c.0 != first.0).count();
-        if others == 0 {
-            format!("the only candidate, {}", inp.graph.nodes[first.0].id)
-        } else {
-            format!(
-                "{} (first of {} candidates; the instruction names none)",
-                inp.graph.nodes[first.0].id,
-                others + 1
-            )
-        }
-    };
-    if intent == Intent::Fill {
+        parts.push(g.words.clone());
+        groundings.extend(g.groundings.iter().cloned());
+        prev = Some(g);
+    }
+    let fill = asks.iter().any(|a| a.1 == Intent::Fill);
+    if fill {
         for node in 0..inp.graph.nodes.len() {
             if has(inp, node, Fluent::Drain) {
                 atoms.push(GoalAtom {
@@ -750,10 +1061,29 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
             }
         }
     }
+    let mut derivation = if single {
+        parts.join("")
+    } else {
+        format!(
+            "compound instruction, per clause, in order: {}",
+            parts.join("; ")
+        )
+    };
+    if !ignored.is_empty() {
+        derivation.push_str(&format!(
+            "; ignored (no verb, names no node): {}",
+            ignored
+                .iter()
+                .map(|c| format!("'{c}'"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
     Ok(GoalPlan {
         atoms,
         source: GoalSource::Derived,
-        intent: Some(intent),
-        derivation: format!("{why} → {}; target: {how}", intent.as_str()),
+        intent: Some(asks.first().map_or(intent, |a| a.1)),
+        derivation,
+        groundings,
     })
 }

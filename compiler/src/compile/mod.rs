@@ -18,6 +18,7 @@ pub mod knowledge;
 pub mod names;
 mod phases;
 pub mod places;
+pub mod refer;
 mod rules;
 pub mod state;
 pub mod trace;

@@ -158,6 +158,7 @@ pub fn build(
             source: goal.source,
             intent: goal.intent,
             derivation: goal.derivation,
+            groundings: goal.groundings,
             nodes: goal_nodes.into_iter().collect(),
         },
         hypotheses,

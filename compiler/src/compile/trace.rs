@@ -217,6 +217,9 @@ pub struct GoalTrace {
     pub derivation: String,
     /// The graph nodes the goal is about.
     pub nodes: Vec<String>,
+    /// How each noun phrase of the instruction was grounded (derived goals).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub groundings: Vec<super::refer::Grounding>,
 }
 
 /// A hypothesis edge and the fact it became.

@@ -59,6 +59,7 @@ mod tests {
             source: GoalSource::Explicit,
             intent: None,
             derivation: String::new(),
+            groundings: Vec::new(),
         };
         assert_eq!(fills(&mut goal), [(3, 5), (3, 2), (1, 5), (1, 2)]);
         let added: Vec<&GoalAtom> = goal.atoms[4..].iter().collect();

@@ -76,6 +76,7 @@ mod tests {
             source: GoalSource::Explicit,
             intent: None,
             derivation: String::new(),
+            groundings: Vec::new(),
         };
         let l = levels(&g, &goal);
         let of: Vec<(usize, Vec<String>)> = l.of.clone().into_iter().collect();

@@ -111,6 +111,7 @@ mod tests {
             source: GoalSource::Derived,
             intent: None,
             derivation: String::new(),
+            groundings: Vec::new(),
         };
         let o = select(&g, &e.uses, &goal);
         assert_eq!(o.is_object, [true, true, false, false]);

@@ -102,6 +102,7 @@ mod tests {
             source: GoalSource::Explicit,
             intent: None,
             derivation: String::new(),
+            groundings: Vec::new(),
         }
     }
 

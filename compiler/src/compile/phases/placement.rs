@@ -115,6 +115,7 @@ mod tests {
             source: GoalSource::Derived,
             intent: None,
             derivation: String::new(),
+            groundings: Vec::new(),
         };
         let o = objects::select(&g, &e.uses, &goal);
         let p = place(&cx, &o, levels);

@@ -1,0 +1,927 @@
+//! Referring expressions: the noun phrases of an instruction ("the front
+//! left burner", "both lamps", "the third knob from the left", "the lamp on
+//! the right nightstand") parsed into a [`Phrase`] and resolved against the
+//! graph to exactly the nodes they name.
+//!
+//! Evidence, in order: the nodes' boxes (robot frame: x forward, y left,
+//! z up; front = smaller x; a part without a box stands where its whole
+//! does), then the spatial relations stated on edges (between candidates,
+//! or of two candidates to a shared reference), then `part_of` and the
+//! edges to a named reference object. Node ids are never evidence. A
+//! singular phrase that still matches several nodes is an error that names
+//! the candidates and what would tell them apart.
+
+use momagraph_graph::{SpatialRelation, TaskGraph};
+use serde::{Deserialize, Serialize};
+
+/// A spatial modifier.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// Larger y.
+    Left,
+    /// Smaller y.
+    Right,
+    /// Smaller x (nearer the robot).
+    Front,
+    /// Larger x.
+    Back,
+    /// Larger z.
+    Top,
+    /// Smaller z.
+    Bottom,
+    /// Between the extremes along the axis of largest spread.
+    Middle,
+    /// Smallest distance from the robot.
+    Nearest,
+    /// Largest distance from the robot.
+    Farthest,
+}
+
+impl Side {
+    fn from_word(w: &str) -> Option<Side> {
+        Some(match w {
+            "left" | "leftmost" => Side::Left,
+            "right" | "rightmost" => Side::Right,
+            "front" | "frontmost" | "forward" => Side::Front,
+            "back" | "rear" | "rearmost" | "backmost" => Side::Back,
+            "top" | "upper" | "uppermost" | "topmost" | "highest" => Side::Top,
+            "bottom" | "lower" | "lowest" | "bottommost" => Side::Bottom,
+            "middle" | "center" | "centre" | "central" => Side::Middle,
+            "nearest" | "closest" | "near" => Side::Nearest,
+            "farthest" | "furthest" | "far" => Side::Farthest,
+            _ => return None,
+        })
+    }
+
+    /// The axis and the sign of the preferred direction.
+    fn axis(self) -> Option<(usize, f64)> {
+        match self {
+            Side::Left => Some((1, 1.0)),
+            Side::Right => Some((1, -1.0)),
+            Side::Front => Some((0, -1.0)),
+            Side::Back => Some((0, 1.0)),
+            Side::Top => Some((2, 1.0)),
+            Side::Bottom => Some((2, -1.0)),
+            Side::Middle | Side::Nearest | Side::Farthest => None,
+        }
+    }
+
+    /// The stated relation that puts object1 further this way than object2.
+    fn relation(self) -> Option<SpatialRelation> {
+        match self {
+            Side::Left => Some(SpatialRelation::LeftOf),
+            Side::Right => Some(SpatialRelation::RightOf),
+            Side::Front => Some(SpatialRelation::InFrontOf),
+            Side::Back => Some(SpatialRelation::Behind),
+            Side::Top => Some(SpatialRelation::HigherThan),
+            Side::Bottom => Some(SpatialRelation::LowerThan),
+            Side::Middle | Side::Nearest | Side::Farthest => None,
+        }
+    }
+
+    fn word(self) -> &'static str {
+        match self {
+            Side::Left => "left",
+            Side::Right => "right",
+            Side::Front => "front",
+            Side::Back => "back",
+            Side::Top => "top",
+            Side::Bottom => "bottom",
+            Side::Middle => "middle",
+            Side::Nearest => "nearest",
+            Side::Farthest => "farthest",
+        }
+    }
+}
+
+/// How a phrase relates its head to another object.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Prep {
+    /// on, on top of, above, over.
+    On,
+    /// under, below, beneath.
+    Under,
+    /// next to, by, near, beside, close to.
+    Near,
+    /// of, in, inside, at: a part of, or held by.
+    Of,
+}
+
+impl Prep {
+    fn word(self) -> &'static str {
+        match self {
+            Prep::On => "on",
+            Prep::Under => "under",
+            Prep::Near => "next to",
+            Prep::Of => "of",
+        }
+    }
+}
+
+/// An ordinal modifier: "the second drawer", "the third knob from the left".
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Ordinal {
+    /// 1-based position; 0 means the last.
+    pub n: usize,
+    /// Counted from this side (default: top, else left, else front, by the
+    /// axis of largest spread).
+    pub from: Option<Side>,
+}
+
+/// A noun phrase of a clause.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Phrase {
+    /// The phrase's words as written (lowercase).
+    pub text: String,
+    /// The head noun span `[start, end)` in the clause's words.
+    pub head: (usize, usize),
+    /// A plural or quantified phrase names all that match.
+    pub plural: bool,
+    /// "both", "all", "every", "each", a number.
+    pub quantifier: Option<String>,
+    /// Spatial modifiers in order.
+    pub sides: Vec<Side>,
+    /// An ordinal.
+    pub ordinal: Option<Ordinal>,
+    /// Other modifier words, matched against label words.
+    pub attributes: Vec<String>,
+    /// A relation to another object: the preposition and the words of the
+    /// reference phrase `[start, end)`.
+    pub relation: Option<(Prep, (usize, usize))>,
+}
+
+/// How one phrase was grounded (`trace.json`, `goal.groundings`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Grounding {
+    /// The clause the phrase is in.
+    pub clause: String,
+    /// The phrase.
+    pub phrase: String,
+    /// What the clause asks for.
+    pub intent: String,
+    /// Whether the phrase names all that match (plural or quantified).
+    pub plural: bool,
+    /// The nodes the head noun matched (ids, node order).
+    pub candidates: Vec<String>,
+    /// The nodes picked (ids, node order).
+    pub picked: Vec<String>,
+    /// The evidence, one item per modifier: which words, which boxes or edges.
+    pub evidence: Vec<String>,
+}
+
+/// Why a phrase names no node, or not exactly one.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReferError {
+    /// A singular phrase matches several nodes nothing tells apart.
+    #[error(
+        "{phrase:?} names one node but {} match: {}; {distinguish}",
+        .candidates.len(),
+        .candidates.join(", ")
+    )]
+    Ambiguous {
+        /// The phrase.
+        phrase: String,
+        /// The nodes still matching (ids).
+        candidates: Vec<String>,
+        /// What would distinguish them.
+        distinguish: String,
+    },
+    /// The modifiers exclude every candidate.
+    #[error("{phrase:?} matches no node: {reason}")]
+    NoMatch {
+        /// The phrase.
+        phrase: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+const QUANTIFIERS: &[&str] = &[
+    "both", "all", "every", "each", "two", "three", "four", "five",
+];
+const DETERMINERS: &[&str] = &[
+    "the", "a", "an", "this", "that", "these", "those", "my", "its", "their", "some", "one",
+];
+
+fn ordinal_word(w: &str) -> Option<usize> {
+    Some(match w {
+        "first" | "1st" => 1,
+        "second" | "2nd" => 2,
+        "third" | "3rd" => 3,
+        "fourth" | "4th" => 4,
+        "fifth" | "5th" => 5,
+        "last" => 0,
+        _ => return None,
+    })
+}
+
+fn prep_at(words: &[String], i: usize) -> Option<(Prep, usize)> {
+    let w = |k: usize| words.get(i + k).map(String::as_str);
+    Some(match (w(0)?, w(1), w(2)) {
+        ("on", Some("top"), Some("of")) => (Prep::On, 3),
+        ("next" | "close", Some("to"), _) => (Prep::Near, 2),
+        ("on" | "above" | "over" | "atop", _, _) => (Prep::On, 1),
+        ("under" | "below" | "beneath" | "underneath", _, _) => (Prep::Under, 1),
+        ("by" | "near" | "beside", _, _) => (Prep::Near, 1),
+        ("of" | "in" | "inside" | "at", _, _) => (Prep::Of, 1),
+        _ => return None,
+    })
+}
+
+/// Words that end a noun phrase after its head.
+fn ends_phrase(w: &str) -> bool {
+    matches!(
+        w,
+        "and" | "then" | "with" | "for" | "to" | "so" | "it" | "using" | "until" | "from"
+    )
+}
+
+/// Parses the phrase whose head noun spans `[start, end)` of `words`;
+/// `plural_head` says whether the head was matched in a plural form.
+pub fn parse(words: &[String], start: usize, end: usize, plural_head: bool) -> Phrase {
+    let mut sides = Vec::new();
+    let mut attributes = Vec::new();
+    let mut ordinal = None;
+    let mut quantifier = None;
+    let mut first = start;
+    // Pre-modifiers, walking back to the determiner.
+    let mut i = start;
+    while i > 0 {
+        let w = words[i - 1].as_str();
+        if DETERMINERS.contains(&w) {
+            first = i - 1;
+            if i >= 2 && QUANTIFIERS.contains(&words[i - 2].as_str()) {
+                quantifier = Some(words[i - 2].clone());
+                first = i - 2;
+            }
+            break;
+        }
+        if QUANTIFIERS.contains(&w) {
+            quantifier = Some(w.to_string());
+            first = i - 1;
+            break;
+        }
+        if let Some(s) = Side::from_word(w) {
+            sides.insert(0, s);
+        } else if let Some(n) = ordinal_word(w) {
+            ordinal = Some(Ordinal { n, from: None });
+        } else if w.chars().all(char::is_alphabetic) && !is_verbish(w) {
+            attributes.insert(0, w.to_string());
+        } else {
+            break;
+        }
+        first = i - 1;
+        i -= 1;
+    }
+    // Post-modifiers.
+    let mut last = end;
+    let mut relation = None;
+    let mut j = end;
+    if words.get(j).map(String::as_str) == Some("from") {
+        if let Some(s) = words
+            .get(j + 1..(j + 3).min(words.len()))
+            .into_iter()
+            .flatten()
+            .find_map(|w| Side::from_word(w))
+        {
+            if let Some(o) = ordinal.as_mut() {
+                o.from = Some(s);
+            }
+            j += if words.get(j + 1).map(String::as_str) == Some("the") {
+                3
+            } else {
+                2
+            };
+            last = j;
+        }
+    }
+    if let Some((prep, len)) = prep_at(words, j) {
+        let mut k = j + len;
+        let ref_start = k;
+        while k < words.len() && !ends_phrase(&words[k]) && prep_at(words, k).is_none() {
+            k += 1;
+        }
+        let inner: Vec<&str> = words[ref_start..k]
+            .iter()
+            .map(String::as_str)
+            .filter(|w| !DETERMINERS.contains(w))
+            .collect();
+        if !inner.is_empty() && inner.iter().all(|w| Side::from_word(w).is_some()) {
+            // "on the left", "at the top": a side of the phrase itself.
+            sides.extend(inner.iter().filter_map(|w| Side::from_word(w)));
+            last = k;
+        } else if !inner.is_empty() {
+            relation = Some((prep, (ref_start, k)));
+            last = k;
+        }
+    }
+    let plural = plural_head || quantifier.as_deref().is_some_and(|q| q != "one");
+    Phrase {
+        text: words[first..last].join(" "),
+        head: (start, end),
+        plural,
+        quantifier,
+        sides,
+        ordinal,
+        attributes,
+        relation,
+    }
+}
+
+fn is_verbish(w: &str) -> bool {
+    matches!(
+        w,
+        "on" | "off"
+            | "up"
+            | "down"
+            | "turn"
+            | "switch"
+            | "open"
+            | "close"
+            | "shut"
+            | "light"
+            | "start"
+            | "stop"
+            | "put"
+            | "fill"
+            | "set"
+            | "plug"
+            | "charge"
+            | "and"
+            | "then"
+            | "please"
+            | "out"
+            | "power"
+    )
+}
+
+/// The scene as the resolver sees it: positions and stated relations.
+pub struct Scene<'a> {
+    graph: &'a TaskGraph,
+    pos: Vec<Option<[f64; 3]>>,
+    size: Vec<Option<[f64; 3]>>,
+    whole: Vec<Option<usize>>,
+}
+
+impl<'a> Scene<'a> {
+    /// The scene of a graph; `index` maps ids to node indices.
+    pub fn new(graph: &'a TaskGraph, index: &rustc_hash::FxHashMap<&str, usize>) -> Scene<'a> {
+        let whole: Vec<Option<usize>> = graph
+            .nodes
+            .iter()
+            .map(|n| n.part_of.as_deref().and_then(|w| index.get(w).copied()))
+            .collect();
+        let own = |i: usize| graph.nodes[i].bbox.as_ref();
+        let pos = (0..graph.nodes.len())
+            .map(|i| own(i).or_else(|| whole[i].and_then(own)).map(|b| b.center))
+            .collect();
+        let size = (0..graph.nodes.len())
+            .map(|i| own(i).or_else(|| whole[i].and_then(own)).map(|b| b.size))
+            .collect();
+        Scene {
+            graph,
+            pos,
+            size,
+            whole,
+        }
+    }
+
+    /// The whole a node is part of.
+    pub fn whole_of(&self, i: usize) -> Option<usize> {
+        self.whole.get(i).copied().flatten()
+    }
+
+    fn id(&self, i: usize) -> &str {
+        &self.graph.nodes[i].id
+    }
+
+    fn ids(&self, v: &[usize]) -> Vec<String> {
+        v.iter().map(|&i| self.id(i).to_string()).collect()
+    }
+
+    /// Whether a stated relation says `a REL b` (directly or as the inverse
+    /// on an edge from b to a), with the edge's relation id.
+    fn states(&self, a: usize, rel: SpatialRelation, b: usize) -> Option<&str> {
+        let (ia, ib) = (self.id(a), self.id(b));
+        self.graph.edges.iter().find_map(|e| {
+            let fwd = e.object1.id == ia && e.object2.id == ib && e.spatial.contains(&rel);
+            let inv = e.object1.id == ib
+                && e.object2.id == ia
+                && inverse(rel).is_some_and(|r| e.spatial.contains(&r));
+            (fwd || inv).then_some(e.relation_id.as_str())
+        })
+    }
+
+    /// Edges between a and b (either way), by relation id.
+    fn edges_between(&self, a: usize, b: usize) -> Vec<&momagraph_graph::Edge> {
+        let (ia, ib) = (self.id(a), self.id(b));
+        self.graph
+            .edges
+            .iter()
+            .filter(|e| {
+                (e.object1.id == ia && e.object2.id == ib)
+                    || (e.object1.id == ib && e.object2.id == ia)
+            })
+            .collect()
+    }
+
+    /// Resolves `phrase` among `cands` (node indices, node order);
+    /// `reference` holds the resolved reference of its relation.
+    pub fn resolve(
+        &self,
+        phrase: &Phrase,
+        cands: &[usize],
+        reference: Option<&[usize]>,
+    ) -> Result<(Vec<usize>, Vec<String>), ReferError> {
+        let mut set: Vec<usize> = cands.to_vec();
+        let mut evidence = Vec::new();
+        let no_match = |reason: String| ReferError::NoMatch {
+            phrase: phrase.text.clone(),
+            reason,
+        };
+        // Attributes carried in labels.
+        for a in &phrase.attributes {
+            let with: Vec<usize> = set
+                .iter()
+                .copied()
+                .filter(|&i| {
+                    label_words(&self.graph.nodes[i].label).any(|w| w.eq_ignore_ascii_case(a))
+                })
+                .collect();
+            if !with.is_empty() && with.len() < set.len() {
+                evidence.push(format!(
+                    "'{a}': the label of {} has it",
+                    self.ids(&with).join(", ")
+                ));
+                set = with;
+            }
+        }
+        // A relation to another object.
+        if let (Some((prep, _)), Some(refs)) = (phrase.relation, reference) {
+            let (kept, why) = self.related(prep, &set, refs);
+            if kept.is_empty() {
+                return Err(no_match(format!(
+                    "none of {} is {} {}",
+                    self.ids(&set).join(", "),
+                    prep.word(),
+                    self.ids(refs).join(", ")
+                )));
+            }
+            if kept.len() < set.len() || !why.is_empty() {
+                evidence.extend(why);
+            }
+            set = kept;
+        }
+        // Spatial modifiers, in order ("front left": front row, then left).
+        for &s in &phrase.sides {
+            if set.len() < 2 {
+                break;
+            }
+            let (kept, why) = self.side(s, &set);
+            if let Some(why) = why {
+                evidence.push(why);
+                set = kept;
+            }
+        }
+        if let Some(o) = phrase.ordinal {
+            if set.len() > 1 {
+                match self.ordinal(o, &set) {
+                    Some((k, why)) => {
+                        evidence.push(why);
+                        set = vec![k];
+                    }
+                    None => {
+                        return Err(ReferError::Ambiguous {
+                            phrase: phrase.text.clone(),
+                            candidates: self.ids(&set),
+                            distinguish: format!(
+                                "an ordinal needs boxes on all of them ({} lack one) and a spread along an axis",
+                                self.ids(
+                                    &set.iter()
+                                        .copied()
+                                        .filter(|&i| self.pos[i].is_none())
+                                        .collect::<Vec<_>>()
+                                )
+                                .join(", ")
+                            ),
+                        });
+                    }
+                }
+            } else if set.len() == 1 && o.n > 1 {
+                return Err(no_match(format!(
+                    "only {} matches, there is no {}",
+                    self.id(set[0]),
+                    phrase.text
+                )));
+            }
+        }
+        if !phrase.plural && set.len() > 1 {
+            return Err(ReferError::Ambiguous {
+                phrase: phrase.text.clone(),
+                candidates: self.ids(&set),
+                distinguish: self.distinguish(&set),
+            });
+        }
+        if let Some(q) = phrase.quantifier.as_deref() {
+            let want = match q {
+                "both" | "two" => Some(2),
+                "three" => Some(3),
+                "four" => Some(4),
+                "five" => Some(5),
+                _ => None,
+            };
+            if want.is_some_and(|n| n != set.len()) {
+                return Err(no_match(format!(
+                    "'{q}' but {} match: {}",
+                    set.len(),
+                    self.ids(&set).join(", ")
+                )));
+            }
+        }
+        Ok((set, evidence))
+    }
+
+    /// The candidates `prep` the reference, with the evidence.
+    fn related(&self, prep: Prep, set: &[usize], refs: &[usize]) -> (Vec<usize>, Vec<String>) {
+        let mut kept = Vec::new();
+        let mut why = Vec::new();
+        let ids = |v: &[usize]| self.ids(v).join(", ");
+        for &c in set {
+            let mut found = None;
+            for &r in refs {
+                let selfs = [Some(c), self.whole[c]];
+                for s in selfs.into_iter().flatten() {
+                    if self.whole[s] == Some(r) || self.whole[r] == Some(s) {
+                        found = Some(format!(
+                            "{} is part of {} (part_of)",
+                            self.id(c.min(s).max(c)),
+                            self.id(if self.whole[s] == Some(r) { r } else { s })
+                        ));
+                    }
+                    if found.is_some() {
+                        break;
+                    }
+                    let want = match prep {
+                        Prep::On => Some(SpatialRelation::HigherThan),
+                        Prep::Under => Some(SpatialRelation::LowerThan),
+                        Prep::Near | Prep::Of => None,
+                    };
+                    for e in self.edges_between(s, r) {
+                        let ok = match want {
+                            Some(rel) => {
+                                self.states(s, rel, r) == Some(e.relation_id.as_str())
+                                    || (prep == Prep::On && e.is_touching == Some(true))
+                            }
+                            None => true,
+                        };
+                        if ok {
+                            found = Some(format!(
+                                "{} {} {}: edge {}",
+                                self.id(s),
+                                prep.word(),
+                                self.id(r),
+                                e.relation_id
+                            ));
+                            break;
+                        }
+                    }
+                    if found.is_some() {
+                        break;
+                    }
+                }
+                if found.is_some() {
+                    break;
+                }
+            }
+            if let Some(f) = found {
+                kept.push(c);
+                why.push(f);
+            }
+        }
+        if !kept.is_empty() {
+            return (kept, why);
+        }
+        // Boxes: on/under within the reference's footprint; near: closest.
+        let all_boxed = set.iter().chain(refs).all(|&i| self.pos[i].is_some());
+        if !all_boxed {
+            return (Vec::new(), Vec::new());
+        }
+        for &c in set {
+            for &r in refs {
+                let (Some(pc), Some(pr), Some(sr)) = (self.pos[c], self.pos[r], self.size[r])
+                else {
+                    continue;
+                };
+                let inside = (pc[0] - pr[0]).abs() <= sr[0] / 2.0 + 0.1
+                    && (pc[1] - pr[1]).abs() <= sr[1] / 2.0 + 0.1;
+                let ok = match prep {
+                    Prep::On => inside && pc[2] > pr[2],
+                    Prep::Under => inside && pc[2] < pr[2],
+                    Prep::Of => inside && (pc[2] - pr[2]).abs() <= sr[2] / 2.0 + 0.1,
+                    Prep::Near => false,
+                };
+                if ok {
+                    kept.push(c);
+                    why.push(format!(
+                        "{} {} {}: box centre ({:.2}, {:.2}, {:.2}) against ({:.2}, {:.2}, {:.2})",
+                        self.id(c),
+                        prep.word(),
+                        self.id(r),
+                        pc[0],
+                        pc[1],
+                        pc[2],
+                        pr[0],
+                        pr[1],
+                        pr[2]
+                    ));
+                    break;
+                }
+            }
+        }
+        if prep == Prep::Near {
+            let d = |c: usize| {
+                refs.iter()
+                    .filter_map(|&r| Some(dist(self.pos[c]?, self.pos[r]?)))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let best = set.iter().map(|&c| d(c)).fold(f64::INFINITY, f64::min);
+            for &c in set {
+                if d(c) <= best + 0.05 {
+                    kept.push(c);
+                    why.push(format!(
+                        "{} is nearest to {} ({:.2} m between box centres)",
+                        self.id(c),
+                        ids(refs),
+                        d(c)
+                    ));
+                }
+            }
+        }
+        (kept, why)
+    }
+
+    /// The candidates furthest toward `s`, with the evidence (None: no
+    /// evidence tells them apart this way).
+    fn side(&self, s: Side, set: &[usize]) -> (Vec<usize>, Option<String>) {
+        let boxed = set.iter().all(|&i| self.pos[i].is_some());
+        let ids = |v: &[usize]| self.ids(v).join(", ");
+        if boxed {
+            let p = |i: usize| self.pos[i].unwrap_or_default();
+            let tol = 0.05;
+            let (key, what): (Box<dyn Fn(usize) -> f64>, String) = match s {
+                Side::Nearest => (Box::new(|i| -norm(p(i))), "distance from the robot".into()),
+                Side::Farthest => (Box::new(|i| norm(p(i))), "distance from the robot".into()),
+                Side::Middle => {
+                    let ax = spread_axis(set, &p);
+                    let vals: Vec<f64> = set.iter().map(|&i| p(i)[ax]).collect();
+                    let lo = vals.iter().copied().fold(f64::INFINITY, f64::min);
+                    let hi = vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    let mid = (lo + hi) / 2.0;
+                    (
+                        Box::new(move |i| -(p(i)[ax] - mid).abs()),
+                        format!("{} between the extremes", axis_name(ax)),
+                    )
+                }
+                _ => {
+                    let (ax, sign) = s.axis().unwrap_or((1, 1.0));
+                    (
+                        Box::new(move |i| sign * p(i)[ax]),
+                        axis_name(ax).to_string(),
+                    )
+                }
+            };
+            let best = set
+                .iter()
+                .map(|&i| key(i))
+                .fold(f64::NEG_INFINITY, f64::max);
+            let kept: Vec<usize> = set
+                .iter()
+                .copied()
+                .filter(|&i| key(i) >= best - tol)
+                .collect();
+            if kept.len() == set.len() {
+                return (kept, None);
+            }
+            let coords: Vec<String> = set
+                .iter()
+                .map(|&i| {
+                    let c = p(i);
+                    format!("{} ({:.2}, {:.2}, {:.2})", self.id(i), c[0], c[1], c[2])
+                })
+                .collect();
+            let why = format!(
+                "'{}': {} by box centres, {} of {}",
+                s.word(),
+                ids(&kept),
+                what,
+                coords.join(", ")
+            );
+            return (kept, Some(why));
+        }
+        // Stated relations: between candidates, or to a shared reference.
+        let Some(rel) = s.relation() else {
+            return (set.to_vec(), None);
+        };
+        let opp = inverse(rel).unwrap_or(rel);
+        let mut beaten: Vec<(usize, String)> = Vec::new();
+        for &b in set {
+            for &a in set {
+                if a == b {
+                    continue;
+                }
+                if let Some(e) = self.states(a, rel, b) {
+                    beaten.push((
+                        b,
+                        format!("{} {} {} (edge {e})", self.id(a), rel.as_str(), self.id(b)),
+                    ));
+                    break;
+                }
+                let shared = (0..self.graph.nodes.len()).find_map(|r| {
+                    if r == a || r == b {
+                        return None;
+                    }
+                    let e1 = self.states(a, rel, r)?;
+                    let e2 = self.states(b, opp, r)?;
+                    Some((r, e1, e2))
+                });
+                if let Some((r, e1, e2)) = shared {
+                    beaten.push((
+                        b,
+                        format!(
+                            "{} {} {} (edge {e1}) and {} {} it (edge {e2})",
+                            self.id(a),
+                            rel.as_str(),
+                            self.id(r),
+                            self.id(b),
+                            opp.as_str()
+                        ),
+                    ));
+                    break;
+                }
+            }
+        }
+        let kept: Vec<usize> = set
+            .iter()
+            .copied()
+            .filter(|i| !beaten.iter().any(|(b, _)| b == i))
+            .collect();
+        if kept.is_empty() || kept.len() == set.len() {
+            return (set.to_vec(), None);
+        }
+        let why: Vec<String> = beaten.into_iter().map(|(_, w)| w).collect();
+        (
+            kept.clone(),
+            Some(format!(
+                "'{}': {} by stated relations: {}",
+                s.word(),
+                ids(&kept),
+                why.join("; ")
+            )),
+        )
+    }
+
+    fn ordinal(&self, o: Ordinal, set: &[usize]) -> Option<(usize, String)> {
+        if !set.iter().all(|&i| self.pos[i].is_some()) {
+            return None;
+        }
+        let p = |i: usize| self.pos[i].unwrap_or_default();
+        let from = o.from.unwrap_or_else(|| match spread_axis(set, &p) {
+            2 => Side::Top,
+            1 => Side::Left,
+            _ => Side::Front,
+        });
+        let (ax, sign) = from.axis()?;
+        let mut sorted = set.to_vec();
+        sorted.sort_by(|&a, &b| (sign * p(b)[ax]).total_cmp(&(sign * p(a)[ax])));
+        let k = if o.n == 0 {
+            *sorted.last()?
+        } else {
+            *sorted.get(o.n - 1)?
+        };
+        // Two at the same position along the axis make the count unclear.
+        let vals: Vec<f64> = sorted.iter().map(|&i| p(i)[ax]).collect();
+        if vals.windows(2).any(|w| (w[0] - w[1]).abs() < 0.02) {
+            return None;
+        }
+        Some((
+            k,
+            format!(
+                "ordinal {}: {} counted from the {} by box centres along {} ({})",
+                if o.n == 0 {
+                    "last".to_string()
+                } else {
+                    o.n.to_string()
+                },
+                self.id(k),
+                from.word(),
+                axis_name(ax),
+                self.ids(&sorted).join(" < ")
+            ),
+        ))
+    }
+
+    /// What would tell the candidates apart.
+    fn distinguish(&self, set: &[usize]) -> String {
+        let mut out = Vec::new();
+        if set.iter().all(|&i| self.pos[i].is_some()) {
+            let p = |i: usize| self.pos[i].unwrap_or_default();
+            let words = [("front/back", 0), ("left/right", 1), ("top/bottom", 2)];
+            let differ: Vec<&str> = words
+                .iter()
+                .filter(|(_, ax)| {
+                    let v: Vec<f64> = set.iter().map(|&i| p(i)[*ax]).collect();
+                    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+                    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    hi - lo > 0.05
+                })
+                .map(|(w, _)| *w)
+                .collect();
+            if differ.is_empty() {
+                out.push("their boxes do not tell them apart".to_string());
+            } else {
+                out.push(format!(
+                    "their boxes differ by {}: say which, e.g. the {} one",
+                    differ.join(" and "),
+                    differ[0].split('/').next().unwrap_or("left")
+                ));
+            }
+        } else {
+            out.push(
+                "not all have boxes and no stated spatial relation orders them: add boxes or spatial relations"
+                    .to_string(),
+            );
+        }
+        let mut own: Vec<String> = Vec::new();
+        for &i in set {
+            for w in label_words(&self.graph.nodes[i].label) {
+                let n = set
+                    .iter()
+                    .filter(|&&j| label_words(&self.graph.nodes[j].label).any(|x| x == w))
+                    .count();
+                if n < set.len() && !own.iter().any(|x| x == w) {
+                    own.push(w.to_string());
+                }
+            }
+        }
+        if !own.is_empty() {
+            out.push(format!(
+                "or a label word only some have: {}",
+                own.join(", ")
+            ));
+        }
+        out.push("or say 'both'/'all' to mean every one".to_string());
+        out.join("; ")
+    }
+}
+
+fn label_words(label: &str) -> impl Iterator<Item = &str> {
+    label
+        .split(|c: char| !c.is_alphanumeric())
+        .map(|w| w.trim_end_matches(|c: char| c.is_ascii_digit()))
+        .filter(|w| !w.is_empty())
+}
+
+fn inverse(r: SpatialRelation) -> Option<SpatialRelation> {
+    use SpatialRelation::*;
+    Some(match r {
+        LeftOf => RightOf,
+        RightOf => LeftOf,
+        InFrontOf => Behind,
+        Behind => InFrontOf,
+        HigherThan => LowerThan,
+        LowerThan => HigherThan,
+        _ => return None,
+    })
+}
+
+fn axis_name(ax: usize) -> &'static str {
+    match ax {
+        0 => "x (front/back)",
+        1 => "y (left/right)",
+        _ => "z (up/down)",
+    }
+}
+
+fn spread_axis(set: &[usize], p: &dyn Fn(usize) -> [f64; 3]) -> usize {
+    let spread = |ax: usize| {
+        let v: Vec<f64> = set.iter().map(|&i| p(i)[ax]).collect();
+        v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - v.iter().copied().fold(f64::INFINITY, f64::min)
+    };
+    // Ties go to z, then y: drawers count from the top, knobs from the left.
+    let mut best = 2;
+    for ax in [1, 0] {
+        if spread(ax) > spread(best) + 1e-9 {
+            best = ax;
+        }
+    }
+    best
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1]).sqrt()
+}
