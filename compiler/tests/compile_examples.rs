@@ -93,3 +93,61 @@ fn compiled_pddl_of_representative_graphs_matches_the_reviewed_snapshots() {
         insta::assert_snapshot!(*name, text);
     }
 }
+
+/// The examples whose derived goal differs from their explicit one, with the
+/// reason (reviewed; see the issue 13 note).
+const DERIVED_MISSES: &[(&str, &str)] = &[(
+    "kitchen_t2_cover_pot_and_simmer",
+    "the explicit goal leaves out the first clause, 'cover the pot': the derived goal also asks for (paired lid pot), which the instruction names",
+)];
+
+/// Issue 13: with the `goal` field removed, the goal derived from the
+/// instruction equals the explicit one on at least 95% of the examples that
+/// have one (20 of 21 when written); the misses are listed above.
+#[test]
+fn derived_goals_equal_the_explicit_ones_on_95_percent_of_the_examples() {
+    let mut total = 0;
+    let mut equal = 0;
+    let mut misses = Vec::new();
+    for f in example_files() {
+        let g = load_graph(&f).unwrap();
+        if g.goal.is_none() {
+            continue;
+        }
+        total += 1;
+        let name = f.file_stem().unwrap().to_string_lossy().to_string();
+        let explicit = compile(&g).unwrap();
+        let mut want: Vec<String> = explicit.trace.goal.facts.clone();
+        want.sort();
+        let mut d = g.clone();
+        d.goal = None;
+        let got = match compile(&d) {
+            Ok(c) => {
+                let mut v = c.trace.goal.facts.clone();
+                v.sort();
+                Ok(v)
+            }
+            Err(e) => Err(e.to_string()),
+        };
+        if got.as_ref() == Ok(&want) {
+            equal += 1;
+        } else {
+            misses.push(format!(
+                "{name}: {:?}: derived {got:?}, explicit {want:?}",
+                g.task_instruction
+            ));
+        }
+    }
+    let listed: Vec<&str> = DERIVED_MISSES.iter().map(|m| m.0).collect();
+    let missed: Vec<&str> = misses
+        .iter()
+        .map(|m| m.split(':').next().unwrap_or(""))
+        .collect();
+    assert_eq!(missed, listed, "misses:\n{}", misses.join("\n"));
+    assert!(total >= 20, "{total} examples with a goal");
+    assert!(
+        equal * 100 >= total * 95,
+        "{equal} of {total} derived goals equal the explicit one:\n{}",
+        misses.join("\n")
+    );
+}

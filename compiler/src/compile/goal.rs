@@ -363,7 +363,8 @@ const ON_WORDS: &[&str] = &[
 ];
 const OFF_WORDS: &[&str] = &["stop", "extinguish", "deactivate", "disable", "halt"];
 const ADJUST_WORDS: &[&str] = &[
-    "set", "adjust", "change", "increase", "decrease", "raise", "lower", "dim", "tune", "reduce",
+    "preheat", "set", "adjust", "change", "increase", "decrease", "raise", "lower", "dim", "tune",
+    "reduce",
 ];
 const PAIR_WORDS: &[&str] = &[
     "put", "place", "cover", "attach", "mount", "assemble", "fit", "insert",
@@ -715,6 +716,153 @@ fn ids(inp: &GoalInput<'_>, v: &[usize]) -> Vec<String> {
 
 #[allow(clippy::too_many_arguments)]
 fn ground_clause(
+    inp: &GoalInput<'_>,
+    scene: &Scene<'_>,
+    instruction: &str,
+    clause: &str,
+    intent: Intent,
+    verb: &str,
+    single: bool,
+    prev: Option<&ClauseGoal>,
+) -> Result<ClauseGoal, GoalError> {
+    let mut out = ground_targets(inp, scene, instruction, clause, intent, verb, single, prev)?;
+    if intent != Intent::Pair {
+        let notes = task_semantics(inp, intent, verb, &words(clause), &mut out);
+        if !notes.is_empty() {
+            out.words.push_str(&format!(" ({})", notes.join("; ")));
+            if let Some(g) = out.groundings.last_mut() {
+                g.evidence.extend(notes);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Levels a clause can name without "to": "a warm shower", "on high".
+const LEVEL_WORDS: &[&str] = &[
+    "high", "low", "medium", "max", "maximum", "min", "minimum", "warm", "hot", "cold", "cool",
+    "eco",
+];
+
+/// The setting level a clause names: "to 22 degrees" (`22c`), "to high",
+/// "on the cotton 40 program" (`cotton_40`), "a warm shower" (`warm`).
+fn clause_level(cw: &[String]) -> Option<String> {
+    for (i, w) in cw.iter().enumerate() {
+        if w == "to" {
+            let next = cw.get(i + 1).map(String::as_str);
+            let next = if next == Some("the") {
+                cw.get(i + 2).map(String::as_str)
+            } else {
+                next
+            };
+            if let Some(n) = next {
+                if n.chars().all(|c| c.is_ascii_digit()) && !n.is_empty() {
+                    let unit = cw.get(i + 2).map(String::as_str);
+                    let c = matches!(unit, Some("degrees" | "degree" | "c" | "celsius"));
+                    return Some(if c { format!("{n}c") } else { n.to_string() });
+                }
+                if LEVEL_WORDS.contains(&n) {
+                    return Some(n.to_string());
+                }
+            }
+        }
+        if matches!(
+            w.as_str(),
+            "program" | "programme" | "mode" | "cycle" | "setting"
+        ) {
+            let start = cw[..i].iter().rposition(|x| x == "the" || x == "a")?;
+            if start + 1 < i {
+                return Some(cw[start + 1..i].join("_"));
+            }
+        }
+    }
+    cw.iter()
+        .find(|w| LEVEL_WORDS.contains(&w.as_str()))
+        .cloned()
+}
+
+/// What a task needs beyond one edge, per picked node: the level the clause
+/// names; a closed door for a device that runs (washing machine, oven);
+/// "power on" plugs in too; "charge"/"plug in" plugs in what powers the
+/// device when that needs power itself (the charger into the wall).
+fn task_semantics(
+    inp: &GoalInput<'_>,
+    intent: Intent,
+    verb: &str,
+    cw: &[String],
+    out: &mut ClauseGoal,
+) -> Vec<String> {
+    let mut notes = Vec::new();
+    let level = clause_level(cw);
+    let atom = |p: &'static str, n: usize, level: Option<String>| GoalAtom {
+        predicate: p,
+        args: vec![n],
+        level,
+    };
+    let picked = out.picked.clone();
+    for &n in &picked {
+        let id = &inp.graph.nodes[n].id;
+        if let Some(l) = &level {
+            if has(inp, n, Fluent::Setting) {
+                out.atoms
+                    .retain(|a| !(a.predicate == "adjusted" && a.args == [n]));
+                let a = atom("setting", n, Some(level_key(l)));
+                if !out.atoms.contains(&a) {
+                    out.atoms.push(a);
+                    notes.push(format!("level '{l}' named: {id} set to it"));
+                }
+            }
+        }
+        if intent == Intent::On && has(inp, n, Fluent::Door) && has(inp, n, Fluent::OnOff) {
+            let a = atom("closed", n, None);
+            if !out.atoms.contains(&a) {
+                out.atoms.insert(0, a);
+                notes.push(format!("{id} runs with its door closed"));
+            }
+        }
+        if intent == Intent::On && verb.contains("'power") && has(inp, n, Fluent::Power) {
+            let a = atom("plugged", n, None);
+            if !out.atoms.contains(&a) {
+                out.atoms.push(a);
+                notes.push(format!("'power on': {id} plugged in"));
+            }
+        }
+    }
+    if intent == Intent::Plug {
+        // Follow power_by back: what powers a plugged node and needs power.
+        let mut i = 0;
+        while i < out.atoms.len() {
+            let a = out.atoms[i].clone();
+            i += 1;
+            if a.predicate != "plugged" {
+                continue;
+            }
+            let dev = &inp.graph.nodes[a.args[0]].id;
+            for e in &inp.graph.edges {
+                if e.functional != Some(momagraph_graph::FunctionalRelation::PowerBy)
+                    || &e.object2.id != dev
+                {
+                    continue;
+                }
+                let Some(&p) = inp.index.get(e.object1.id.as_str()) else {
+                    continue;
+                };
+                let b = atom("plugged", p, None);
+                if has(inp, p, Fluent::Power) && !out.atoms.contains(&b) {
+                    notes.push(format!(
+                        "{dev} is powered by {} (edge {}), which needs power itself: plugged in too",
+                        e.object1.id, e.relation_id
+                    ));
+                    out.atoms.push(b);
+                }
+            }
+        }
+    }
+    notes
+}
+
+#[allow(clippy::too_many_arguments)]
+fn ground_targets(
     inp: &GoalInput<'_>,
     scene: &Scene<'_>,
     instruction: &str,
