@@ -53,6 +53,8 @@ fn compile_writes_domain_problem_and_trace_and_prints_the_goal_derivation() {
         stdout.contains("derived goal: instruction verb 'open'"),
         "{stdout}"
     );
+    // One line per grounded phrase.
+    assert!(stdout.contains("  \"the fridge\" → fridge"), "{stdout}");
     assert!(
         stdout.contains("actions: 3 (navigate, pull-open, push-close)"),
         "{stdout}"
@@ -109,4 +111,22 @@ fn invalid_graphs_are_refused_with_the_validators_diagnostics() {
         checked += 1;
     }
     assert!(checked >= 20, "only {checked} invalid graphs checked");
+}
+
+#[test]
+fn an_ambiguous_singular_phrase_fails_with_exit_1_and_lists_the_candidates() {
+    let g = root().join("examples/graphs/referring/bedroom_lamp_ambiguous.json");
+    let out = scratch("ambiguous");
+    let (code, stdout, stderr) = run(&[
+        "compile".as_ref(),
+        g.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(code, 1, "{stdout}{stderr}");
+    assert!(
+        stderr.contains("\"the lamp\" names one node but 2 match: l1, l2"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("left/right"), "{stderr}");
 }

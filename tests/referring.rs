@@ -130,3 +130,198 @@ fn each_referring_graph_grounds_to_exactly_the_expected_nodes() {
         "{errors} errors, {plans} plans"
     );
 }
+
+mod properties {
+    //! Which node a phrase picks depends on the scene, never on node order
+    //! or ids; mirroring the scene left-right swaps left and right; a
+    //! distractor of another category changes nothing.
+
+    use super::*;
+    use momagraph::compiler::compile::refer::ReferError;
+    use momagraph::compiler::compile::{CompileError, GoalError, compile};
+    use momagraph::graph::json::parse_graph;
+    use momagraph::graph::{BBox, Node, NodeKind, NodeState, SpatialRelation, TaskGraph};
+    use proptest::prelude::*;
+    use std::collections::BTreeMap;
+
+    /// The referring graphs, parsed once.
+    fn graphs() -> Vec<(String, TaskGraph)> {
+        let mut v: Vec<(String, TaskGraph)> = std::fs::read_dir(dir())
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| {
+                p.extension().is_some_and(|x| x == "json")
+                    && p.file_name().is_some_and(|n| n != "expected.json")
+            })
+            .map(|p| {
+                let name = p.file_stem().unwrap().to_string_lossy().to_string();
+                (
+                    name,
+                    parse_graph(&std::fs::read_to_string(&p).unwrap()).unwrap(),
+                )
+            })
+            .collect();
+        v.sort_by(|a, b| a.0.cmp(&b.0));
+        v
+    }
+
+    /// The picked node ids (sorted), or the ambiguous candidates, or the
+    /// kind of the other error.
+    fn outcome(g: &TaskGraph) -> Result<Vec<String>, Vec<String>> {
+        match compile(g) {
+            Ok(c) => {
+                let mut v: Vec<String> = c
+                    .trace
+                    .goal
+                    .groundings
+                    .iter()
+                    .flat_map(|x| x.picked.clone())
+                    .collect();
+                v.sort();
+                Ok(v)
+            }
+            Err(CompileError::Goal(GoalError::Refer { error, .. })) => match *error {
+                ReferError::Ambiguous { mut candidates, .. } => {
+                    candidates.sort();
+                    Err(candidates)
+                }
+                ReferError::NoMatch { .. } => Err(vec!["no match".into()]),
+            },
+            Err(e) => Err(vec![format!(
+                "other: {}",
+                e.to_string().split(':').next().unwrap_or("")
+            )]),
+        }
+    }
+
+    fn rename(g: &mut TaskGraph, map: &BTreeMap<String, String>) {
+        let m = |s: &mut String| {
+            if let Some(n) = map.get(s.as_str()) {
+                *s = n.clone();
+            }
+        };
+        for n in &mut g.nodes {
+            m(&mut n.id);
+            if let Some(p) = n.part_of.as_mut() {
+                m(p);
+            }
+        }
+        for e in &mut g.edges {
+            m(&mut e.object1.id);
+            m(&mut e.object2.id);
+        }
+    }
+
+    fn back(v: Vec<String>, inverse: &BTreeMap<String, String>) -> Vec<String> {
+        let mut v: Vec<String> = v
+            .into_iter()
+            .map(|x| inverse.get(&x).cloned().unwrap_or(x))
+            .collect();
+        v.sort();
+        v
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        #[test]
+        fn permuting_nodes_and_renaming_ids_never_changes_the_pick(seed in any::<u64>()) {
+            for (name, g) in graphs() {
+                let want = outcome(&g);
+                let n = g.nodes.len();
+                // A permutation from the seed (a small LCG shuffle).
+                let mut order: Vec<usize> = (0..n).collect();
+                let mut s = seed | 1;
+                for i in (1..n).rev() {
+                    s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    order.swap(i, (s >> 33) as usize % (i + 1));
+                }
+                let mut h = g.clone();
+                h.nodes = order.iter().map(|&i| g.nodes[i].clone()).collect();
+                let map: BTreeMap<String, String> = h
+                    .nodes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, x)| (x.id.clone(), format!("q{}x{k}", seed % 97)))
+                    .collect();
+                let inverse: BTreeMap<String, String> =
+                    map.iter().map(|(a, b)| (b.clone(), a.clone())).collect();
+                rename(&mut h, &map);
+                let got = match outcome(&h) {
+                    Ok(v) => Ok(back(v, &inverse)),
+                    Err(v) => Err(back(v, &inverse)),
+                };
+                prop_assert_eq!(&got, &want, "{}", name);
+            }
+        }
+    }
+
+    #[test]
+    fn mirroring_the_scene_left_right_swaps_left_and_right() {
+        let (mut checked, mut differ) = (0, 0);
+        for (name, g) in graphs() {
+            let text = g.task_instruction.to_lowercase();
+            if !text.contains("left") && !text.contains("right") {
+                continue;
+            }
+            let want = outcome(&g);
+            let mut m = g.clone();
+            for n in &mut m.nodes {
+                if let Some(b) = n.bbox.as_mut() {
+                    b.center[1] = -b.center[1];
+                }
+            }
+            for e in &mut m.edges {
+                for r in &mut e.spatial {
+                    *r = match *r {
+                        SpatialRelation::LeftOf => SpatialRelation::RightOf,
+                        SpatialRelation::RightOf => SpatialRelation::LeftOf,
+                        x => x,
+                    };
+                }
+            }
+            // Mirrored, "left" names what "right" named before.
+            let mut same = m.clone();
+            same.task_instruction = g.task_instruction.clone();
+            if outcome(&same) != want {
+                differ += 1;
+            }
+            m.task_instruction = text
+                .replace("left", "\u{0}")
+                .replace("right", "left")
+                .replace('\u{0}', "right");
+            assert_eq!(outcome(&m), want, "{name}: {}", m.task_instruction);
+            checked += 1;
+        }
+        assert!(checked >= 15, "{checked} graphs with left or right");
+        // The unswapped instruction picks the mirror image instead.
+        assert!(
+            differ >= 12,
+            "only {differ} of {checked} picks change when mirrored"
+        );
+    }
+
+    #[test]
+    fn a_distractor_of_another_category_changes_nothing() {
+        for (name, g) in graphs() {
+            let want = outcome(&g);
+            let mut d = g.clone();
+            d.nodes.insert(
+                0,
+                Node {
+                    id: "plant".into(),
+                    label: "potted plant".into(),
+                    kind: NodeKind::Object,
+                    part_of: None,
+                    state: NodeState::default(),
+                    bbox: Some(BBox {
+                        center: [1.1, 0.0, 0.9],
+                        size: [0.3, 0.3, 0.5],
+                    }),
+                    extra: Default::default(),
+                },
+            );
+            assert_eq!(outcome(&d), want, "{name}");
+        }
+    }
+}

@@ -180,6 +180,9 @@ impl Compiled {
             "  {} goal: {}\n",
             t.goal.source, t.goal.derivation
         ));
+        for g in &t.goal.groundings {
+            s.push_str(&format!("  {}\n", g.line()));
+        }
         if !t.hypotheses.is_empty() {
             s.push_str(&format!("hypotheses: {}\n", t.hypotheses.len()));
         }

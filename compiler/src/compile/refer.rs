@@ -169,6 +169,26 @@ pub struct Grounding {
     pub evidence: Vec<String>,
 }
 
+impl Grounding {
+    /// One line for people: `"the front left burner" → b1 (of b1, b2, b3, b4): ...`.
+    pub fn line(&self) -> String {
+        let phrase = if self.phrase.is_empty() {
+            format!("({})", self.clause)
+        } else {
+            format!("{:?}", self.phrase)
+        };
+        let mut s = format!("{phrase} → {}", self.picked.join(", "));
+        if self.candidates.len() > self.picked.len() {
+            s.push_str(&format!(" (of {})", self.candidates.join(", ")));
+        }
+        if !self.evidence.is_empty() {
+            s.push_str(": ");
+            s.push_str(&self.evidence.join("; "));
+        }
+        s
+    }
+}
+
 /// Why a phrase names no node, or not exactly one.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ReferError {
@@ -815,7 +835,7 @@ impl<'a> Scene<'a> {
                 self.id(k),
                 from.word(),
                 axis_name(ax),
-                self.ids(&sorted).join(" < ")
+                self.ids(&sorted).join(", then ")
             ),
         ))
     }
@@ -924,4 +944,256 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 fn norm(a: [f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1]).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use momagraph_graph::json::parse_graph;
+
+    fn w(s: &str) -> Vec<String> {
+        s.split_whitespace().map(str::to_string).collect()
+    }
+
+    /// Nodes `(id, label, [x, y, z] or none)` and spatial-only edges
+    /// `(a, relation, b)`.
+    fn scene_graph(
+        nodes: &[(&str, &str, Option<[f64; 3]>)],
+        edges: &[(&str, &str, &str)],
+    ) -> TaskGraph {
+        let nodes: Vec<serde_json::Value> = nodes
+            .iter()
+            .map(|(id, label, c)| {
+                let mut n = serde_json::json!({"id": id, "label": label});
+                if let Some(c) = c {
+                    n["bbox"] = serde_json::json!({"center": c, "size": [0.2, 0.2, 0.2]});
+                }
+                n
+            })
+            .collect();
+        let edges: Vec<serde_json::Value> = edges
+            .iter()
+            .enumerate()
+            .map(|(i, (a, r, b))| {
+                serde_json::json!({"relation_id": format!("s{i}"),
+                    "object1": {"id": a, "label": a}, "object2": {"id": b, "label": b},
+                    "spatial_relations": [r], "is_touching": false})
+            })
+            .collect();
+        let g = serde_json::json!({"task_instruction": "t", "nodes": nodes, "edges": edges});
+        parse_graph(&g.to_string()).expect("graph")
+    }
+
+    fn pick(
+        g: &TaskGraph,
+        text: &str,
+        head: (usize, usize),
+        plural: bool,
+        cands: &[usize],
+    ) -> Result<Vec<String>, ReferError> {
+        let index: rustc_hash::FxHashMap<&str, usize> = g
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.id.as_str(), i))
+            .collect();
+        let s = Scene::new(g, &index);
+        let p = parse(&w(text), head.0, head.1, plural);
+        let (set, _) = s.resolve(&p, cands, None)?;
+        Ok(s.ids(&set))
+    }
+
+    fn four() -> TaskGraph {
+        scene_graph(
+            &[
+                ("a", "burner", Some([1.15, 0.2, 0.9])),
+                ("b", "burner", Some([1.15, -0.2, 0.9])),
+                ("c", "burner", Some([1.45, 0.2, 0.9])),
+                ("d", "burner", Some([1.45, -0.2, 0.9])),
+            ],
+            &[],
+        )
+    }
+
+    #[test]
+    fn parses_quantifiers_sides_ordinals_attributes_and_relations() {
+        let p = parse(&w("turn on the front left burner"), 5, 6, false);
+        assert_eq!(p.sides, [Side::Front, Side::Left]);
+        assert_eq!(p.text, "the front left burner");
+        assert!(!p.plural);
+        let p = parse(&w("turn on all the lights"), 4, 5, true);
+        assert_eq!(p.quantifier.as_deref(), Some("all"));
+        assert!(p.plural);
+        let p = parse(&w("open every window"), 2, 3, false);
+        assert!(p.plural, "every makes it plural");
+        let p = parse(&w("turn the third knob from the left"), 3, 4, false);
+        assert_eq!(
+            p.ordinal,
+            Some(Ordinal {
+                n: 3,
+                from: Some(Side::Left)
+            })
+        );
+        let p = parse(&w("turn off the lamp on the right nightstand"), 3, 4, false);
+        assert_eq!(p.relation, Some((Prep::On, (5, 8))));
+        let p = parse(&w("turn on the lamp on the left"), 3, 4, false);
+        assert_eq!((p.sides.as_slice(), p.relation), (&[Side::Left][..], None));
+        let p = parse(&w("switch on the red kettle"), 4, 5, false);
+        assert_eq!(p.attributes, ["red"]);
+        let p = parse(&w("open the drawer under the sink"), 2, 3, false);
+        assert_eq!(p.relation.map(|r| r.0), Some(Prep::Under));
+        let p = parse(&w("switch on the kettle next to the toaster"), 3, 4, false);
+        assert_eq!(p.relation, Some((Prep::Near, (6, 8))));
+    }
+
+    #[test]
+    fn combined_sides_pick_one_of_a_grid_and_one_side_alone_is_ambiguous() {
+        let g = four();
+        let all = [0, 1, 2, 3];
+        assert_eq!(
+            pick(&g, "the front left burner", (3, 4), false, &all).unwrap(),
+            ["a"]
+        );
+        assert_eq!(
+            pick(&g, "the back right burner", (3, 4), false, &all).unwrap(),
+            ["d"]
+        );
+        assert_eq!(
+            pick(&g, "both front burners", (2, 3), true, &all).unwrap(),
+            ["a", "b"]
+        );
+        match pick(&g, "the left burner", (2, 3), false, &all) {
+            Err(ReferError::Ambiguous {
+                candidates,
+                distinguish,
+                ..
+            }) => {
+                assert_eq!(candidates, ["a", "c"]);
+                assert!(distinguish.contains("front/back"), "{distinguish}");
+                assert!(!distinguish.contains("left/right"), "{distinguish}");
+            }
+            other => panic!("{other:?}"),
+        }
+        // "both" must name exactly two.
+        assert!(matches!(
+            pick(&g, "both burners", (1, 2), true, &all),
+            Err(ReferError::NoMatch { .. })
+        ));
+    }
+
+    #[test]
+    fn middle_ordinals_nearest_and_farthest_use_box_centres() {
+        let g = scene_graph(
+            &[
+                ("x", "drawer", Some([1.0, 0.0, 0.8])),
+                ("y", "drawer", Some([1.0, 0.0, 0.4])),
+                ("z", "drawer", Some([1.0, 0.0, 0.6])),
+            ],
+            &[],
+        );
+        let all = [0, 1, 2];
+        assert_eq!(
+            pick(&g, "the middle drawer", (2, 3), false, &all).unwrap(),
+            ["z"]
+        );
+        assert_eq!(
+            pick(&g, "the second drawer", (2, 3), false, &all).unwrap(),
+            ["z"]
+        );
+        assert_eq!(
+            pick(&g, "the last drawer", (2, 3), false, &all).unwrap(),
+            ["y"]
+        );
+        assert_eq!(
+            pick(&g, "the upper drawer", (2, 3), false, &all).unwrap(),
+            ["x"]
+        );
+        let g = scene_graph(
+            &[
+                ("p", "lamp", Some([3.0, 1.0, 0.5])),
+                ("q", "lamp", Some([1.0, -1.0, 0.5])),
+            ],
+            &[],
+        );
+        assert_eq!(
+            pick(&g, "the nearest lamp", (2, 3), false, &[0, 1]).unwrap(),
+            ["q"]
+        );
+        assert_eq!(
+            pick(&g, "the farthest lamp", (2, 3), false, &[0, 1]).unwrap(),
+            ["p"]
+        );
+    }
+
+    #[test]
+    fn without_boxes_stated_relations_decide_directly_or_through_a_shared_reference() {
+        let g = scene_graph(
+            &[("p", "lamp", None), ("q", "lamp", None)],
+            &[("p", "left_of", "q")],
+        );
+        assert_eq!(
+            pick(&g, "the right lamp", (2, 3), false, &[0, 1]).unwrap(),
+            ["q"]
+        );
+        assert_eq!(
+            pick(&g, "the left lamp", (2, 3), false, &[0, 1]).unwrap(),
+            ["p"]
+        );
+        let g = scene_graph(
+            &[
+                ("p", "lamp", None),
+                ("q", "lamp", None),
+                ("bed", "bed", None),
+            ],
+            &[("p", "right_of", "bed"), ("q", "left_of", "bed")],
+        );
+        assert_eq!(
+            pick(&g, "the left lamp", (2, 3), false, &[0, 1]).unwrap(),
+            ["q"]
+        );
+        let g = scene_graph(&[("p", "lamp", None), ("q", "lamp", None)], &[]);
+        match pick(&g, "the left lamp", (2, 3), false, &[0, 1]) {
+            Err(ReferError::Ambiguous { distinguish, .. }) => {
+                assert!(
+                    distinguish.contains("add boxes or spatial relations"),
+                    "{distinguish}"
+                )
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn attributes_match_label_words_and_relations_use_boxes_or_edges() {
+        let g = scene_graph(
+            &[
+                ("p", "red cup", Some([1.0, 0.5, 0.9])),
+                ("q", "blue cup", Some([1.0, -0.5, 0.9])),
+                ("sink", "sink", Some([1.0, -0.5, 0.8])),
+            ],
+            &[],
+        );
+        assert_eq!(
+            pick(&g, "the red cup", (2, 3), false, &[0, 1]).unwrap(),
+            ["p"]
+        );
+        let index: rustc_hash::FxHashMap<&str, usize> = g
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.id.as_str(), i))
+            .collect();
+        let s = Scene::new(&g, &index);
+        let p = parse(&w("the cup on the sink"), 1, 2, false);
+        let (set, ev) = s.resolve(&p, &[0, 1], Some(&[2])).unwrap();
+        assert_eq!(s.ids(&set), ["q"]);
+        assert!(ev[0].contains("box centre"), "{ev:?}");
+        let p = parse(&w("the cup next to the sink"), 1, 2, false);
+        assert_eq!(s.ids(&s.resolve(&p, &[0, 1], Some(&[2])).unwrap().0), ["q"]);
+        let p = parse(&w("the cup under the sink"), 1, 2, false);
+        assert!(matches!(
+            s.resolve(&p, &[0, 1], Some(&[2])),
+            Err(ReferError::NoMatch { .. })
+        ));
+    }
 }
