@@ -130,3 +130,26 @@ fn an_ambiguous_singular_phrase_fails_with_exit_1_and_lists_the_candidates() {
     );
     assert!(stderr.contains("left/right"), "{stderr}");
 }
+
+#[test]
+fn plan_prints_how_each_phrase_was_grounded_and_json_carries_it() {
+    let g = root().join("examples/graphs/referring/kitchen_drawer_and_burner.json");
+    let (code, stdout, stderr) = run(&["plan".as_ref(), g.as_os_str(), "-q".as_ref()]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("; goal: (open d1) (lit b2)"), "{stdout}");
+    assert!(
+        stdout.contains("; grounded \"the top drawer\" → d1 (of d1, d2, d3): 'top'"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("; grounded \"the front right burner\" → b2 (of b1, b2, b3, b4)"),
+        "{stdout}"
+    );
+    let (code, stdout, stderr) = run(&["plan".as_ref(), g.as_os_str(), "--json".as_ref()]);
+    assert_eq!(code, 0, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let gr = &v["goal"]["groundings"];
+    assert_eq!(gr[0]["picked"], serde_json::json!(["d1"]), "{v}");
+    assert_eq!(gr[1]["picked"], serde_json::json!(["b2"]), "{v}");
+    assert_eq!(gr[1]["candidates"].as_array().map(Vec::len), Some(4));
+}

@@ -229,14 +229,24 @@ fn execute(args: &PlanArgs) -> Result<u8, Failure> {
             Ok(emit(
                 args.json,
                 || {
-                    with_pddl(
-                        json_report("solved", Some(s), s.stats.clone(), &timings, is_graph),
-                        pddl(),
-                    )
+                    let mut v = json_report("solved", Some(s), s.stats.clone(), &timings, is_graph);
+                    // The goal and how each phrase of the instruction was grounded.
+                    if let Some(p) = &input.prepared {
+                        v["goal"] =
+                            serde_json::to_value(&p.compiled.trace.goal).unwrap_or(Value::Null);
+                    }
+                    with_pddl(v, pddl())
                 },
                 || {
                     let mut text = s.plan.to_ipc(s.cost, s.unit_cost);
                     text.push_str(&meanings_as_comments(&s.steps));
+                    if let Some(p) = &input.prepared {
+                        let g = &p.compiled.trace.goal;
+                        text.push_str(&format!("; goal: {}\n", g.facts.join(" ")));
+                        for line in &g.groundings {
+                            text.push_str(&format!("; grounded {}\n", line.line()));
+                        }
+                    }
                     text
                 },
             ))
