@@ -66,8 +66,55 @@ fn singulars(s: &str) -> Vec<String> {
 
 impl CategoryTable {
     /// The canonical label for a spelling, trying exact, numbered, plural
-    /// and head-noun forms in that order.
+    /// forms, then the words of a compound label by the documented
+    /// precedence (`domains/categories.json`, `_doc`): the longest trailing
+    /// run of words ("oven door handle" → handle), unless an `overriding`
+    /// word comes before the head ("drain stopper button" → stopper); then
+    /// any other word, from the right.
     pub fn canonical(&self, label: &str) -> Option<String> {
+        if let Some(c) = self.canonical_whole(label) {
+            return Some(c);
+        }
+        let n = normalize(label);
+        let stripped = strip_numbering(&n);
+        let words: Vec<&str> = stripped.split('_').filter(|w| !w.is_empty()).collect();
+        if words.len() < 2 {
+            return None;
+        }
+        let lookup = |w: &str| -> Option<String> {
+            let mut forms = vec![w.to_string()];
+            forms.extend(singulars(w));
+            forms.into_iter().find_map(|f| {
+                if self.labels.contains_key(&f) {
+                    Some(f)
+                } else {
+                    self.synonyms.get(&f).cloned()
+                }
+            })
+        };
+        // An overriding word before the head.
+        for w in &words[..words.len() - 1] {
+            if let Some(c) = lookup(w) {
+                if self.overriding.contains(&c) {
+                    return Some(c);
+                }
+            }
+        }
+        // The longest trailing run ("door_handle" before "handle").
+        for start in 1..words.len() {
+            if let Some(c) = lookup(&words[start..].join("_")) {
+                return Some(c);
+            }
+        }
+        // Any other word, from the right ("stopper thing" → stopper).
+        words[..words.len() - 1]
+            .iter()
+            .rev()
+            .find_map(|w| lookup(w))
+    }
+
+    /// The canonical label of the whole spelling (exact, numbered, plural).
+    fn canonical_whole(&self, label: &str) -> Option<String> {
         let n = normalize(label);
         let mut forms = vec![n.clone()];
         let stripped = strip_numbering(&n).to_string();
@@ -76,10 +123,6 @@ impl CategoryTable {
         }
         for f in forms.clone() {
             forms.extend(singulars(&f));
-        }
-        if let Some((_, head)) = stripped.rsplit_once('_') {
-            forms.push(head.to_string());
-            forms.extend(singulars(head));
         }
         for f in forms {
             if self.labels.contains_key(&f) {
@@ -215,6 +258,68 @@ mod tests {
         assert_eq!(t.canonical("TV remote").as_deref(), Some("remote"));
         assert_eq!(t.canonical("boxes").as_deref(), Some("box"));
         assert_eq!(t.canonical("gizmo"), None);
+        assert_eq!(t.canonical("blue gizmo"), None);
+    }
+
+    #[test]
+    fn compound_labels_follow_the_documented_precedence() {
+        let t = &Knowledge::get().expect("knowledge").categories;
+        let cats = |l: &str| {
+            t.canonical(l)
+                .and_then(|c| t.labels.get(&c).cloned())
+                .unwrap_or_default()
+        };
+        // An overriding word before the head: the button is the stopper's.
+        assert_eq!(
+            t.canonical("drain stopper button").as_deref(),
+            Some("stopper")
+        );
+        assert_eq!(cats("drain stopper button"), ["drain"]);
+        // The longest trailing run, else the head noun.
+        assert_eq!(t.canonical("faucet lever").as_deref(), Some("lever"));
+        assert_eq!(cats("faucet lever"), ["faucet_handle"]);
+        assert_eq!(t.canonical("stove knob").as_deref(), Some("knob"));
+        assert_eq!(t.canonical("light switch").as_deref(), Some("switch"));
+        assert_eq!(t.canonical("power strip switch").as_deref(), Some("switch"));
+        assert_eq!(t.canonical("oven door handle").as_deref(), Some("handle"));
+        assert_eq!(
+            t.canonical("kitchen ceiling light").as_deref(),
+            Some("light")
+        );
+        // A button of a drain (no stopper named) stays a button.
+        assert_eq!(t.canonical("drain button").as_deref(), Some("button"));
+        // Another word when the head is unknown.
+        assert_eq!(t.canonical("stopper thingy").as_deref(), Some("stopper"));
+    }
+
+    #[test]
+    fn the_table_covers_the_household_vocabulary_of_four_rooms() {
+        let t = &Knowledge::get().expect("knowledge").categories;
+        assert!(t.labels.len() >= 150, "{} canonical labels", t.labels.len());
+        for l in [
+            "fridge",
+            "stove",
+            "dishwasher",
+            "toilet",
+            "bathtub",
+            "mirror",
+            "wardrobe",
+            "nightstand",
+            "dresser",
+            "sofa",
+            "coffee_table",
+            "tv",
+            "bookshelf",
+        ] {
+            assert!(t.labels.contains_key(l), "{l}");
+        }
+        for (s, c) in [
+            ("bedside table", "nightstand"),
+            ("tap", "faucet"),
+            ("light bulb", "light"),
+        ] {
+            assert_eq!(t.canonical(s).as_deref(), Some(c), "{s}");
+        }
         assert!(t.spellings("tv").contains(&"television".to_string()));
     }
 }

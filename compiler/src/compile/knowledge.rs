@@ -86,6 +86,10 @@ pub struct CategoryInfo {
 pub struct CategoryTable {
     /// Which type wins when a label has several categories.
     pub type_precedence: Vec<ObjectType>,
+    /// Canonical labels that win over the head noun of a compound label
+    /// when they come before it ("drain stopper button" → stopper).
+    #[serde(default)]
+    pub overriding: Vec<String>,
     /// Category name → info.
     pub categories: IndexMap<String, CategoryInfo>,
     /// Canonical label → categories.
