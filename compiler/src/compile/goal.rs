@@ -738,6 +738,84 @@ fn ground_clause(
     Ok(out)
 }
 
+/// The nodes a fill picks, its atoms and its grounding.
+type Filled = (Vec<usize>, Vec<GoalAtom>, Grounding);
+
+/// "Fill the sink": the basin the clause names (resolved as a phrase), the
+/// water outlets that flow into it (edges, part_of, or inferred from boxes:
+/// above and close to it) turned on, and its drains closed. `None` when the
+/// clause names no basin that an outlet feeds.
+fn fill_basin(
+    inp: &GoalInput<'_>,
+    scene: &Scene<'_>,
+    instruction: &str,
+    clause: &str,
+    nps: &[Np],
+) -> Result<Option<Filled>, GoalError> {
+    let outlets: Vec<usize> = (0..inp.graph.nodes.len())
+        .filter(|&n| has(inp, n, Fluent::Water))
+        .collect();
+    for np in nps {
+        let basins: Vec<usize> = np
+            .nodes
+            .iter()
+            .copied()
+            .filter(|&n| !has(inp, n, Fluent::Water))
+            .collect();
+        if basins.is_empty() {
+            continue;
+        }
+        let (set, mut evidence) =
+            scene
+                .resolve(&np.phrase, &basins, None)
+                .map_err(|error| GoalError::Refer {
+                    instruction: instruction.to_string(),
+                    clause: clause.to_string(),
+                    error: Box::new(error),
+                })?;
+        let mut picked = Vec::new();
+        let mut atoms = Vec::new();
+        for &b in &set {
+            for &o in &outlets {
+                if let Some(why) = scene.feeds(o, b) {
+                    evidence.push(format!("water: {why}"));
+                    picked.push(o);
+                    atoms.push(GoalAtom {
+                        predicate: "water-on",
+                        args: vec![o],
+                        level: None,
+                    });
+                }
+            }
+            for d in (0..inp.graph.nodes.len()).filter(|&d| has(inp, d, Fluent::Drain)) {
+                if let Some(why) = scene.drains(d, b) {
+                    evidence.push(format!("drain: {why}"));
+                    picked.push(d);
+                    atoms.push(GoalAtom {
+                        predicate: "drain-closed",
+                        args: vec![d],
+                        level: None,
+                    });
+                }
+            }
+        }
+        if !atoms.iter().any(|a| a.predicate == "water-on") {
+            continue;
+        }
+        let g = Grounding {
+            clause: clause.to_string(),
+            phrase: np.phrase.text.clone(),
+            intent: Intent::Fill.as_str().into(),
+            plural: np.phrase.plural,
+            candidates: ids(inp, &basins),
+            picked: ids(inp, &picked),
+            evidence,
+        };
+        return Ok(Some((picked, atoms, g)));
+    }
+    Ok(None)
+}
+
 /// Levels a clause can name without "to": "a warm shower", "on high".
 const LEVEL_WORDS: &[&str] = &[
     "high", "low", "medium", "max", "maximum", "min", "minimum", "warm", "hot", "cold", "cool",
@@ -959,6 +1037,19 @@ fn ground_targets(
         if let Some(j) = nps.iter().position(|o| o.phrase.head.0 == np.phrase.head.1) {
             is_adjunct[i] = true;
             adjunct_of[j] = Some(i);
+        }
+    }
+    if intent == Intent::Fill {
+        if let Some(g) = fill_basin(inp, scene, instruction, clause, &nps)? {
+            out.picked = g.0;
+            out.atoms = g.1;
+            out.groundings.push(g.2);
+            out.words = format!(
+                "{verb} → {} {}",
+                intent.as_str(),
+                ids(inp, &out.picked).join(", ")
+            );
+            return Ok(out);
         }
     }
     for (i, np) in nps.iter().enumerate() {
@@ -1197,7 +1288,9 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
         groundings.extend(g.groundings.iter().cloned());
         prev = Some(g);
     }
-    let fill = asks.iter().any(|a| a.1 == Intent::Fill);
+    // A fill whose basin was not found closes every drain (as before).
+    let fill = asks.iter().any(|a| a.1 == Intent::Fill)
+        && !atoms.iter().any(|a| a.predicate == "drain-closed");
     if fill {
         for node in 0..inp.graph.nodes.len() {
             if has(inp, node, Fluent::Drain) {
@@ -1217,6 +1310,15 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
             parts.join("; ")
         )
     };
+    let ordered = !single
+        && words(&instruction)
+            .iter()
+            .any(|x| x == "then" || x == "after" || x == "before" || x == "first");
+    if ordered {
+        derivation.push_str(
+            "; order: the instruction orders its clauses, but a goal is a conjunction of final states and carries no order: the plan reaches them in the order the planner finds cheapest",
+        );
+    }
     if !ignored.is_empty() {
         derivation.push_str(&format!(
             "; ignored (no verb, names no node): {}",

@@ -411,6 +411,70 @@ impl<'a> Scene<'a> {
         self.whole.get(i).copied().flatten()
     }
 
+    /// Whether water from `outlet` flows into `basin`, with the evidence:
+    /// `part_of` either way, an edge between them, or boxes (the outlet
+    /// above the basin's footprint, within 0.5 m of its top).
+    pub fn feeds(&self, outlet: usize, basin: usize) -> Option<String> {
+        self.attached(outlet, basin).or_else(|| {
+            let (o, b, bs) = (self.pos[outlet]?, self.pos[basin]?, self.size[basin]?);
+            let top = b[2] + bs[2] / 2.0;
+            let over = (o[0] - b[0]).abs() <= bs[0] / 2.0 + 0.15
+                && (o[1] - b[1]).abs() <= bs[1] / 2.0 + 0.15;
+            (over && o[2] >= top - 0.1 && o[2] <= top + 0.5).then(|| {
+                format!(
+                    "inferred from boxes: {} at ({:.2}, {:.2}, {:.2}) is above {} (top at z {:.2}) and close to it",
+                    self.id(outlet),
+                    o[0],
+                    o[1],
+                    o[2],
+                    self.id(basin),
+                    top
+                )
+            })
+        })
+    }
+
+    /// Whether `drain` drains `basin`: `part_of`, an edge, or its box
+    /// inside the basin's.
+    pub fn drains(&self, drain: usize, basin: usize) -> Option<String> {
+        self.attached(drain, basin).or_else(|| {
+            let (d, b, bs) = (self.pos[drain]?, self.pos[basin]?, self.size[basin]?);
+            let inside = (0..3).all(|k| (d[k] - b[k]).abs() <= bs[k] / 2.0 + 0.05);
+            inside.then(|| {
+                format!(
+                    "inferred from boxes: {} lies inside {}",
+                    self.id(drain),
+                    self.id(basin)
+                )
+            })
+        })
+    }
+
+    fn attached(&self, a: usize, b: usize) -> Option<String> {
+        if self.whole[a] == Some(b) {
+            return Some(format!(
+                "{} is part of {} (part_of)",
+                self.id(a),
+                self.id(b)
+            ));
+        }
+        if self.whole[b] == Some(a) {
+            return Some(format!(
+                "{} is part of {} (part_of)",
+                self.id(b),
+                self.id(a)
+            ));
+        }
+        self.edges_between(a, b).first().map(|e| {
+            format!(
+                "edge {} joins {} and {}",
+                e.relation_id,
+                self.id(a),
+                self.id(b)
+            )
+        })
+    }
+
     fn id(&self, i: usize) -> &str {
         &self.graph.nodes[i].id
     }

@@ -351,6 +351,32 @@ for k, y in [(1, -0.6), (2, 0.4)]:
     e.append(edge(f"e{k}", "control", (f"s{k}", "switch"), (f"l{k}", "light"), ["lower_than", "far"]))
 graph("bathroom_light_above_mirror", "Turn on the light above the mirror.", n, e, "press", "device_control")
 
+# A sink and a bathtub, each with a faucet that no edge links to its basin
+# (boxes only: the faucet above the basin) and a drain that is part of it.
+def basins():
+    n, e = [], []
+    for k, (lab, c, size, fz) in enumerate([
+        ("sink", (1.0, 0.8, 0.8), (0.5, 0.45, 0.2), 1.0),
+        ("bathtub", (2.2, -0.6, 0.28), (0.75, 1.6, 0.56), 0.7),
+    ], start=1):
+        n.append(node(f"bs{k}", lab, box=(c, size)))
+        n.append(node(f"dr{k}", "drain", "part", f"bs{k}", ((c[0], c[1], c[2] - size[2] / 2 + 0.02), (0.06, 0.06, 0.02)),
+                      {"water": "on"}))
+        n.append(node(f"db{k}", "button", "part", f"bs{k}", ((c[0] - size[0] / 2, c[1], c[2] + size[2] / 2), (0.04, 0.04, 0.02))))
+        e.append(edge(f"d{k}", "activate", (f"db{k}", "button"), (f"dr{k}", "drain"), ["higher_than"]))
+        n.append(node(f"f{k}", "faucet", box=((c[0] + size[0] / 2 - 0.05, c[1], fz), (0.15, 0.05, 0.05)), state={"water": "off"}))
+        n.append(node(f"fh{k}", "handle", "part", f"f{k}", ((c[0] + size[0] / 2 - 0.03, c[1], fz + 0.06), (0.05, 0.03, 0.05))))
+        e.append(edge(f"w{k}", "activate", (f"fh{k}", "handle"), (f"f{k}", "faucet"), ["higher_than", "touching"], True))
+    return n, e
+
+
+for name, text in [
+    ("bathroom_fill_sink", "Fill the sink."),
+    ("bathroom_fill_bathtub", "Fill the bathtub with water."),
+]:
+    n, e = basins()
+    graph(name, text, n, e)
+
 for name, g in GRAPHS.items():
     with open(os.path.join(HERE, name + ".json"), "w") as f:
         json.dump(g, f, indent=1)
