@@ -325,3 +325,38 @@ mod properties {
         }
     }
 }
+
+/// The issue's own cases: both clauses count whatever their order, and
+/// charging the phone also plugs the charger into the wall.
+#[test]
+fn issue_13_every_clause_counts_and_charging_plugs_in_the_charger() {
+    use momagraph::compiler::compile::compile;
+    use momagraph::graph::json::load_graph;
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/graphs");
+    let mut g = load_graph(&root.join("kitchen_t2_cover_pot_and_simmer.json")).unwrap();
+    g.goal = None;
+    for text in [
+        "Put the lid on the pot and turn on the stove.",
+        "Turn on the stove and put the lid on the pot.",
+    ] {
+        g.task_instruction = text.into();
+        let c = compile(&g).unwrap_or_else(|e| panic!("{text}: {e}"));
+        let mut facts = c.trace.goal.facts.clone();
+        facts.sort();
+        assert_eq!(
+            facts,
+            ["(lit burner-front-right)", "(paired lid pot)"],
+            "{text}"
+        );
+        assert_eq!(c.trace.goal.groundings.len(), 2, "{text}");
+    }
+    let mut g = load_graph(&root.join("bedroom_t2_charge_phone.json")).unwrap();
+    g.goal = None;
+    let c = compile(&g).unwrap();
+    assert_eq!(c.trace.goal.facts, ["(plugged phone)", "(plugged charger)"]);
+    assert!(
+        c.trace.goal.derivation.contains("needs power itself"),
+        "{}",
+        c.trace.goal.derivation
+    );
+}

@@ -1089,7 +1089,7 @@ fn ground_targets(
             evidence.insert(
                 0,
                 format!(
-                    "{} cannot be {} itself: its parts can",
+                    "nothing of {} itself to {}: its parts",
                     ids(inp, &np.nodes).join(", "),
                     intent.as_str()
                 ),
@@ -1144,7 +1144,7 @@ fn ground_targets(
     if out.atoms.is_empty() {
         if !single {
             return Err(ungrounded(format!(
-                "it names nothing that can be {}",
+                "it names nothing to {}",
                 intent.as_str()
             )));
         }
