@@ -333,7 +333,7 @@ fn issue_13_every_clause_counts_and_charging_plugs_in_the_charger() {
     use momagraph::compiler::compile::compile;
     use momagraph::graph::json::load_graph;
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/graphs");
-    let mut g = load_graph(&root.join("kitchen_t2_cover_pot_and_simmer.json")).unwrap();
+    let mut g = load_graph(root.join("kitchen_t2_cover_pot_and_simmer.json")).unwrap();
     g.goal = None;
     for text in [
         "Put the lid on the pot and turn on the stove.",
@@ -350,7 +350,7 @@ fn issue_13_every_clause_counts_and_charging_plugs_in_the_charger() {
         );
         assert_eq!(c.trace.goal.groundings.len(), 2, "{text}");
     }
-    let mut g = load_graph(&root.join("bedroom_t2_charge_phone.json")).unwrap();
+    let mut g = load_graph(root.join("bedroom_t2_charge_phone.json")).unwrap();
     g.goal = None;
     let c = compile(&g).unwrap();
     assert_eq!(c.trace.goal.facts, ["(plugged phone)", "(plugged charger)"]);
