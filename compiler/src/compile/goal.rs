@@ -687,8 +687,7 @@ fn resolve_np(
     }
     let (set, mut evidence) =
         scene.resolve(&phrase, cands, reference.as_ref().map(|r| r.0.as_slice()))?;
-    if let Some((rs, rev)) = reference {
-        let _ = rs;
+    if let Some((_, rev)) = reference {
         evidence.extend(rev.into_iter().map(|e| format!("(reference) {e}")));
     }
     Ok((set, evidence))

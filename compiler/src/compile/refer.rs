@@ -636,10 +636,15 @@ impl<'a> Scene<'a> {
                 let selfs = [Some(c), self.whole[c]];
                 for s in selfs.into_iter().flatten() {
                     if self.whole[s] == Some(r) || self.whole[r] == Some(s) {
+                        let (part, whole) = if self.whole[s] == Some(r) {
+                            (s, r)
+                        } else {
+                            (r, s)
+                        };
                         found = Some(format!(
                             "{} is part of {} (part_of)",
-                            self.id(c.min(s).max(c)),
-                            self.id(if self.whole[s] == Some(r) { r } else { s })
+                            self.id(part),
+                            self.id(whole)
                         ));
                     }
                     if found.is_some() {
