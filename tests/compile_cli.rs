@@ -53,6 +53,8 @@ fn compile_writes_domain_problem_and_trace_and_prints_the_goal_derivation() {
         stdout.contains("derived goal: instruction verb 'open'"),
         "{stdout}"
     );
+    // One line per grounded phrase.
+    assert!(stdout.contains("  \"the fridge\" → fridge"), "{stdout}");
     assert!(
         stdout.contains("actions: 3 (navigate, pull-open, push-close)"),
         "{stdout}"
@@ -109,4 +111,45 @@ fn invalid_graphs_are_refused_with_the_validators_diagnostics() {
         checked += 1;
     }
     assert!(checked >= 20, "only {checked} invalid graphs checked");
+}
+
+#[test]
+fn an_ambiguous_singular_phrase_fails_with_exit_1_and_lists_the_candidates() {
+    let g = root().join("examples/graphs/referring/bedroom_lamp_ambiguous.json");
+    let out = scratch("ambiguous");
+    let (code, stdout, stderr) = run(&[
+        "compile".as_ref(),
+        g.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(code, 1, "{stdout}{stderr}");
+    assert!(
+        stderr.contains("\"the lamp\" names one node but 2 match: l1, l2"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("left/right"), "{stderr}");
+}
+
+#[test]
+fn plan_prints_how_each_phrase_was_grounded_and_json_carries_it() {
+    let g = root().join("examples/graphs/referring/kitchen_drawer_and_burner.json");
+    let (code, stdout, stderr) = run(&["plan".as_ref(), g.as_os_str(), "-q".as_ref()]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("; goal: (open d1) (lit b2)"), "{stdout}");
+    assert!(
+        stdout.contains("; grounded \"the top drawer\" → d1 (of d1, d2, d3): 'top'"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("; grounded \"the front right burner\" → b2 (of b1, b2, b3, b4)"),
+        "{stdout}"
+    );
+    let (code, stdout, stderr) = run(&["plan".as_ref(), g.as_os_str(), "--json".as_ref()]);
+    assert_eq!(code, 0, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let gr = &v["goal"]["groundings"];
+    assert_eq!(gr[0]["picked"], serde_json::json!(["d1"]), "{v}");
+    assert_eq!(gr[1]["picked"], serde_json::json!(["b2"]), "{v}");
+    assert_eq!(gr[1]["candidates"].as_array().map(Vec::len), Some(4));
 }
