@@ -7,7 +7,8 @@
 //! [`vocab`] (lenient spellings in, canonical out), [`diagnostic`] (a problem
 //! with its JSON path), [`json`] (read and write both forms; its
 //! submodules are private and their API is re-exported from [`json`]),
-//! [`mod@validate`], [`geometry`] and [`view`]. The most used items are
+//! [`mod@validate`], [`geometry`], [`view`] and [`update`] (the graph update
+//! U(G, a, s) after an action and an observation). The most used items are
 //! re-exported at the crate root.
 //!
 //! # Layers
@@ -23,6 +24,7 @@ pub mod diagnostic;
 pub mod geometry;
 pub mod json;
 pub mod model;
+pub mod update;
 pub mod validate;
 pub mod view;
 pub mod vocab;
