@@ -7,10 +7,13 @@
 //! (grounding, search).
 //! [`pipeline`] is the Graph-then-Plan path over them (graph → validated,
 //! compiled, verified task → validated, explained plan) that the command
-//! line, executors and benchmark harnesses call.
+//! line, executors and benchmark harnesses call; [`skills`] closes the
+//! loop (skill adapters, the household simulator, the executor that
+//! observes, updates the graph and re-plans).
 
 pub use momagraph_compiler as compiler;
 pub use momagraph_graph as graph;
 pub use momagraph_pddl as pddl;
 pub use momagraph_pipeline as pipeline;
 pub use momagraph_planner as planner;
+pub use momagraph_skills as skills;

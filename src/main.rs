@@ -1,7 +1,8 @@
 //! The `momagraph` command line: thin glue over the workspace crates.
 //!
 //! Exit codes (see DESIGN.md): 0 success, 1 bad input or invalid plan,
-//! 2 usage error, 3 task proven unsolvable, 4 limit reached.
+//! 2 usage error, 3 task proven unsolvable, 4 limit reached; `run`: 0 goal
+//! reached, 1 safe stop.
 
 mod cli;
 
@@ -48,6 +49,8 @@ enum Command {
     ValidatePlan(cli::validate_plan::ValidatePlanArgs),
     /// Plan for a task scene graph or a PDDL task; every printed plan is validated first.
     Plan(cli::plan::PlanArgs),
+    /// Execute a belief graph's plan on the simulator: observe, update the graph, re-plan.
+    Run(cli::run::RunArgs),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
     Completions(CompletionsArgs),
 }
@@ -81,6 +84,7 @@ fn main() -> ExitCode {
         Command::Graph(args) => cli::graph::run(args),
         Command::ValidatePlan(args) => cli::validate_plan::run(args),
         Command::Plan(args) => cli::plan::run(args),
+        Command::Run(args) => cli::run::run(args),
         Command::Completions(args) => {
             use clap::CommandFactory;
             let mut buf = Vec::new();

@@ -5,6 +5,9 @@
 //! is validated and summarized, compiled into a verified PDDL task, solved
 //! with the default search, and its plan is checked by the independent
 //! validator and explained step by step as graph nodes and Q5 skills.
+//! Then the closed loop on the simulator: the several-knobs stove task
+//! (the true knob is the third most likely) and the TV task with the
+//! remote missing, each executed, observed, updated and re-planned.
 
 use clap::Args;
 use momagraph::pipeline::{Solution, meanings_as_comments, prepare};
@@ -20,6 +23,8 @@ use momagraph_planner::{Limits, default_search};
 
 use crate::cli::output::{emit, print_error, print_stdout};
 use crate::cli::plan::{positive_seconds, steps_json};
+use crate::cli::run::{report_json, report_text};
+use momagraph::skills::{Report, RunConfig, SimConfig, Simulator, World};
 
 /// Arguments of `momagraph demo`.
 #[derive(Debug, Args)]
@@ -28,7 +33,10 @@ use crate::cli::plan::{positive_seconds, steps_json};
 prints a summary (task, nodes, edges, functional relations), compiles it into a verified \
 PDDL task (objects, actions, goal and how it was derived), plans with the default search, \
 validates the plan independently and prints it with each step's graph nodes and Q5 skill. \
-Exit status 0 when every built-in graph is valid and solved with a valid plan."
+Then runs the closed loop on the household simulator for the several-knobs stove task and \
+the TV task with the remote missing. \
+Exit status 0 when every built-in graph is valid and solved with a valid plan and every \
+closed-loop run reaches its goal."
 )]
 pub struct DemoArgs {
     /// Time limit in seconds for each graph's planning.
@@ -70,6 +78,31 @@ pub const BUILTIN_GRAPHS: &[(&str, &str)] = &[
         include_str!("../../examples/graphs/model_output_kitchen_t1_power_on_toaster.json"),
     ),
 ];
+
+/// The built-in closed-loop tasks: (name, belief graph, world file).
+pub const BUILTIN_LOOPS: &[(&str, &str, &str)] = &[
+    (
+        "kitchen_t4_true_knob_third",
+        include_str!("../../examples/worlds/beliefs/kitchen_t4_light_burner_four_knobs.json"),
+        include_str!("../../examples/worlds/kitchen_t4_true_knob_third.json"),
+    ),
+    (
+        "living_room_t4_remote_missing_use_button",
+        include_str!(
+            "../../examples/worlds/beliefs/living_room_t4_turn_on_tv_remote_or_button.json"
+        ),
+        include_str!("../../examples/worlds/living_room_t4_remote_missing_use_button.json"),
+    ),
+];
+
+/// Runs one built-in closed loop on the simulator (fail rate 0, seed 0).
+fn run_loop(name: &str, belief: &str, world: &str) -> Result<Report, String> {
+    let g = parse_graph(belief).map_err(|e| format!("{name}: {e}"))?;
+    let world = World::parse(world, name).map_err(|e| e.to_string())?;
+    world.check_against(&g).map_err(|e| e.to_string())?;
+    let mut sim = Simulator::new(world, SimConfig::default());
+    momagraph::skills::run(g, name, &mut sim, &RunConfig::default()).map_err(|e| e.to_string())
+}
 
 /// Runs the demo and returns the process exit code.
 pub fn run(args: DemoArgs) -> u8 {
@@ -151,7 +184,31 @@ pub fn run(args: DemoArgs) -> u8 {
         BUILTIN_GRAPHS.len(),
         solved
     ));
-    let ok = invalid == 0 && solved == BUILTIN_GRAPHS.len();
+    let mut loops: Vec<Value> = Vec::new();
+    let mut loops_ok = 0;
+    for (name, belief, world) in BUILTIN_LOOPS {
+        out.push_str(&format!("\n== closed loop: {name}\n"));
+        match run_loop(name, belief, world) {
+            Ok(r) => {
+                loops_ok += usize::from(r.success);
+                for line in report_text(&r).lines() {
+                    out.push_str(&format!("  {line}\n"));
+                }
+                let mut v = report_json(&r);
+                v["world"] = json!(name);
+                loops.push(v);
+            }
+            Err(e) => {
+                out.push_str(&format!("  error: {e}\n"));
+                loops.push(json!({"world": name, "error": e}));
+            }
+        }
+    }
+    out.push_str(&format!(
+        "\n{loops_ok} of {} closed-loop runs reached their goal\n",
+        BUILTIN_LOOPS.len()
+    ));
+    let ok = invalid == 0 && solved == BUILTIN_GRAPHS.len() && loops_ok == BUILTIN_LOOPS.len();
     if args.json {
         let code = emit(
             true,
@@ -162,6 +219,7 @@ pub fn run(args: DemoArgs) -> u8 {
                     "valid": BUILTIN_GRAPHS.len() - invalid,
                     "solved": solved,
                     "total": BUILTIN_GRAPHS.len(),
+                    "loops": loops,
                 })
             },
             String::new,
@@ -172,11 +230,7 @@ pub fn run(args: DemoArgs) -> u8 {
         print_error(&e);
         return 1;
     }
-    if invalid == 0 && solved == BUILTIN_GRAPHS.len() {
-        0
-    } else {
-        1
-    }
+    if ok { 0 } else { 1 }
 }
 
 /// Compiles, plans, validates and explains one graph; returns the text to

@@ -7,5 +7,6 @@ pub mod output;
 pub mod pddl;
 pub mod pipeline;
 pub mod plan;
+pub mod run;
 pub mod validate;
 pub mod validate_plan;
