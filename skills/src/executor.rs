@@ -18,7 +18,7 @@
 //! step is kept in a timeline: skill call, outcome, observation, graph
 //! update, divergence and re-plan.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use indexmap::IndexMap;
 use momagraph_compiler::compile::{ObjectType, Trace};
@@ -97,8 +97,8 @@ pub struct TimelineEntry {
     pub replan: Option<String>,
 }
 
-/// The report of a run.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+/// The report of a run (compare runs by their JSON: latencies differ).
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct Report {
     /// Whether the goal was reached.
     pub success: bool,
@@ -123,6 +123,10 @@ pub struct Report {
     /// The belief graph at the end.
     #[serde(skip)]
     pub belief: TaskGraph,
+    /// Wall time of each re-plan: the graph update that led to it plus
+    /// preparing (validate, compile, verify) and solving the updated graph.
+    #[serde(skip)]
+    pub replan_latency: Vec<Duration>,
 }
 
 /// The planner's limits for one call (one place to adapt when they change).
@@ -241,6 +245,9 @@ struct Loop<'a> {
     updates: usize,
     time: f64,
     first_plan: Vec<String>,
+    latency: Vec<Duration>,
+    /// Wall time of the last graph update.
+    last_update: Duration,
 }
 
 enum Stop {
@@ -276,6 +283,8 @@ pub fn run(
         updates: 0,
         time: 0.0,
         first_plan: Vec::new(),
+        latency: Vec::new(),
+        last_update: Duration::ZERO,
     };
     let stop = lp.go(source_name, adapter)?;
     let goal = lp
@@ -301,6 +310,7 @@ pub fn run(
         first_plan: lp.first_plan,
         timeline: lp.timeline,
         belief: lp.belief,
+        replan_latency: lp.latency,
     })
 }
 
@@ -325,6 +335,7 @@ impl Loop<'_> {
     fn go(&mut self, source_name: &str, adapter: &mut dyn SkillAdapter) -> Result<Stop, ExecError> {
         let mut plans = 0usize;
         loop {
+            let started = Instant::now();
             let mut prepared = match prepare(self.belief.clone(), source_name) {
                 Ok(p) => p,
                 Err(e) => {
@@ -347,6 +358,9 @@ impl Loop<'_> {
                 Err(e) => return Ok(Stop::Safe(format!("planning failed: {e}"))),
             };
             plans += 1;
+            if plans > 1 {
+                self.latency.push(self.last_update + started.elapsed());
+            }
             let text: Vec<String> = solved.plan.steps.iter().map(ToString::to_string).collect();
             if plans == 1 {
                 self.first_plan.clone_from(&text);
@@ -427,7 +441,9 @@ impl Loop<'_> {
         };
         let before = self.belief.clone();
         let obs = &outcome.observation;
+        let t0 = Instant::now();
         let (after, rec) = update(&before, &ex, obs);
+        self.last_update = t0.elapsed();
         self.belief = after;
         self.updates += rec.changes.len();
         let mut divergence = Vec::new();

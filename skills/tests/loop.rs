@@ -159,7 +159,10 @@ fn the_same_seed_gives_the_same_run_and_failures_are_injected() {
     };
     let (a, _) = run_world("living_room_t3_watch_tv_power_strip.json", cfg);
     let (b, _) = run_world("living_room_t3_watch_tv_power_strip.json", cfg);
-    assert_eq!(a, b);
+    assert_eq!(
+        serde_json::to_value(&a).unwrap(),
+        serde_json::to_value(&b).unwrap()
+    );
     let failed = a
         .timeline
         .iter()
