@@ -1,8 +1,10 @@
 //! The executor: the closed loop of act, observe, update, re-plan.
 //!
 //! [`run`] plans for the belief graph through the pipeline, then for each
-//! step checks the believed preconditions it can see on the graph (the
-//! nodes the step touches are not known missing), executes the skill call
+//! step checks the believed preconditions (the plan was validated from the
+//! belief and every earlier step had its predicted effect, so what is left
+//! to check is that no node the step touches is known missing), executes
+//! the skill call
 //! through a [`SkillAdapter`], applies the graph update U(G, a, s) to the
 //! observation, and detects divergence: the skill failed, an expected
 //! effect is missing, the action changed something else (a wrong knob lit
@@ -23,7 +25,7 @@ use std::time::{Duration, Instant};
 use indexmap::IndexMap;
 use momagraph_compiler::compile::{ObjectType, Trace};
 use momagraph_compiler::pddl::{Atom, InitElem, Name, Term};
-use momagraph_graph::update::{Change, Executed, Observation, state_fields, update};
+use momagraph_graph::update::{Change, Executed, Observation, is_missing, state_fields, update};
 use momagraph_graph::{GoalSpec, NodeState, OnOff, OpenClosed, TaskGraph};
 use momagraph_pipeline::{PipelineError, Prepared, Solution, prepare};
 use momagraph_planner::{Limits, default_search};
@@ -386,6 +388,21 @@ impl Loop<'_> {
                     )));
                 }
                 let call = SkillCall::from_step(m, &prepared.compiled.trace)?;
+                // The believed preconditions: the plan was validated from the
+                // belief's state and every step so far had its predicted
+                // effect, so the PDDL preconditions hold in the belief; what
+                // the graph can still say against a step is a node it
+                // touches being known missing.
+                if let Some(gone) = call
+                    .touched()
+                    .into_iter()
+                    .find(|id| self.belief.node(id).is_some_and(is_missing))
+                {
+                    return Ok(Stop::Safe(format!(
+                        "the plan step {} needs {gone}, which is missing",
+                        call.text
+                    )));
+                }
                 if let Some(stop) = self.step(&call, &prepared.compiled.trace, adapter) {
                     return Ok(stop);
                 }
