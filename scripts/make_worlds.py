@@ -171,13 +171,13 @@ def worlds():
     yield "bedroom_t3_lamp_unplugged", world(
         "beliefs/bedroom_t3_lamp_believed_plugged.json", states={"lamp": {"plugged": False}},
         note="the belief says the lamp is plugged in; it is not",
-        max_actions=4)  # navigate, (switch: no light), plug in, switch
+        max_actions=3)  # navigate (the unplugged plug is in view), plug in, switch
     yield "kitchen_t2_toaster_unplugged", world(
-        "beliefs/kitchen_t2_toaster_believed_plugged.json", states={"toaster": {"plugged": False}}, max_actions=4)
+        "beliefs/kitchen_t2_toaster_believed_plugged.json", states={"toaster": {"plugged": False}}, max_actions=3)  # as above
     yield "kitchen_t4_ceiling_light_second_switch", world(
-        "../graphs/kitchen_t4_ceiling_light_two_switches.json", truth={"ceiling_light": "switch2"}, max_actions=4)  # up to a navigation between the switches
+        "../graphs/kitchen_t4_ceiling_light_two_switches.json", truth={"ceiling_light": "switch2"}, max_actions=3)  # navigate, switch1, switch2 (one place)
     yield "bathroom_t4_exhaust_fan_least_likely_switch", world(
-        "../graphs/bathroom_t4_exhaust_fan_three_switches.json", truth={"exhaust_fan": "switch1"}, max_actions=5)  # switch3, switch2, then switch1
+        "../graphs/bathroom_t4_exhaust_fan_three_switches.json", truth={"exhaust_fan": "switch1"}, max_actions=4)  # navigate, switch3, switch2, switch1
     yield "bedroom_t4_bedside_lamp_wall_switch", world(
         "../graphs/bedroom_t4_bedside_lamp_two_switches.json", truth={"lamp": "wall_switch"}, max_actions=4)  # lamp switch, then walk to the wall switch
     yield "living_room_t4_ceiling_light_first_switch", world(

@@ -9,9 +9,11 @@
 //! observation, and detects divergence: the skill failed, an expected
 //! effect is missing, the action changed something else (a wrong knob lit
 //! another burner), or the observation corrected the belief. On divergence
-//! it re-plans from the current belief by recompiling it (the graph's
-//! structure may have changed), with the robot's place and what it holds
-//! carried into the new task. Unintended changes are undone: the goal is
+//! it re-plans from the current belief: through the planner's [`Session`]
+//! (the ground task kept, its state set to the updated belief's facts) when
+//! only facts changed, else by recompiling the updated graph; either way
+//! with the robot's place and what it holds carried into the task, and the
+//! plan checked by the validator against the updated belief's task. Unintended changes are undone: the goal is
 //! pinned to explicit node states at the start, and each side effect adds
 //! the goal of restoring the node's earlier state. Failures are counted per
 //! edge (or per action and node for steps without an edge); more than
@@ -27,8 +29,9 @@ use momagraph_compiler::compile::{ObjectType, Trace};
 use momagraph_compiler::pddl::{Atom, InitElem, Name, Term};
 use momagraph_graph::update::{Change, Executed, Observation, is_missing, state_fields, update};
 use momagraph_graph::{GoalSpec, NodeState, OnOff, OpenClosed, TaskGraph};
-use momagraph_pipeline::{PipelineError, Prepared, Solution, prepare};
-use momagraph_planner::{Limits, default_search};
+use momagraph_pipeline::{PipelineError, Prepared, Solution, Solved, explain_plan, prepare};
+use momagraph_planner::task::FactName;
+use momagraph_planner::{Limits, Outcome, Session, default_search, validate_plan};
 
 use crate::adapter::{SkillAdapter, Status};
 use crate::effects;
@@ -110,6 +113,9 @@ pub struct Report {
     pub steps: usize,
     /// Plans made after the first.
     pub replans: usize,
+    /// Of those, the re-plans made through the planner's session (only
+    /// facts changed: the ground task was kept); the others recompiled.
+    pub session_replans: usize,
     /// Skill calls made.
     pub actions: usize,
     /// Graph changes made by updates.
@@ -250,6 +256,9 @@ struct Loop<'a> {
     latency: Vec<Duration>,
     /// Wall time of the last graph update.
     last_update: Duration,
+    /// Whether the last step changed the graph's structure or the goal.
+    structural: bool,
+    session_replans: usize,
 }
 
 enum Stop {
@@ -287,6 +296,8 @@ pub fn run(
         first_plan: Vec::new(),
         latency: Vec::new(),
         last_update: Duration::ZERO,
+        structural: true,
+        session_replans: 0,
     };
     let stop = lp.go(source_name, adapter)?;
     let goal = lp
@@ -305,6 +316,7 @@ pub fn run(
         reason,
         steps: lp.timeline.len(),
         replans: lp.replans,
+        session_replans: lp.session_replans,
         actions: lp.actions,
         updates: lp.updates,
         simulated_time: (lp.time * 1000.0).round() / 1000.0,
@@ -313,6 +325,79 @@ pub fn run(
         timeline: lp.timeline,
         belief: lp.belief,
         replan_latency: lp.latency,
+    })
+}
+
+/// Re-plans through the session when `now` (the updated belief, compiled)
+/// is the session's task with other facts: the same domain, objects, goal
+/// and static facts. Sets the session's state to `now`'s fluent facts,
+/// searches, and checks the plan with the validator against `now`'s task;
+/// `None` (recompile instead) when anything differs or fails.
+fn session_replan(
+    s: &mut Session,
+    old: &Prepared,
+    now: &Prepared,
+    cfg: &RunConfig,
+) -> Option<Solved> {
+    let (oc, nc) = (&old.compiled, &now.compiled);
+    if oc.domain != nc.domain
+        || oc.problem.objects != nc.problem.objects
+        || oc.problem.goal != nc.problem.goal
+    {
+        return None;
+    }
+    let mut facts = Vec::new();
+    for e in &nc.problem.init {
+        match e {
+            InitElem::Atom(a) => {
+                let args: Option<Vec<Name>> = a
+                    .args
+                    .iter()
+                    .map(|t| match t {
+                        Term::Const(n) => Some(n.clone()),
+                        _ => None,
+                    })
+                    .collect();
+                let f = FactName {
+                    predicate: a.predicate.clone(),
+                    args: args?,
+                };
+                if s.task().find_fact(&f).is_some() {
+                    facts.push(f);
+                } else if !oc.problem.init.contains(e) {
+                    // A fact the kept task does not know and that was not
+                    // static before: the task changed.
+                    return None;
+                }
+            }
+            InitElem::Numeric(_) => {
+                if !oc.problem.init.contains(e) {
+                    return None;
+                }
+            }
+        }
+    }
+    s.set_state(&facts).ok()?;
+    let Outcome::Solved { plan, cost, stats } = s.replan(limits(cfg)) else {
+        return None;
+    };
+    let valid = validate_plan(&nc.domain, &nc.problem, &plan).ok()?;
+    let unit_cost = nc.problem.metric.is_none();
+    let cost = if unit_cost {
+        plan.steps.len() as f64
+    } else {
+        cost
+    };
+    if (valid.cost - cost).abs() > 1e-6 {
+        return None;
+    }
+    let steps = explain_plan(nc, &plan).ok()?;
+    Some(Solved {
+        plan,
+        cost,
+        unit_cost,
+        stats,
+        steps,
     })
 }
 
@@ -336,6 +421,9 @@ impl Loop<'_> {
 
     fn go(&mut self, source_name: &str, adapter: &mut dyn SkillAdapter) -> Result<Stop, ExecError> {
         let mut plans = 0usize;
+        // The session over the last compiled task, for re-plans where only
+        // facts changed.
+        let mut session: Option<(Session, Prepared)> = None;
         loop {
             let started = Instant::now();
             let mut prepared = match prepare(self.belief.clone(), source_name) {
@@ -347,18 +435,36 @@ impl Loop<'_> {
                 }
             };
             carry_robot(&mut prepared, &self.robot);
-            let solved = match prepared.solve(default_search(), limits(self.cfg)) {
-                Ok(Solution::Solved(s)) => s,
-                Ok(Solution::Unsolvable { .. }) => {
-                    return Ok(Stop::Safe(
-                        "no plan reaches the goal on the current belief graph".into(),
-                    ));
+            let through_session = match session.as_mut() {
+                Some((s, old)) if plans > 0 && !self.structural => {
+                    session_replan(s, old, &prepared, self.cfg)
                 }
-                Ok(Solution::LimitReached { .. }) => {
-                    return Ok(Stop::Safe("the planner reached its time limit".into()));
-                }
-                Err(e) => return Ok(Stop::Safe(format!("planning failed: {e}"))),
+                _ => None,
             };
+            let used_session = through_session.is_some();
+            let solved = match through_session {
+                Some(s) => s,
+                None => match prepared.solve(default_search(), limits(self.cfg)) {
+                    Ok(Solution::Solved(s)) => s,
+                    Ok(Solution::Unsolvable { .. }) => {
+                        return Ok(Stop::Safe(
+                            "no plan reaches the goal on the current belief graph".into(),
+                        ));
+                    }
+                    Ok(Solution::LimitReached { .. }) => {
+                        return Ok(Stop::Safe("the planner reached its time limit".into()));
+                    }
+                    Err(e) => return Ok(Stop::Safe(format!("planning failed: {e}"))),
+                },
+            };
+            if !used_session {
+                let c = &prepared.compiled;
+                session = Session::new(&c.domain, &c.problem, default_search())
+                    .ok()
+                    .map(|s| (s, prepared.clone()));
+            } else {
+                self.session_replans += 1;
+            }
             plans += 1;
             if plans > 1 {
                 self.latency.push(self.last_update + started.elapsed());
@@ -369,10 +475,15 @@ impl Loop<'_> {
             } else {
                 self.replans += 1;
                 if let Some(last) = self.timeline.last_mut() {
-                    last.replan = Some(if text.is_empty() {
-                        "re-planned: the goal holds".into()
+                    let how = if used_session {
+                        " through the session"
                     } else {
-                        format!("re-planned ({} steps): {}", text.len(), text.join(" "))
+                        ""
+                    };
+                    last.replan = Some(if text.is_empty() {
+                        format!("re-planned{how}: the goal holds")
+                    } else {
+                        format!("re-planned{how} ({} steps): {}", text.len(), text.join(" "))
                     });
                 }
             }
@@ -535,6 +646,8 @@ impl Loop<'_> {
                 _ => {}
             }
         }
+        let goal_changed = before.goal != self.belief.goal;
+        self.structural = rec.structural() || goal_changed;
         let mut stop = None;
         if failed {
             let key = call.edge.clone().unwrap_or_else(|| {

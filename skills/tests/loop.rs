@@ -85,6 +85,8 @@ fn issue14_knobs_are_tried_in_confidence_order_and_wrong_ones_turned_back() {
     assert_eq!(to_fl, ["knob3"]);
     assert!(r.actions <= 6, "{}", r.actions);
     assert!(r.replans >= 2);
+    // Edges and goals changed at every re-plan: each one recompiled.
+    assert_eq!(r.session_replans, 0);
 }
 
 #[test]
@@ -120,7 +122,13 @@ fn issue14_a_stuck_door_opens_on_the_second_pull_within_the_retry_budget() {
         .map(|t| t.outcome == momagraph_skills::Status::Success)
         .collect();
     assert_eq!(pulls, [false, true]);
-    assert!(r.replans >= 1);
+    // Only a failed attempt changed: the re-plan went through the session.
+    assert_eq!((r.replans, r.session_replans), (1, 1));
+    let replan = r.timeline[1].replan.as_deref().unwrap();
+    assert!(
+        replan.starts_with("re-planned through the session"),
+        "{replan}"
+    );
 }
 
 #[test]

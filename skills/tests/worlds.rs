@@ -26,6 +26,7 @@ struct Row {
     runs: usize,
     actions: Vec<usize>,
     replans: Vec<usize>,
+    session: Vec<usize>,
     bound: Option<usize>,
     failures: Vec<String>,
 }
@@ -44,6 +45,7 @@ fn sweep(path: &Path, fail_rate: f64, seeds: u64) -> Row {
         runs: 0,
         actions: Vec::new(),
         replans: Vec::new(),
+        session: Vec::new(),
         bound: world.max_actions,
         failures: Vec::new(),
     };
@@ -74,6 +76,7 @@ fn sweep(path: &Path, fail_rate: f64, seeds: u64) -> Row {
         }
         row.actions.push(r.actions);
         row.replans.push(r.replans);
+        row.session.push(r.session_replans);
     }
     row
 }
@@ -89,14 +92,14 @@ fn issue14_every_world_succeeds_at_fail_rate_0_and_95_percent_at_0_1() {
     let (mut ok0, mut n0, mut ok1, mut n1) = (0, 0, 0, 0);
     let mut problems = Vec::new();
     println!(
-        "| world | actions (p=0) | bound | replans (p=0) | success p=0 | success p=0.1 | mean actions p=0.1 |"
+        "| world | actions (p=0) | bound | re-plans (p=0) | success p=0 | success p=0.1 | mean actions p=0.1 | re-plans p=0.1 (through the session) |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     for f in &files {
         let a = sweep(f, 0.0, 10);
         let b = sweep(f, 0.1, 10);
         println!(
-            "| {} | {} | {} | {} | {}/{} | {}/{} | {:.1} |",
+            "| {} | {} | {} | {} | {}/{} | {}/{} | {:.1} | {} ({}) |",
             a.name,
             a.actions[0],
             a.bound.map_or("-".into(), |b| b.to_string()),
@@ -105,7 +108,9 @@ fn issue14_every_world_succeeds_at_fail_rate_0_and_95_percent_at_0_1() {
             a.runs,
             b.ok,
             b.runs,
-            mean(&b.actions)
+            mean(&b.actions),
+            b.replans.iter().sum::<usize>(),
+            b.session.iter().sum::<usize>()
         );
         if a.ok != a.runs {
             problems.push(format!("{}: {:?}", a.name, a.failures));
