@@ -30,7 +30,9 @@
 //!    has (same ends and functional relation) confirms it (rule 5's
 //!    confirmation); otherwise it is added as a confirmed edge (never a
 //!    hypothesis), with a fresh relation id when its id is taken, labels
-//!    taken from the nodes, and `"source"` recorded.
+//!    taken from the nodes, and `"source"` recorded; both relations of a
+//!    contradictory spatial pair it carries are dropped and `is_touching`
+//!    follows `touching`, so that the graph stays valid.
 //! 5. **Hypotheses.** When the skill succeeded and relied on a hypothesis
 //!    edge T → X, the expected effect on X is compared with X's observed
 //!    state: if every expected field was seen with the expected value, the
@@ -505,6 +507,7 @@ fn add_edges(
                 r.label.clone_from(&n.label);
             }
         }
+        sanitize_spatial(&mut e);
         e.extra.shift_remove(FAILED_KEY);
         e.extra
             .insert(SOURCE_KEY.into(), Value::from(obs.source.clone()));
@@ -515,6 +518,31 @@ fn add_edges(
         g.edges.push(e);
     }
     confirms
+}
+
+/// Drops both relations of each contradictory pair a seen edge carries and
+/// makes `is_touching` agree with `touching`, so the edge validates.
+fn sanitize_spatial(e: &mut Edge) {
+    use crate::model::SpatialRelation as S;
+    let mut drop = Vec::new();
+    for (a, b) in [
+        (S::LeftOf, S::RightOf),
+        (S::InFrontOf, S::Behind),
+        (S::HigherThan, S::LowerThan),
+        (S::Close, S::Far),
+        (S::Touching, S::Far),
+    ] {
+        if e.spatial.contains(&a) && e.spatial.contains(&b) {
+            drop.extend([a, b]);
+        }
+    }
+    e.spatial.retain(|r| !drop.contains(r));
+    e.spatial.sort();
+    e.spatial.dedup();
+    let touching = e.spatial.contains(&S::Touching);
+    if e.is_touching.is_some_and(|t| t != touching) {
+        e.is_touching = Some(touching);
+    }
 }
 
 fn confirm(g: &mut TaskGraph, edge: &str, reason: &str, rec: &mut UpdateRecord) {
@@ -690,6 +718,7 @@ mod tests {
 
     use super::*;
     use crate::json::parse_graph;
+    use crate::model::SpatialRelation;
     use crate::validate::{has_errors, validate};
 
     const KNOBS: &str =
@@ -862,6 +891,32 @@ mod tests {
         );
         assert!(!has_errors(&validate(&g)));
         assert!(rec.structural());
+    }
+
+    /// Found by the `load` fuzz target: a seen edge whose spatial relations
+    /// contradict each other made the updated graph invalid.
+    #[test]
+    fn a_seen_edge_with_contradictory_relations_is_cleaned() {
+        let mut e = knobs().edges[0].clone();
+        e.object2.id = "stove".into();
+        e.spatial = vec![
+            SpatialRelation::RightOf,
+            SpatialRelation::HigherThan,
+            SpatialRelation::LowerThan,
+            SpatialRelation::Far,
+            SpatialRelation::Touching,
+        ];
+        e.is_touching = Some(true);
+        let obs = Observation {
+            new_edges: vec![e],
+            source: "step 1".into(),
+            ..Observation::default()
+        };
+        let (g, _) = update(&knobs(), &Executed::default(), &obs);
+        let added = g.edges.last().unwrap();
+        assert_eq!(added.spatial, [SpatialRelation::RightOf]);
+        assert_eq!(added.is_touching, Some(false));
+        assert!(!has_errors(&validate(&g)), "{:?}", validate(&g));
     }
 
     #[test]

@@ -125,7 +125,16 @@ fn arb_step(g: &TaskGraph) -> impl Strategy<Value = (Executed, Observation)> + u
         any::<bool>(),
         prop::collection::vec((0..n + 2, arb_state()), 0..4),
         prop::collection::vec(0..n + 1, 0..2),
-        prop::collection::vec((0..n + 2, 0..n + 2, 0usize..3), 0..3),
+        prop::collection::vec(
+            (
+                0..n + 2,
+                0..n + 2,
+                0usize..3,
+                prop::collection::vec(select(SpatialRelation::ALL.to_vec()), 0..4),
+                prop::option::of(any::<bool>()),
+            ),
+            0..3,
+        ),
         0u32..3,
     )
         .prop_map(
@@ -147,7 +156,7 @@ fn arb_step(g: &TaskGraph) -> impl Strategy<Value = (Executed, Observation)> + u
                     missing: missing.into_iter().map(|i| format!("n{i}")).collect(),
                     new_edges: new_edges
                         .into_iter()
-                        .map(|(a, b, r)| edge_of(&all, a, b, r))
+                        .map(|(a, b, r, sp, t)| edge_of(&all, a, b, r, sp, t))
                         .collect(),
                     new_nodes,
                     source: "step".into(),
@@ -165,8 +174,20 @@ fn arb_step(g: &TaskGraph) -> impl Strategy<Value = (Executed, Observation)> + u
         )
 }
 
-fn edge_of(all: &[Node], a: usize, b: usize, r: usize) -> Edge {
-    edge("e0".into(), &all[a], &all[b], RELS[r], Some(2))
+/// A seen edge, possibly with contradictory spatial relations (the update
+/// must not let them into the graph).
+fn edge_of(
+    all: &[Node],
+    a: usize,
+    b: usize,
+    r: usize,
+    spatial: Vec<SpatialRelation>,
+    touching: Option<bool>,
+) -> Edge {
+    let mut e = edge("e0".into(), &all[a], &all[b], RELS[r], Some(2));
+    e.spatial = spatial;
+    e.is_touching = touching;
+    e
 }
 
 fn hyps(g: &TaskGraph) -> Vec<String> {
