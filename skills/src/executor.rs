@@ -624,8 +624,16 @@ impl Loop<'_> {
                 }
             }
         }
+        // Confirming a hypothesis removes the rest of its group: expected,
+        // and no reason to re-plan.
+        let confirmed_now = rec
+            .changes
+            .iter()
+            .any(|c| matches!(c, Change::Confirmed { .. }));
         for c in &rec.changes {
             match c {
+                Change::Pruned { edge, .. }
+                    if confirmed_now && Some(edge) != call.edge.as_ref() => {}
                 Change::StateSet {
                     node,
                     from: Some(from),
