@@ -8,7 +8,9 @@
 //! backends, the graph reward).
 //! [`pipeline`] is the Graph-then-Plan path over them (graph → validated,
 //! compiled, verified task → validated, explained plan) that the command
-//! line, executors and benchmark harnesses call; [`bench`] runs bench items
+//! line, executors and benchmark harnesses call; [`skills`] closes the
+//! loop (skill adapters, the household simulator, the executor that
+//! observes, updates the graph and re-plans); [`bench`] runs bench items
 //! through a VLM backend.
 
 pub mod bench;
@@ -18,4 +20,5 @@ pub use momagraph_graph as graph;
 pub use momagraph_pddl as pddl;
 pub use momagraph_pipeline as pipeline;
 pub use momagraph_planner as planner;
+pub use momagraph_skills as skills;
 pub use momagraph_vlm as vlm;

@@ -9,6 +9,7 @@ pub mod pddl;
 pub mod perceive;
 pub mod pipeline;
 pub mod plan;
+pub mod run;
 pub mod score;
 pub mod validate;
 pub mod validate_plan;
