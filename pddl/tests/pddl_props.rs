@@ -265,8 +265,12 @@ proptest! {
         let again = parse_domain(&d.to_string()).unwrap();
         prop_assert_eq!(again.actions[0].precondition.as_ref(), Some(&f));
         prop_assert_eq!(again.actions[0].effect.as_ref(), Some(&e));
-        // Display of the node alone is the same text as inside the action.
-        prop_assert!(!f.to_string().is_empty() && !e.to_string().is_empty());
+        // Display of the node alone is the same text as inside the action
+        // (up to line breaks and indentation).
+        let flat = |t: &str| t.split_whitespace().collect::<Vec<_>>().join(" ");
+        let domain_text = flat(&d.to_string());
+        prop_assert!(domain_text.contains(&flat(&f.to_string())), "{} not in {}", f, domain_text);
+        prop_assert!(domain_text.contains(&flat(&e.to_string())), "{} not in {}", e, domain_text);
     }
 
     #[test]
