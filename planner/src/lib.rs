@@ -10,13 +10,13 @@
 //!                      ▲ focus: object subsets, widened until solved        validate (lifted, independent)
 //! ```
 //!
-//! - [`normalize`]: objects, typed domains (subtypes, `either`), static
+//! - `normalize` (internal): objects, typed domains (subtypes, `either`), static
 //!   predicates, formulas in NNF with variable slots.
 //! - [`mod@ground`]: semi-naive relaxed-reachability grounding; statics folded;
 //!   disjunctions split into alternatives; conditional effects kept.
 //! - [`relevance`]: safe backward relevance over literals (proof in the
 //!   module doc).
-//! - [`focus`]: goal-related object subsets for satisficing search.
+//! - `focus` (internal): goal-related object subsets for satisficing search.
 //! - [`task`]: the ground task with [`task::FactId`]/[`task::OpId`] ids.
 //! - [`state`]: packed bitset states, the visited-state registry, the
 //!   successor generator (precondition index).
@@ -43,6 +43,13 @@
 //!   the IPC plan format, from the PDDL layer (`momagraph-pddl`), re-exported
 //!   here under their old paths.
 //!
+//! **API boundary:** the crate root's re-exports ([`plan()`], [`Session`],
+//! [`Outcome`], [`Budget`], the registry, the validator) are the API for
+//! planning; the public modules `api`, `ground`, `relevance`, `task`,
+//! `state`, `heuristic`, `search`, `compose`, `postprocess` and `agenda` are
+//! the API for building and studying searches (the tests and benchmarks use
+//! them). `normalize`, `focus` and `drive` are internal.
+//!
 //! **Architecture invariant:** the search and the heuristics see only the
 //! ground [`task::Task`], never the AST; the validator sees only the AST.
 //! **Architecture invariant:** the planner does no I/O.
@@ -52,10 +59,10 @@ pub mod api;
 pub mod compose;
 mod drive;
 pub mod error;
-pub mod focus;
+mod focus;
 pub mod ground;
 pub mod heuristic;
-pub mod normalize;
+mod normalize;
 pub mod outcome;
 pub mod postprocess;
 pub mod registry;

@@ -112,8 +112,6 @@ pub struct Symbols {
     domain_ids: IndexMap<Vec<Name>, u32>,
     /// Supertypes (transitive, including itself and `object`) of each type.
     ancestors: IndexMap<Name, Vec<Name>>,
-    /// Whether objects are restricted to a subset (focus grounding).
-    pub restricted: bool,
     /// Which objects type domains may contain.
     pub object_allowed: Vec<bool>,
 }
@@ -167,7 +165,6 @@ impl Symbols {
             domain_member: Vec::new(),
             domain_ids: IndexMap::new(),
             ancestors,
-            restricted: allowed.is_some(),
             object_allowed: Vec::new(),
         };
         for o in domain.constants.iter().chain(&problem.objects) {

@@ -2,22 +2,29 @@
 //!
 //! [`compile`] turns a [`TaskGraph`] into a PDDL [`Domain`] and [`Problem`]
 //! plus a [`Trace`] that maps every action schema, object and init fact back
-//! to graph nodes and edges, and runs [`verify`] on the result. The rules
+//! to graph nodes and edges, and runs [`verify()`] on the result. The rules
 //! are documented, each with a small graph and the PDDL it compiles to, in
 //! `domains/README.md`; the domain knowledge (schema templates, category
 //! table, skill mapping) is data under `domains/`, embedded at build time.
+//!
+//! **API boundary:** [`compile`], [`compile_with`], [`Compiled`], [`map_back`]
+//! and the re-exported error, trace and verification types are the API;
+//! the public modules `state` (node states to init facts, for executors),
+//! `trace`, `goal`, `refer`, `names`, `ground` and `verify` expose the parts
+//! other crates use. The phases, the rules driver, the knowledge tables,
+//! categories, places and the ADL view are internal.
 
 #[macro_use]
 mod strenum;
 
-pub mod adl;
-pub mod categories;
+mod adl;
+mod categories;
 pub mod goal;
 pub mod ground;
-pub mod knowledge;
+pub(crate) mod knowledge;
 pub mod names;
 mod phases;
-pub mod places;
+mod places;
 pub mod refer;
 mod rules;
 pub mod state;
@@ -46,7 +53,7 @@ pub struct CompileOptions {
     pub action_costs: Option<bool>,
     /// Travel cost (decimetres) between places whose position is unknown.
     pub default_distance_dm: u32,
-    /// Run [`verify`] on the result (on by default).
+    /// Run [`verify()`] on the result (on by default).
     pub verify: bool,
 }
 

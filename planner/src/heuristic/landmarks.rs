@@ -1,7 +1,7 @@
 //! Fact landmarks with orderings, and LAMA's landmark-count heuristic h_LM.
 //!
 //! **Extraction** back-chains from the goal in the style of Richter, Helmert
-//! and Westphal (2008) over the delete relaxation of [`RelaxedTask`]
+//! and Westphal (2008) over the delete relaxation of `RelaxedTask`
 //! (negative conditions become complement facts, as for h_FF). For a
 //! landmark `L` not true initially, the *possible first achievers* are the
 //! relaxed operators adding `L` whose preconditions are relaxed-reachable
