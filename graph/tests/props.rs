@@ -365,3 +365,191 @@ proptest! {
         }
     }
 }
+
+/// The project's annotation-form example graphs as JSON values (model-output
+/// ones are left out: their edge ends are strings).
+fn example_values() -> &'static [Value] {
+    static EXAMPLES: std::sync::OnceLock<Vec<Value>> = std::sync::OnceLock::new();
+    EXAMPLES.get_or_init(|| {
+        let dir = std::path::PathBuf::from(
+            std::env::var_os("CARGO_MANIFEST_DIR")
+                .unwrap_or_else(|| env!("CARGO_MANIFEST_DIR").into()),
+        )
+        .join("../examples/graphs");
+        let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(&dir)
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| {
+                p.extension().is_some_and(|x| x == "json")
+                    && !p
+                        .file_name()
+                        .is_some_and(|n| n.to_string_lossy().starts_with("model_output"))
+            })
+            .collect();
+        files.sort();
+        let values: Vec<Value> = files
+            .iter()
+            .map(|f| {
+                let text =
+                    std::fs::read_to_string(f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+                serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", f.display()))
+            })
+            .collect();
+        assert!(values.len() >= 50, "only {} examples", values.len());
+        values
+    })
+}
+
+/// One structure-aware mutation of a valid graph, and what validation must
+/// then say at which JSON path.
+#[derive(Debug, Clone)]
+enum Mutation {
+    /// An edge's spatial relation becomes an unknown word.
+    UnknownSpatial { edge: usize, word: String },
+    /// An edge's functional relation becomes an unknown word.
+    UnknownFunctional { edge: usize, word: String },
+    /// An edge end names a node that does not exist.
+    DanglingEnd { edge: usize },
+    /// A node's id is duplicated onto another node.
+    DuplicateId { node: usize },
+    /// A confidence outside (0, 1].
+    BadConfidence { edge: usize, value: f64 },
+    /// Any value of the graph replaced by arbitrary JSON: only "no panic".
+    Replace { pick: usize, with: Value },
+}
+
+fn arb_mutation() -> impl Strategy<Value = Mutation> {
+    let word = "[qxz]{3,8}";
+    prop_oneof![
+        (any::<usize>(), word).prop_map(|(edge, word)| Mutation::UnknownSpatial { edge, word }),
+        (any::<usize>(), word).prop_map(|(edge, word)| Mutation::UnknownFunctional { edge, word }),
+        any::<usize>().prop_map(|edge| Mutation::DanglingEnd { edge }),
+        any::<usize>().prop_map(|node| Mutation::DuplicateId { node }),
+        (
+            any::<usize>(),
+            prop_oneof![Just(0.0), Just(-0.5), Just(1.5), Just(7.0)]
+        )
+            .prop_map(|(edge, value)| Mutation::BadConfidence { edge, value }),
+        (any::<usize>(), messy_leaf()).prop_map(|(pick, with)| Mutation::Replace { pick, with }),
+    ]
+}
+
+/// Every value of `v` in a fixed order, as JSON pointers.
+fn pointers(v: &Value, at: String, out: &mut Vec<String>) {
+    out.push(at.clone());
+    match v {
+        Value::Object(m) => m
+            .iter()
+            .for_each(|(k, x)| pointers(x, format!("{at}/{k}"), out)),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .for_each(|(i, x)| pointers(x, format!("{at}/{i}"), out)),
+        _ => {}
+    }
+}
+
+/// Applies `m` to `g`; returns the (path, code) validation must report, or
+/// `None` when the mutation does not apply or only "no panic" is promised.
+fn mutate(g: &mut Value, m: &Mutation) -> Option<(String, &'static str)> {
+    let edges = g["edges"].as_array().map_or(0, Vec::len);
+    let nodes = g["nodes"].as_array().map_or(0, Vec::len);
+    match m {
+        Mutation::UnknownSpatial { edge, word } if edges > 0 => {
+            let e = edge % edges;
+            let list = g["edges"][e]["spatial_relations"].as_array_mut()?;
+            if list.is_empty() {
+                return None;
+            }
+            let j = edge % list.len();
+            list[j] = Value::String(word.clone());
+            Some((
+                format!("edges[{e}].spatial_relations[{j}]"),
+                "unknown-vocabulary",
+            ))
+        }
+        Mutation::UnknownFunctional { edge, word } if edges > 0 => {
+            let e = edge % edges;
+            g["edges"][e].get("functional_relationship")?;
+            g["edges"][e]["functional_relationship"] = Value::String(word.clone());
+            Some((
+                format!("edges[{e}].functional_relationship"),
+                "unknown-vocabulary",
+            ))
+        }
+        Mutation::DanglingEnd { edge } if edges > 0 => {
+            let e = edge % edges;
+            g["edges"][e]["object2"]["id"] = Value::String("no_such_node_anywhere".into());
+            Some((format!("edges[{e}].object2.id"), "unknown-node"))
+        }
+        Mutation::DuplicateId { node } if nodes > 1 => {
+            let i = node % nodes;
+            let j = (i + 1) % nodes;
+            let id = g["nodes"][i]["id"].clone();
+            g["nodes"][j]["id"] = id;
+            // The later of the two nodes is the duplicate.
+            Some((format!("nodes[{}].id", i.max(j)), "duplicate-id"))
+        }
+        Mutation::BadConfidence { edge, value } if edges > 0 => {
+            let e = edge % edges;
+            g["edges"][e]["confidence"] = serde_json::json!(value);
+            Some((format!("edges[{e}].confidence"), "confidence-range"))
+        }
+        Mutation::Replace { pick, with } => {
+            let mut ptrs = Vec::new();
+            pointers(g, String::new(), &mut ptrs);
+            let p = &ptrs[pick % ptrs.len()];
+            if let Some(slot) = g.pointer_mut(p) {
+                *slot = with.clone();
+            }
+            None
+        }
+        _ => None,
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    /// Random bytes almost never reach `validate`; mutations of the real
+    /// example graphs do. Each targeted mutation must be reported with its
+    /// code at its JSON path; any mutation leaves parsing and validation
+    /// panic-free, and a refused graph names at least one problem.
+    #[test]
+    fn mutated_examples_are_reported_at_the_mutated_path(
+        pick in any::<usize>(),
+        muts in prop::collection::vec(arb_mutation(), 1..3),
+    ) {
+        let examples = example_values();
+        let mut v = examples[pick % examples.len()].clone();
+        let mut expected = Vec::new();
+        // Targeted mutations first, on the valid graph; arbitrary replacements last.
+        let mut muts = muts;
+        muts.sort_by_key(|m| matches!(m, Mutation::Replace { .. }));
+        for m in &muts {
+            if let Some(e) = mutate(&mut v, m) {
+                expected.push(e);
+            }
+        }
+        let replaced = muts.iter().any(|m| matches!(m, Mutation::Replace { .. }));
+        match from_value(v.clone()) {
+            Ok(g) => {
+                let diags = validate(&g);
+                if !replaced {
+                    for (path, code) in &expected {
+                        prop_assert!(
+                            diags.iter().any(|d| &d.path == path && d.code == *code),
+                            "expected {} at {}, got {:?}\n{}", code, path, diags, v
+                        );
+                    }
+                }
+            }
+            Err(e) => {
+                // Only an arbitrary replacement may make the graph unreadable.
+                prop_assert!(replaced, "a targeted mutation made it unreadable: {}\n{}", e, v);
+                prop_assert!(!e.diagnostics().is_empty());
+            }
+        }
+    }
+}
