@@ -524,9 +524,15 @@ proptest! {
         let examples = example_values();
         let mut v = examples[pick % examples.len()].clone();
         let mut expected = Vec::new();
-        // Targeted mutations first, on the valid graph; arbitrary replacements last.
+        // At most one targeted mutation (two could undo or shift each
+        // other's finding), applied first on the valid graph; arbitrary
+        // replacements last.
         let mut muts = muts;
         muts.sort_by_key(|m| matches!(m, Mutation::Replace { .. }));
+        let targeted = muts.iter().filter(|m| !matches!(m, Mutation::Replace { .. })).count();
+        if targeted > 1 {
+            muts.drain(1..targeted);
+        }
         for m in &muts {
             if let Some(e) = mutate(&mut v, m) {
                 expected.push(e);
