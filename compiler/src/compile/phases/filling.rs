@@ -37,6 +37,7 @@ pub(crate) fn fills(goal: &mut GoalPlan) -> Vec<(usize, usize)> {
 #[cfg(test)]
 mod tests {
     use super::super::super::trace::GoalSource;
+    use super::super::testing;
     use super::*;
 
     fn atom(predicate: &'static str, n: usize) -> GoalAtom {
@@ -49,18 +50,15 @@ mod tests {
 
     #[test]
     fn water_on_and_drains_closed_fill_each_drain_once() {
-        let mut goal = GoalPlan {
-            atoms: vec![
+        let mut goal = testing::goal_of(
+            vec![
                 atom("water-on", 3),
                 atom("drain-closed", 5),
                 atom("water-on", 1),
                 atom("drain-closed", 2),
             ],
-            source: GoalSource::Explicit,
-            intent: None,
-            derivation: String::new(),
-            groundings: Vec::new(),
-        };
+            GoalSource::Explicit,
+        );
         assert_eq!(fills(&mut goal), [(3, 5), (3, 2), (1, 5), (1, 2)]);
         let added: Vec<&GoalAtom> = goal.atoms[4..].iter().collect();
         assert_eq!(added, [&atom("filled", 2), &atom("filled", 5)]);

@@ -366,7 +366,7 @@ fn paired(cx: &Cx<'_>, inp: &InitInput<'_>, b: &mut InitBuilder) {
 
 #[cfg(test)]
 mod tests {
-    use super::super::super::goal::{self, GoalInput};
+
     use super::super::testing::{self, STRIP, TV};
     use super::super::{edges, fluents};
     use super::super::{filling, levels, objects, pairings, placement, schemas};
@@ -378,15 +378,7 @@ mod tests {
         let cx = Cx::new(&g, testing::opts()).unwrap();
         let e = edges::classify(&cx);
         let fl = fluents::collect(&e.uses);
-        let mut goal = goal::derive(&GoalInput {
-            graph: &g,
-            cats: &cx.cats,
-            table: &cx.k.categories,
-            fluents: &fl.of,
-            pairs: &fluents::pairs(&e.uses),
-            index: &cx.index,
-        })
-        .unwrap();
+        let mut goal = testing::derived_goal(&cx, &e);
         let fills = filling::fills(&mut goal);
         let needs = pairings::start_needs(&g, &e, &goal);
         let lv = levels::levels(&g, &goal);

@@ -67,17 +67,14 @@ mod tests {
             args: vec![n],
             level: level.map(String::from),
         };
-        let mut goal = GoalPlan {
-            atoms: vec![
+        let mut goal = testing::goal_of(
+            vec![
                 atom("setting", 0, Some("low")),
                 atom("adjusted", 1, None),
                 atom("setting", 0, Some("high")),
             ],
-            source: GoalSource::Explicit,
-            intent: None,
-            derivation: String::new(),
-            groundings: Vec::new(),
-        };
+            GoalSource::Explicit,
+        );
         let l = levels(&g, &goal);
         let of: Vec<(usize, Vec<String>)> = l.of.clone().into_iter().collect();
         assert_eq!(

@@ -156,6 +156,38 @@ pub(crate) mod testing {
         momagraph_graph::parse_graph(json).expect("test graph parses")
     }
 
+    /// A goal of `atoms` from `source`, without intent, derivation or
+    /// groundings.
+    pub fn goal_of(
+        atoms: Vec<super::super::goal::GoalAtom>,
+        source: super::super::trace::GoalSource,
+    ) -> super::super::goal::GoalPlan {
+        super::super::goal::GoalPlan {
+            atoms,
+            source,
+            intent: None,
+            derivation: String::new(),
+            groundings: Vec::new(),
+        }
+    }
+
+    /// The goal the compiler derives for the graph of `cx` with its edges `e`.
+    pub fn derived_goal(
+        cx: &super::Cx<'_>,
+        e: &super::edges::Edges,
+    ) -> super::super::goal::GoalPlan {
+        let fl = super::fluents::collect(&e.uses);
+        super::super::goal::derive(&super::super::goal::GoalInput {
+            graph: cx.graph,
+            cats: &cx.cats,
+            table: &cx.k.categories,
+            fluents: &fl.of,
+            pairs: &super::fluents::pairs(&e.uses),
+            index: &cx.index,
+        })
+        .expect("test goal derives")
+    }
+
     /// Default options that live as long as the test.
     pub fn opts() -> &'static CompileOptions {
         static OPTS: std::sync::OnceLock<CompileOptions> = std::sync::OnceLock::new();

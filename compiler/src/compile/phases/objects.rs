@@ -87,7 +87,7 @@ pub(crate) fn select(graph: &TaskGraph, uses: &[Use], goal: &GoalPlan) -> Object
 
 #[cfg(test)]
 mod tests {
-    use super::super::super::goal::GoalPlan;
+
     use super::super::super::trace::GoalSource;
     use super::super::testing;
     use super::super::{Cx, edges};
@@ -106,13 +106,7 @@ mod tests {
         );
         let cx = Cx::new(&g, testing::opts()).unwrap();
         let e = edges::classify(&cx);
-        let goal = GoalPlan {
-            atoms: vec![],
-            source: GoalSource::Derived,
-            intent: None,
-            derivation: String::new(),
-            groundings: Vec::new(),
-        };
+        let goal = testing::goal_of(Vec::new(), GoalSource::Derived);
         let o = select(&g, &e.uses, &goal);
         assert_eq!(o.is_object, [true, true, false, false]);
         assert_eq!(o.pnames, ["tv-1", "remote", "?", "?"]);

@@ -93,17 +93,14 @@ mod tests {
                  "spatial_relations": ["touching"], "is_touching": true}]}"#;
 
     fn goal_on(n: usize) -> GoalPlan {
-        GoalPlan {
-            atoms: vec![GoalAtom {
+        testing::goal_of(
+            vec![GoalAtom {
                 predicate: "on",
                 args: vec![n],
                 level: None,
             }],
-            source: GoalSource::Explicit,
-            intent: None,
-            derivation: String::new(),
-            groundings: Vec::new(),
-        }
+            GoalSource::Explicit,
+        )
     }
 
     #[test]

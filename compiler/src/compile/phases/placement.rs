@@ -100,7 +100,7 @@ pub(crate) fn place(cx: &Cx<'_>, objs: &Objects, levels: &Levels) -> Placement {
 
 #[cfg(test)]
 mod tests {
-    use super::super::super::goal::GoalPlan;
+
     use super::super::super::trace::GoalSource;
     use super::super::testing::{self, LAMP, TV};
     use super::super::{edges, objects};
@@ -110,13 +110,7 @@ mod tests {
         let g = testing::graph(json);
         let cx = Cx::new(&g, testing::opts()).unwrap();
         let e = edges::classify(&cx);
-        let goal = GoalPlan {
-            atoms: vec![],
-            source: GoalSource::Derived,
-            intent: None,
-            derivation: String::new(),
-            groundings: Vec::new(),
-        };
+        let goal = testing::goal_of(Vec::new(), GoalSource::Derived);
         let o = objects::select(&g, &e.uses, &goal);
         let p = place(&cx, &o, levels);
         let at = (0..g.nodes.len())

@@ -230,7 +230,7 @@ fn trace_entry(
 
 #[cfg(test)]
 mod tests {
-    use super::super::super::goal::{self, GoalInput};
+
     use super::super::super::knowledge::Skill;
     use super::super::testing::{self, STRIP, TV};
     use super::super::{costs, edges, fluents, pairings, power};
@@ -241,15 +241,7 @@ mod tests {
         let cx = Cx::new(&g, testing::opts()).unwrap();
         let e = edges::classify(&cx);
         let fl = fluents::collect(&e.uses);
-        let goal = goal::derive(&GoalInput {
-            graph: &g,
-            cats: &cx.cats,
-            table: &cx.k.categories,
-            fluents: &fl.of,
-            pairs: &fluents::pairs(&e.uses),
-            index: &cx.index,
-        })
-        .unwrap();
+        let goal = testing::derived_goal(&cx, &e);
         let levels = super::super::levels::levels(&g, &goal);
         let sel = select(&cx, &e, &goal, &levels);
         let needs = pairings::start_needs(&g, &e, &goal);
