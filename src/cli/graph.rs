@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Subcommand};
 use momagraph_graph::json::{load_graph, parse_graph, to_canonical_json};
 use momagraph_graph::model::{NodeKind, NodeState, OnOff, OpenClosed, TaskGraph};
-use momagraph_graph::validate::{Diagnostic, validate};
+use momagraph_graph::validate::Diagnostic;
 use momagraph_graph::view::GraphView;
 
 use crate::cli::output::{Failure, emit, input_name, is_stdin, read_input};
@@ -26,7 +26,8 @@ pub enum GraphAction {
     ///
     /// Values the reader could not understand (an unknown relation, a
     /// misspelt state) are marked `?` in the table and listed below it with
-    /// their JSON paths; `momagraph validate` says why they are wrong.
+    /// their JSON paths (as the reader recorded them); `momagraph validate`
+    /// reports them too.
     Show {
         /// The graph file (annotation or model-output form); `-` reads standard input.
         #[arg(value_name = "GRAPH.json")]
@@ -88,17 +89,12 @@ fn read_graph(path: &Path) -> Result<TaskGraph, Failure> {
     })
 }
 
-/// The validator's reports of values it could not understand (unknown
-/// vocabulary, values of the wrong type or shape), by JSON path.
+/// The values the reader could not understand (unknown vocabulary, values
+/// of the wrong type or shape), as it recorded them with their JSON paths.
 pub fn not_understood(g: &TaskGraph) -> Vec<Diagnostic> {
-    validate(g)
-        .into_iter()
-        .filter(|d| {
-            matches!(
-                d.code,
-                "unknown-vocabulary" | "invalid-value" | "invalid-bbox"
-            )
-        })
+    g.uninterpreted
+        .iter()
+        .flat_map(|(_, problems)| problems.iter().cloned())
         .collect()
 }
 
