@@ -51,30 +51,81 @@ fn arb_state() -> impl Strategy<Value = NodeState> {
         })
 }
 
-fn arb_bbox() -> impl Strategy<Value = BBox> {
+/// Any finite float: tiny, huge, negative zero, subnormal; what a model or a
+/// point-cloud pipeline can write, not only the 0.001 grid of annotations.
+fn finite() -> BoxedStrategy<f64> {
+    any::<f64>()
+        .prop_filter("JSON has no NaN or infinity", |x| x.is_finite())
+        .boxed()
+}
+
+/// A coordinate: on the annotation grid (canonical input), or any finite float (raw).
+fn coord(range: std::ops::RangeInclusive<i32>, raw: bool) -> BoxedStrategy<f64> {
+    if raw { finite() } else { milli(range).boxed() }
+}
+
+fn arb_bbox(raw: bool) -> impl Strategy<Value = BBox> {
     (
-        [milli(-5000..=5000), milli(-5000..=5000), milli(0..=3000)],
-        [milli(0..=2000), milli(0..=2000), milli(0..=2000)],
+        [
+            coord(-5000..=5000, raw),
+            coord(-5000..=5000, raw),
+            coord(0..=3000, raw),
+        ],
+        [
+            coord(0..=2000, raw),
+            coord(0..=2000, raw),
+            coord(0..=2000, raw),
+        ],
     )
         .prop_map(|(center, size)| BBox { center, size })
 }
 
 fn arb_graph() -> impl Strategy<Value = TaskGraph> {
+    arb_graph_with(false)
+}
+
+/// Task graphs. Canonical (`raw` false): ids `n{i}`, spatial lists sorted and
+/// without duplicates, floats on a 0.001 grid. Raw: arbitrary (possibly
+/// repeated) ids, spatial lists in any order with duplicates, any finite
+/// float; the reader must bring these to canonical form.
+fn arb_graph_with(raw: bool) -> impl Strategy<Value = TaskGraph> {
+    let id = if raw {
+        ".{0,6}".boxed()
+    } else {
+        Just(String::new()).boxed()
+    };
     let node = (
         ".{0,12}",
         select(vec![NodeKind::Object, NodeKind::Part]),
         prop::option::of("[a-z]{1,4}"),
         arb_state(),
-        prop::option::of(arb_bbox()),
+        prop::option::of(arb_bbox(raw)),
         arb_extra(),
+        id,
     );
+    let spatial = if raw {
+        prop::collection::vec(select(SpatialRelation::ALL.to_vec()), 0..7).boxed()
+    } else {
+        prop::collection::vec(select(SpatialRelation::ALL.to_vec()), 0..4)
+            .prop_map(|mut s| {
+                s.sort();
+                s.dedup();
+                s
+            })
+            .boxed()
+    };
+    let confidence = if raw {
+        finite()
+    } else {
+        milli(1..=1000).boxed()
+    };
     let edge = (
         "[a-z0-9]{1,4}",
         prop::option::of(select(FunctionalRelation::ALL.to_vec())),
         (".{0,3}", ".{0,6}", ".{0,3}", ".{0,6}"),
-        prop::collection::vec(select(SpatialRelation::ALL.to_vec()), 0..4),
+        spatial,
         prop::option::of(any::<bool>()),
-        prop::option::of(milli(1..=1000)),
+        prop::option::of(confidence),
         any::<bool>(),
         arb_extra(),
     );
@@ -91,7 +142,7 @@ fn arb_graph() -> impl Strategy<Value = TaskGraph> {
         arb_extra(),
     )
         .prop_map(
-            |(task, action, function, nodes, edges, goal, subgraph_id, scene_id, extra)| {
+            move |(task, action, function, nodes, edges, goal, subgraph_id, scene_id, extra)| {
                 TaskGraph {
                     task_instruction: task,
                     action_type: action,
@@ -99,8 +150,8 @@ fn arb_graph() -> impl Strategy<Value = TaskGraph> {
                     nodes: nodes
                         .into_iter()
                         .enumerate()
-                        .map(|(i, (label, kind, part_of, state, bbox, extra))| Node {
-                            id: format!("n{i}"),
+                        .map(|(i, (label, kind, part_of, state, bbox, extra, id))| Node {
+                            id: if raw { id } else { format!("n{i}") },
                             label,
                             kind,
                             part_of,
@@ -116,14 +167,12 @@ fn arb_graph() -> impl Strategy<Value = TaskGraph> {
                                 rid,
                                 functional,
                                 (i1, l1, i2, l2),
-                                mut spatial,
+                                spatial,
                                 touch,
                                 conf,
                                 hyp,
                                 extra,
                             )| {
-                                spatial.sort();
-                                spatial.dedup();
                                 Edge {
                                     relation_id: rid,
                                     functional,
@@ -298,6 +347,37 @@ proptest! {
         let text = to_canonical_json(&g);
         let back = parse_graph(&text).map_err(|e| TestCaseError::fail(format!("{e}\n{text}")))?;
         prop_assert_eq!(&back, &g, "{}", text);
+    }
+
+    #[test]
+    fn raw_graphs_read_back_in_canonical_form(g in arb_graph_with(true)) {
+        // The reference, written here: the only normalization a read makes
+        // to a graph the writer wrote is sorting and deduplicating spatial lists.
+        let mut want = g.clone();
+        for e in &mut want.edges {
+            e.spatial.sort();
+            e.spatial.dedup();
+        }
+        let text = to_canonical_json(&g);
+        let back = parse_graph(&text).map_err(|e| TestCaseError::fail(format!("{e}\n{text}")))?;
+        prop_assert_eq!(&back, &want, "{}", text);
+        // Bit for bit: no coordinate or confidence moves by an ulp.
+        for (b, w) in back.nodes.iter().zip(&want.nodes) {
+            if let (Some(bb), Some(wb)) = (&b.bbox, &w.bbox) {
+                for k in 0..3 {
+                    prop_assert_eq!(bb.center[k].to_bits(), wb.center[k].to_bits());
+                    prop_assert_eq!(bb.size[k].to_bits(), wb.size[k].to_bits());
+                }
+            }
+        }
+        // The canonical form is a fixed point, and the findings are the same.
+        prop_assert_eq!(to_canonical_json(&back), to_canonical_json(&want));
+        let findings = |g: &TaskGraph| {
+            let mut d: Vec<String> = validate(g).iter().map(ToString::to_string).collect();
+            d.sort();
+            d
+        };
+        prop_assert_eq!(findings(&back), findings(&want));
     }
 
     #[test]
