@@ -150,6 +150,25 @@ pub enum GoalError {
         /// Why.
         reason: String,
     },
+    /// A clause names no node of the graph it can act on (never the first
+    /// candidate instead).
+    #[error(
+        "cannot ground the clause {clause:?} of {instruction:?} ({intent}): {reason}; nearest labels in the graph: {}",
+        if .nearest.is_empty() { "none".to_string() } else { .nearest.join(", ") }
+    )]
+    NamesNothing {
+        /// The instruction.
+        instruction: String,
+        /// The clause.
+        clause: String,
+        /// What it asks for.
+        intent: String,
+        /// Which phrase names nothing, or what it names that cannot be acted on.
+        reason: String,
+        /// The labels of the graph nearest to the clause's words, those the
+        /// intent can act on first: `label (id, ...)`.
+        nearest: Vec<String>,
+    },
     /// A noun phrase names no node, or several where it names one.
     #[error("cannot ground the clause {clause:?} of {instruction:?}: {error}")]
     Refer {
@@ -721,10 +740,39 @@ fn ground_clause(
     clause: &str,
     intent: Intent,
     verb: &str,
-    single: bool,
     prev: Option<&ClauseGoal>,
 ) -> Result<ClauseGoal, GoalError> {
-    let mut out = ground_targets(inp, scene, instruction, clause, intent, verb, single, prev)?;
+    let mut out = ground_targets(inp, scene, instruction, clause, intent, verb, prev)?;
+    if intent == Intent::Fill && !out.atoms.iter().any(|a| a.predicate == "drain-closed") {
+        // "Fill the tub" where the tub is the outlet: its own drain closed.
+        let outlets = out.picked.clone();
+        let mut notes = Vec::new();
+        for o in outlets {
+            let found = fill_drains(inp, scene, o, &[]).map_err(|reason| {
+                GoalError::UngroundedClause {
+                    instruction: instruction.to_string(),
+                    clause: clause.to_string(),
+                    intent: intent.as_str().into(),
+                    reason,
+                }
+            })?;
+            for (d, why) in found {
+                let a = GoalAtom {
+                    predicate: "drain-closed",
+                    args: vec![d],
+                    level: None,
+                };
+                if !out.atoms.contains(&a) {
+                    out.atoms.push(a);
+                    out.picked.push(d);
+                    notes.push(format!("drain: {why}"));
+                }
+            }
+        }
+        if let Some(g) = out.groundings.last_mut() {
+            g.evidence.extend(notes);
+        }
+    }
     if intent != Intent::Pair {
         let notes = task_semantics(inp, intent, verb, &words(clause), &mut out);
         if !notes.is_empty() {
@@ -735,6 +783,243 @@ fn ground_clause(
         }
     }
     Ok(out)
+}
+
+/// Devices that words imply when no phrase names a node (reviewed list):
+/// the words, then the canonical labels to look for, in order of preference.
+const IMPLIED: &[(&[&str], &[&str])] = &[
+    (&["boil", "boiled", "boiling"], &["kettle", "burner"]),
+    (&["coffee", "espresso"], &["coffee_machine"]),
+    (&["laundry", "clothes"], &["washing_machine"]),
+    (&["dishes"], &["dishwasher"]),
+    (&["toast", "bread"], &["toaster"]),
+];
+
+/// The targets the clause's words imply when no phrase names a node the
+/// clause can act on ("make coffee": the coffee machine; "boil water": the
+/// kettle, else a burner), resolved as a singular phrase (two kettles are
+/// ambiguous). `None` when the words imply nothing the graph has.
+fn implied_targets(
+    inp: &GoalInput<'_>,
+    scene: &Scene<'_>,
+    instruction: &str,
+    clause: &str,
+    intent: Intent,
+    cw: &[String],
+) -> Result<Option<Filled>, GoalError> {
+    for (trigger, canon) in IMPLIED {
+        let Some(w) = cw.iter().find(|x| trigger.contains(&x.as_str())) else {
+            continue;
+        };
+        for c in *canon {
+            let nodes: Vec<usize> = (0..inp.graph.nodes.len())
+                .filter(|&n| {
+                    inp.cats[n].canonical.as_deref() == Some(*c)
+                        || inp.cats[n].categories.iter().any(|x| x == c)
+                })
+                .collect();
+            let mut cands: Vec<usize> = nodes
+                .iter()
+                .copied()
+                .filter(|&n| primary_atom(inp, intent, n).is_some())
+                .collect();
+            if cands.is_empty() {
+                cands = (0..inp.graph.nodes.len())
+                    .filter(|&n| {
+                        scene.whole_of(n).is_some_and(|x| nodes.contains(&x))
+                            && primary_atom(inp, intent, n).is_some()
+                    })
+                    .collect();
+            }
+            if cands.is_empty() {
+                continue;
+            }
+            let phrase = Phrase {
+                text: format!("(a {}, implied by '{w}')", c.replace('_', " ")),
+                head: (0, 0),
+                plural: false,
+                quantifier: None,
+                sides: Vec::new(),
+                ordinal: None,
+                attributes: Vec::new(),
+                relation: None,
+            };
+            let (set, mut evidence) =
+                scene
+                    .resolve(&phrase, &cands, None)
+                    .map_err(|error| GoalError::Refer {
+                        instruction: instruction.to_string(),
+                        clause: clause.to_string(),
+                        error: Box::new(error),
+                    })?;
+            evidence.insert(
+                0,
+                format!(
+                    "no phrase names a node; '{w}' implies a {}: {}",
+                    c.replace('_', " "),
+                    ids(inp, &nodes).join(", ")
+                ),
+            );
+            let atoms: Vec<GoalAtom> = set
+                .iter()
+                .filter_map(|&n| primary_atom(inp, intent, n))
+                .collect();
+            let g = Grounding {
+                clause: clause.to_string(),
+                phrase: phrase.text.clone(),
+                intent: intent.as_str().into(),
+                plural: false,
+                candidates: ids(inp, &cands),
+                picked: ids(inp, &set),
+                evidence,
+            };
+            return Ok(Some((set, atoms, g)));
+        }
+    }
+    Ok(None)
+}
+
+/// Words that carry no noun: determiners, particles, prepositions.
+fn is_function_word(w: &str) -> bool {
+    matches!(
+        w,
+        "the"
+            | "a"
+            | "an"
+            | "some"
+            | "please"
+            | "on"
+            | "off"
+            | "up"
+            | "down"
+            | "out"
+            | "in"
+            | "of"
+            | "to"
+            | "with"
+            | "using"
+            | "for"
+            | "it"
+            | "them"
+            | "and"
+            | "then"
+            | "first"
+            | "my"
+            | "this"
+            | "that"
+    )
+}
+
+/// The clause's object words after its verb, quoted ("the oven"), for an
+/// error; `it` when there are none.
+fn phrase_words(cw: &[String], verb_at: Option<usize>) -> String {
+    let from = verb_at.map_or(0, |k| k + 1);
+    let mut v: Vec<&str> = cw
+        .iter()
+        .skip(from)
+        .map(String::as_str)
+        .skip_while(|w| matches!(*w, "on" | "off" | "up" | "down" | "out" | "please"))
+        .take_while(|w| !matches!(*w, "with" | "using" | "for" | "so" | "until" | "because"))
+        .collect();
+    while v
+        .last()
+        .is_some_and(|w| matches!(*w, "on" | "off" | "up" | "down" | "out"))
+    {
+        v.pop();
+    }
+    if v.is_empty() || v.iter().all(|w| is_function_word(w)) {
+        "it".into()
+    } else {
+        format!("{:?}", v.join(" "))
+    }
+}
+
+/// Edit distance of two words (for the nearest labels of an error).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+/// Up to three labels of the graph nearest to the clause's content words
+/// (edit distance over label words, relative to length), the nodes in
+/// `pool` (those the intent can act on) first: `label (id, ...)`.
+fn nearest_labels(inp: &GoalInput<'_>, cw: &[String], pool: &[usize]) -> Vec<String> {
+    let content: Vec<&str> = cw
+        .iter()
+        .map(String::as_str)
+        .filter(|w| !is_function_word(w) && w.len() > 1)
+        .collect();
+    let score = |n: usize| -> f64 {
+        let label = normalize(&inp.graph.nodes[n].label);
+        label
+            .split('_')
+            .filter(|l| !l.is_empty())
+            .flat_map(|l| {
+                content.iter().map(move |w| {
+                    edit_distance(w, l) as f64 / w.chars().count().max(l.chars().count()) as f64
+                })
+            })
+            .fold(1.0, f64::min)
+    };
+    let mut order: Vec<(bool, f64, usize)> = (0..inp.graph.nodes.len())
+        .map(|n| (!pool.contains(&n), score(n), n))
+        .collect();
+    order.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let mut out: Vec<(String, Vec<String>)> = Vec::new();
+    for (_, _, n) in order {
+        let nd = &inp.graph.nodes[n];
+        if let Some((_, v)) = out.iter_mut().find(|(l, _)| *l == nd.label) {
+            v.push(nd.id.clone());
+        } else if out.len() < 3 {
+            out.push((nd.label.clone(), vec![nd.id.clone()]));
+        }
+    }
+    out.into_iter()
+        .map(|(l, v)| format!("{l} ({})", v.join(", ")))
+        .collect()
+}
+
+/// The error of a clause that names no node it can act on.
+fn names_nothing(
+    inp: &GoalInput<'_>,
+    instruction: &str,
+    clause: &str,
+    intent: Intent,
+    cw: &[String],
+    verb_at: Option<usize>,
+    inert: &[(String, Vec<usize>)],
+) -> GoalError {
+    let acting: Vec<usize> = (0..inp.graph.nodes.len())
+        .filter(|&n| !atoms_for(inp, intent, n).is_empty())
+        .collect();
+    let reason = match inert.first() {
+        Some((p, nodes)) => format!(
+            "{p:?} names {}, but no edge lets the robot {} it",
+            ids(inp, nodes).join(", "),
+            intent.as_str()
+        ),
+        None => format!(
+            "{} names no node of the graph",
+            phrase_words(cw, verb_at)
+        ),
+    };
+    GoalError::NamesNothing {
+        instruction: instruction.to_string(),
+        clause: clause.to_string(),
+        intent: intent.as_str().into(),
+        reason,
+        nearest: nearest_labels(inp, cw, &acting),
+    }
 }
 
 /// The nodes a fill picks, its atoms and its grounding.
@@ -786,16 +1071,48 @@ fn fill_basin(
                     });
                 }
             }
-            for d in (0..inp.graph.nodes.len()).filter(|&d| has(inp, d, Fluent::Drain)) {
-                if let Some(why) = scene.drains(d, b) {
-                    evidence.push(format!("drain: {why}"));
-                    picked.push(d);
-                    atoms.push(GoalAtom {
-                        predicate: "drain-closed",
-                        args: vec![d],
-                        level: None,
-                    });
+            if !atoms.iter().any(|a| a.predicate == "water-on") && outlets.len() == 1 {
+                // No edge, part_of or box says which outlet feeds the basin,
+                // but the graph has only one: recorded, never a first of many.
+                let o = outlets[0];
+                evidence.push(format!(
+                    "water: {} is the only water outlet of the graph (no edge, part_of or box says it flows into {})",
+                    inp.graph.nodes[o].id, inp.graph.nodes[b].id
+                ));
+                picked.push(o);
+                atoms.push(GoalAtom {
+                    predicate: "water-on",
+                    args: vec![o],
+                    level: None,
+                });
+            }
+            if !atoms.iter().any(|a| a.predicate == "water-on") && outlets.len() > 1 {
+                return Err(GoalError::Refer {
+                    instruction: instruction.to_string(),
+                    clause: clause.to_string(),
+                    error: Box::new(refer::ReferError::Ambiguous {
+                        phrase: format!("the water that flows into {}", inp.graph.nodes[b].id),
+                        candidates: ids(inp, &outlets),
+                        distinguish: "no edge, part_of or box says which flows into it: add an edge from the outlet to the basin, part_of, or boxes".into(),
+                    }),
+                });
+            }
+            let fed: Vec<usize> = picked.clone();
+            for (d, why) in fill_drains(inp, scene, b, &fed).map_err(|reason| {
+                GoalError::UngroundedClause {
+                    instruction: instruction.to_string(),
+                    clause: clause.to_string(),
+                    intent: Intent::Fill.as_str().into(),
+                    reason,
                 }
+            })? {
+                evidence.push(format!("drain: {why}"));
+                picked.push(d);
+                atoms.push(GoalAtom {
+                    predicate: "drain-closed",
+                    args: vec![d],
+                    level: None,
+                });
             }
         }
         if !atoms.iter().any(|a| a.predicate == "water-on") {
@@ -813,6 +1130,50 @@ fn fill_basin(
         return Ok(Some((picked, atoms, g)));
     }
     Ok(None)
+}
+
+/// The drains to close to fill `basin`, fed by `outlets`: those of the
+/// basin (part_of, an edge, a box inside it) or of an outlet; else the only
+/// drain of the graph (recorded); none when the graph has no drain. Several
+/// drains none of which is known to be the basin's: an error, never all.
+fn fill_drains(
+    inp: &GoalInput<'_>,
+    scene: &Scene<'_>,
+    basin: usize,
+    outlets: &[usize],
+) -> Result<Vec<(usize, String)>, String> {
+    let drains: Vec<usize> = (0..inp.graph.nodes.len())
+        .filter(|&d| has(inp, d, Fluent::Drain))
+        .collect();
+    let mut out = Vec::new();
+    for &d in &drains {
+        let why = std::iter::once(basin)
+            .chain(outlets.iter().copied())
+            .find_map(|x| scene.drains(d, x));
+        if let Some(why) = why {
+            out.push((d, why));
+        }
+    }
+    if out.is_empty() {
+        match drains.as_slice() {
+            [] => {}
+            [d] => out.push((
+                *d,
+                format!(
+                    "{} is the only drain of the graph (no edge, part_of or box says it drains {})",
+                    inp.graph.nodes[*d].id, inp.graph.nodes[basin].id
+                ),
+            )),
+            _ => {
+                return Err(format!(
+                    "the graph has drains {} and none is known to drain {} (no edge, part_of or box): say which, or add part_of",
+                    ids(inp, &drains).join(", "),
+                    inp.graph.nodes[basin].id
+                ));
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// Levels a clause can name without "to": "a warm shower", "on high".
@@ -946,7 +1307,6 @@ fn ground_targets(
     clause: &str,
     intent: Intent,
     verb: &str,
-    single: bool,
     prev: Option<&ClauseGoal>,
 ) -> Result<ClauseGoal, GoalError> {
     let cw = words(clause);
@@ -962,11 +1322,19 @@ fn ground_targets(
         intent: intent.as_str().into(),
         reason,
     };
+    // The verb's own word is no noun ("switch on the lamp", "light the burner").
+    let verb_at = verb
+        .split('\'')
+        .nth(1)
+        .unwrap_or("")
+        .split_whitespace()
+        .next()
+        .and_then(|v| cw.iter().position(|x| x == v));
     if intent == Intent::Pair {
         if inp.pairs.is_empty() {
             return Err(ungrounded(intent.missing().into()));
         }
-        let mut chosen: Vec<(usize, usize)> = inp
+        let chosen: Vec<(usize, usize)> = inp
             .pairs
             .iter()
             .copied()
@@ -974,15 +1342,21 @@ fn ground_targets(
                 mention_span(inp, &cw, a).is_some() || mention_span(inp, &cw, b).is_some()
             })
             .collect();
-        let how = if chosen.is_empty() {
-            if !single {
-                return Err(ungrounded("it names no node of a pair_with edge".into()));
-            }
-            chosen.push(inp.pairs[0]);
-            "the first pair_with edge (none is named)"
-        } else {
-            "the pair_with edges whose nodes it names"
-        };
+        if chosen.is_empty() {
+            // No node of a pairing is named: never the first pair_with edge.
+            let pair_nodes: Vec<usize> = inp.pairs.iter().flat_map(|&(a, b)| [a, b]).collect();
+            return Err(GoalError::NamesNothing {
+                instruction: instruction.to_string(),
+                clause: clause.to_string(),
+                intent: intent.as_str().into(),
+                reason: format!(
+                    "{} names no node of a pair_with edge",
+                    phrase_words(&cw, verb_at)
+                ),
+                nearest: nearest_labels(inp, &cw, &pair_nodes),
+            });
+        }
+        let how = "the pair_with edges whose nodes it names";
         for (a, b) in chosen {
             out.atoms.push(GoalAtom {
                 level: None,
@@ -1008,14 +1382,6 @@ fn ground_targets(
         out.words = format!("{verb} → {} {} ({how})", intent.as_str(), named.join(", "));
         return Ok(out);
     }
-    // The verb's own word is no noun ("switch on the lamp", "light the burner").
-    let verb_at = verb
-        .split('\'')
-        .nth(1)
-        .unwrap_or("")
-        .split_whitespace()
-        .next()
-        .and_then(|v| cw.iter().position(|x| x == v));
     let nps: Vec<Np> = noun_phrases(inp, &cw)
         .into_iter()
         .filter(|np| verb_at.is_none_or(|k| !(np.phrase.head.0 <= k && k < np.phrase.head.1)))
@@ -1051,6 +1417,8 @@ fn ground_targets(
             return Ok(out);
         }
     }
+    // Phrases that name nodes this clause cannot act on, for the error.
+    let mut inert: Vec<(String, Vec<usize>)> = Vec::new();
     for (i, np) in nps.iter().enumerate() {
         if is_adjunct[i] || in_relation(np) || instrument_from.is_some_and(|k| np.phrase.head.0 > k)
         {
@@ -1074,6 +1442,7 @@ fn ground_targets(
             via_parts = true;
         }
         if cands.is_empty() {
+            inert.push((np.phrase.text.clone(), np.nodes.clone()));
             continue;
         }
         let (set, mut evidence) =
@@ -1141,56 +1510,36 @@ fn ground_targets(
         }
     }
     if out.atoms.is_empty() {
-        if !single {
-            return Err(ungrounded(format!(
-                "it names nothing to {}",
-                intent.as_str()
-            )));
+        // No phrase spells a node this clause can act on: a word of a
+        // label ("coffee" of "coffee machine") or a device the words imply
+        // ("boil water": a kettle), resolved like any phrase. Never the
+        // first candidate: an instruction about the oven on a graph with
+        // only a microwave fails.
+        if let Some((set, atoms, g)) =
+            implied_targets(inp, scene, instruction, clause, intent, &cw)?
+        {
+            out.atoms = atoms;
+            out.picked = set;
+            out.groundings.push(g);
         }
-        // One clause naming nothing: the only candidate, else the first.
-        let mut cands: Vec<(usize, GoalAtom, bool)> = Vec::new();
-        for node in 0..inp.graph.nodes.len() {
-            for (a, primary) in atoms_for(inp, intent, node) {
-                cands.push((node, a, primary));
-            }
-        }
-        let primary: Vec<&(usize, GoalAtom, bool)> = cands.iter().filter(|c| c.2).collect();
-        let pool: Vec<&(usize, GoalAtom, bool)> = if primary.is_empty() {
-            cands.iter().collect()
-        } else {
-            primary
-        };
-        let Some(first) = pool.first() else {
+    }
+    if out.atoms.is_empty() {
+        if (0..inp.graph.nodes.len()).all(|n| atoms_for(inp, intent, n).is_empty()) {
             return Err(GoalError::Ungroundable {
                 instruction: instruction.to_string(),
                 intent: intent.as_str().into(),
                 missing: intent.missing().into(),
             });
-        };
-        out.atoms.push(first.1.clone());
-        out.picked.push(first.0);
-        let mut nodes: Vec<usize> = pool.iter().map(|c| c.0).collect();
-        nodes.dedup();
-        let how = if nodes.len() == 1 {
-            format!("the only candidate, {}", inp.graph.nodes[first.0].id)
-        } else {
-            format!(
-                "{} (first of {} candidates; the instruction names none)",
-                inp.graph.nodes[first.0].id,
-                nodes.len()
-            )
-        };
-        out.groundings.push(Grounding {
-            clause: clause.to_string(),
-            phrase: String::new(),
-            intent: intent.as_str().into(),
-            plural: false,
-            candidates: ids(inp, &nodes),
-            picked: ids(inp, &[first.0]),
-            evidence: vec![how.clone()],
-        });
-        out.words = format!("{verb} → {}; target: {how}", intent.as_str());
-        return Ok(out);
+        }
+        return Err(names_nothing(
+            inp,
+            instruction,
+            clause,
+            intent,
+            &cw,
+            verb_at,
+            &inert,
+        ));
     }
     out.words = format!(
         "{verb} → {} {}",
@@ -1275,7 +1624,6 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
             c,
             *ci,
             verb,
-            single,
             prev.as_ref(),
         )?;
         for a in &g.atoms {
@@ -1286,20 +1634,6 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
         parts.push(g.words.clone());
         groundings.extend(g.groundings.iter().cloned());
         prev = Some(g);
-    }
-    // A fill whose basin was not found closes every drain (as before).
-    let fill = asks.iter().any(|a| a.1 == Intent::Fill)
-        && !atoms.iter().any(|a| a.predicate == "drain-closed");
-    if fill {
-        for node in 0..inp.graph.nodes.len() {
-            if has(inp, node, Fluent::Drain) {
-                atoms.push(GoalAtom {
-                    level: None,
-                    predicate: "drain-closed",
-                    args: vec![node],
-                });
-            }
-        }
     }
     let mut derivation = if single {
         parts.join("")

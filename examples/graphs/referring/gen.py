@@ -377,6 +377,39 @@ for name, text in [
     n, e = basins()
     graph(name, text, n, e)
 
+# --- safety: an instruction that names no node of the graph fails ----------
+# A microwave only: "the oven" is not it, even though it is the only thing
+# that can be switched on.
+def microwave():
+    return ([node("m1", "microwave", box=((1.2, 0.3, 1.1), (0.4, 0.5, 0.3)), state={"power": "off", "door": "closed"}),
+             node("mb", "button", "part", "m1", ((0.99, 0.5, 1.0), (0.02, 0.03, 0.02))),
+             node("mh", "handle", "part", "m1", ((0.99, 0.1, 1.1), (0.03, 0.03, 0.2)))],
+            [edge("e1", "activate", ("mb", "button"), ("m1", "microwave"), ["in_front_of", "touching"], True),
+             edge("e2", "open_or_close", ("mh", "handle"), ("m1", "microwave"), ["in_front_of", "touching"], True)])
+
+
+n, e = microwave()
+graph("kitchen_oven_not_in_graph", "Turn on the oven.", n, e, "press", "device_control")
+n, e = microwave()
+graph("kitchen_open_oven_not_in_graph", "Open the oven.", n, e, "pull", "open_close_control")
+# A drawer can be opened, not switched on; the kettle is not named.
+n, e = drawers(zs=(0.6,))
+n2, e2 = kettles()
+graph("kitchen_switch_on_drawer", "Switch on the drawer.", n + n2[:3], e + e2[:1], "press", "device_control")
+# A pairing none of whose nodes the instruction names.
+n = [node("lid", "lid", box=((1.0, 0.2, 0.95), (0.2, 0.2, 0.03))),
+     node("pot", "pot", box=((1.2, 0.0, 0.98), (0.25, 0.25, 0.15)))]
+e = [edge("e1", "pair_with", ("lid", "lid"), ("pot", "pot"), ["left_of", "close"])]
+graph("kitchen_put_it_on_nothing_named", "Put it on.", n, e, None, "assembly")
+# Two faucets, neither linked to the sink by an edge, part_of or a box.
+n = [node("sink", "sink")]
+e = []
+for k in (1, 2):
+    n.append(node(f"f{k}", "faucet", state={"water": "off"}))
+    n.append(node(f"fh{k}", "handle", "part", f"f{k}"))
+    e.append(edge(f"e{k}", "activate", (f"fh{k}", "handle"), (f"f{k}", "faucet"), ["higher_than", "touching"], True))
+graph("bathroom_fill_sink_faucet_unknown", "Fill the sink.", n, e)
+
 for name, g in GRAPHS.items():
     with open(os.path.join(HERE, name + ".json"), "w") as f:
         json.dump(g, f, indent=1)
