@@ -163,3 +163,87 @@ fn words_that_imply_a_device_pick_it_and_two_such_devices_are_ambiguous() {
     let e = compile(&parse_graph(&two).unwrap()).unwrap_err().to_string();
     assert!(e.contains("names one node but 2 match: cm, cm2"), "{e}");
 }
+
+/// A toaster on a lever, powered by an outlet; a window with a handle; a
+/// fridge with a handle.
+const TOASTER: &str = r#"{"task_instruction": "Plug in the toaster, then switch it on.",
+  "nodes": [{"id": "toaster", "label": "toaster", "state": {"power": "off", "plugged": false}},
+            {"id": "lever", "label": "lever", "kind": "part", "part_of": "toaster"},
+            {"id": "outlet", "label": "outlet"},
+            {"id": "win", "label": "window", "state": {"door": "closed"}},
+            {"id": "wh", "label": "handle", "kind": "part", "part_of": "win"},
+            {"id": "fridge", "label": "fridge", "state": {"door": "closed"}},
+            {"id": "fh", "label": "handle", "kind": "part", "part_of": "fridge"}],
+  "edges": [{"relation_id": "e1", "functional_relationship": "control",
+             "object1": {"id": "lever", "label": "lever"}, "object2": {"id": "toaster", "label": "toaster"},
+             "spatial_relations": ["touching"], "is_touching": true},
+            {"relation_id": "e2", "functional_relationship": "power_by",
+             "object1": {"id": "outlet", "label": "outlet"}, "object2": {"id": "toaster", "label": "toaster"},
+             "spatial_relations": ["close"], "is_touching": false},
+            {"relation_id": "e3", "functional_relationship": "open_or_close",
+             "object1": {"id": "wh", "label": "handle"}, "object2": {"id": "win", "label": "window"},
+             "spatial_relations": ["touching"], "is_touching": true},
+            {"relation_id": "e4", "functional_relationship": "open_or_close",
+             "object1": {"id": "fh", "label": "handle"}, "object2": {"id": "fridge", "label": "fridge"},
+             "spatial_relations": ["touching"], "is_touching": true}]}"#;
+
+#[test]
+fn ordered_clauses_whose_states_conflict_fail_instead_of_an_unsolvable_goal() {
+    // Open, then close: the open microwave is a state to pass through,
+    // which a goal of final states cannot carry.
+    match compile(&with(MICROWAVE, "Open the microwave, then close it.")) {
+        Err(CompileError::Goal(GoalError::ConflictingClauses {
+            first,
+            second,
+            first_atom,
+            second_atom,
+            reason,
+            ..
+        })) => {
+            assert_eq!((first.as_str(), second.as_str()), ("open the microwave", "close it"));
+            assert_eq!((first_atom.as_str(), second_atom.as_str()), ("(open m1)", "(closed m1)"));
+            assert!(reason.contains("give them as two tasks"), "{reason}");
+        }
+        other => panic!("expected conflicting clauses, got {other:?}"),
+    }
+    // Unordered, the microwave runs with its door closed: both cannot hold.
+    let e = compile(&with(MICROWAVE, "Open the microwave and turn it on."))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("ask for (open m1) and (closed m1) of m1"), "{e}");
+}
+
+#[test]
+fn the_trace_says_whether_preconditions_imply_the_order_of_ordered_clauses() {
+    let c = compile(&parse_graph(TOASTER).unwrap()).unwrap();
+    let d = &c.trace.goal.derivation;
+    assert!(
+        d.contains("order 'plug in the toaster' before 'switch it on': implied by preconditions: every action that makes (on toaster) true needs (plugged toaster)"),
+        "{d}"
+    );
+    let c = compile(&with(TOASTER, "First open the window, then switch on the toaster.")).unwrap();
+    let d = &c.trace.goal.derivation;
+    assert!(
+        d.contains("order 'first open the window' before 'switch on the toaster': not carried"),
+        "{d}"
+    );
+    // Unordered clauses get no order note.
+    let c = compile(&with(TOASTER, "Open the window and switch on the toaster.")).unwrap();
+    assert!(!c.trace.goal.derivation.contains("order '"), "{}", c.trace.goal.derivation);
+}
+
+#[test]
+fn a_clause_with_a_verb_the_compiler_has_no_action_for_is_never_dropped() {
+    for text in [
+        "Open the fridge, then take out the milk.",
+        "First open the fridge and after that take out the milk.",
+    ] {
+        match compile(&with(TOASTER, text)) {
+            Err(CompileError::Goal(GoalError::UngroundedClause { clause, reason, .. })) => {
+                assert!(clause.ends_with("take out the milk"), "{text}: {clause}");
+                assert!(reason.contains("no action for 'take'"), "{text}: {reason}");
+            }
+            other => panic!("{text}: expected an ungrounded clause, got {other:?}"),
+        }
+    }
+}

@@ -169,6 +169,27 @@ pub enum GoalError {
         /// intent can act on first: `label (id, ...)`.
         nearest: Vec<String>,
     },
+    /// Two clauses ask for states of one node that cannot both hold at the
+    /// end (open, then close): a goal is one final state.
+    #[error(
+        "the clauses {first:?} and {second:?} of {instruction:?} ask for {first_atom} and {second_atom} of {node}: {reason}"
+    )]
+    ConflictingClauses {
+        /// The instruction.
+        instruction: String,
+        /// The earlier clause.
+        first: String,
+        /// The later clause.
+        second: String,
+        /// The earlier clause's atom, `(open m1)`.
+        first_atom: String,
+        /// The later clause's atom.
+        second_atom: String,
+        /// The node (id).
+        node: String,
+        /// Why that cannot be one goal.
+        reason: String,
+    },
     /// A noun phrase names no node, or several where it names one.
     #[error("cannot ground the clause {clause:?} of {instruction:?}: {error}")]
     Refer {
@@ -1551,8 +1572,171 @@ fn ground_targets(
 
 /// The goal for a graph: explicit when given, else derived clause by clause.
 pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
+    derive_staged(inp).map(|(g, _)| g)
+}
+
+/// The atoms one clause asks for, in the order the instruction performs
+/// its clauses.
+#[derive(Debug, Clone)]
+pub(crate) struct Stage {
+    /// The clause.
+    pub clause: String,
+    /// Its atoms.
+    pub atoms: Vec<GoalAtom>,
+}
+
+/// Verbs of manipulations the compiler has no action for: a clause led by
+/// one is an error, never dropped ("then take out the milk").
+const UNSUPPORTED_VERBS: &[&str] = &[
+    "take", "pick", "grab", "bring", "fetch", "carry", "move", "pour", "wipe", "remove", "hand",
+    "give", "throw", "hang", "fold", "water", "feed",
+];
+
+/// Words that lead an ordered clause ("first", "then", "after that").
+fn is_order_word(w: &str) -> bool {
+    matches!(
+        w,
+        "first" | "then" | "next" | "finally" | "afterwards" | "after" | "that" | "please" | "now"
+    )
+}
+
+/// Whether the instruction orders its clauses.
+fn orders_clauses(instruction: &str) -> bool {
+    let w = words(instruction);
+    w.iter().any(|x| {
+        matches!(
+            x.as_str(),
+            "then" | "first" | "afterwards" | "next" | "finally" | "before" | "after"
+        )
+    })
+}
+
+/// The two atoms' states of one node that cannot both hold.
+fn conflicts(a: &GoalAtom, b: &GoalAtom) -> bool {
+    if a.args != b.args {
+        return false;
+    }
+    let pair = |x: &str, y: &str| {
+        (a.predicate == x && b.predicate == y) || (a.predicate == y && b.predicate == x)
+    };
+    pair("open", "closed")
+        || pair("on", "off")
+        || pair("water-on", "water-off")
+        || pair("drain-open", "drain-closed")
+        || pair("lit", "unlit")
+        || (a.predicate == "setting" && b.predicate == "setting" && a.level != b.level)
+}
+
+/// Whether every action that makes `later` true needs `earlier` (same
+/// node, first argument) in its precondition: the order is then implied.
+pub(crate) fn implied_by_preconditions(
+    actions: &[crate::pddl::Action],
+    later: &'static str,
+    earlier: &'static str,
+) -> bool {
+    use crate::pddl::{Effect, Formula, Term};
+    fn adds<'e>(e: &'e Effect, p: &str, out: &mut Vec<&'e crate::pddl::Atom>) {
+        match e {
+            Effect::Add(a) if a.predicate.as_str() == p => out.push(a),
+            Effect::And(v) => v.iter().for_each(|x| adds(x, p, out)),
+            Effect::Forall(_, x) | Effect::When(_, x) => adds(x, p, out),
+            _ => {}
+        }
+    }
+    fn needs(f: &Formula, ok: &dyn Fn(&str) -> bool, var: &Term) -> bool {
+        match f {
+            Formula::Atom(a) => ok(a.predicate.as_str()) && a.args.first() == Some(var),
+            Formula::And(v) => v.iter().any(|x| needs(x, ok, var)),
+            _ => false,
+        }
+    }
+    // A fact only the actions that make `earlier` true produce (plug-in
+    // makes `powered` with `plugged`) stands for `earlier`.
+    let only_with_earlier = |q: &str| -> bool {
+        if q == earlier {
+            return true;
+        }
+        let mut any = false;
+        for act in actions {
+            let Some(e) = &act.effect else { continue };
+            let mut v = Vec::new();
+            adds(e, q, &mut v);
+            if v.is_empty() {
+                continue;
+            }
+            any = true;
+            let mut w = Vec::new();
+            adds(e, earlier, &mut w);
+            if w.is_empty() {
+                return false;
+            }
+        }
+        any
+    };
+    let mut any = false;
+    for act in actions {
+        let Some(e) = &act.effect else { continue };
+        let mut v = Vec::new();
+        adds(e, later, &mut v);
+        for a in v {
+            any = true;
+            let Some(var) = a.args.first() else {
+                return false;
+            };
+            if !act
+                .precondition
+                .as_ref()
+                .is_some_and(|f| needs(f, &only_with_earlier, var))
+            {
+                return false;
+            }
+        }
+    }
+    any
+}
+
+/// What the trace says about the order of ordered clauses: for each
+/// clause and the one before it, whether the domain's preconditions imply
+/// the order, or why a goal of final states does not carry it.
+pub(crate) fn order_notes(
+    stages: &[Stage],
+    actions: &[crate::pddl::Action],
+    id: &dyn Fn(usize) -> String,
+) -> Vec<String> {
+    let mut notes = Vec::new();
+    for w in stages.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        let implied = b.atoms.iter().find_map(|lb| {
+            a.atoms
+                .iter()
+                .find(|ea| {
+                    ea.args.first() == lb.args.first()
+                        && implied_by_preconditions(actions, lb.predicate, ea.predicate)
+                })
+                .map(|ea| (ea, lb))
+        });
+        notes.push(match implied {
+            Some((ea, lb)) => {
+                let n = lb.args.first().map_or(String::new(), |&n| id(n));
+                format!(
+                    "order '{}' before '{}': implied by preconditions: every action that makes ({} {n}) true needs ({} {n}) or what only reaching it gives",
+                    a.clause, b.clause, lb.predicate, ea.predicate
+                )
+            }
+            None => format!(
+                "order '{}' before '{}': not carried: no precondition orders them and a goal is a conjunction of final states, which both hold at the end whichever is reached first",
+                a.clause, b.clause
+            ),
+        });
+    }
+    notes
+}
+
+/// The goal and, for a derived goal, its atoms per clause in the order
+/// the instruction performs them.
+pub(crate) fn derive_staged(inp: &GoalInput<'_>) -> Result<(GoalPlan, Vec<Stage>), GoalError> {
     if let Some(specs) = &inp.graph.goal {
-        return explicit(inp, specs);
+        return explicit(inp, specs).map(|g| (g, Vec::new()));
     }
     let instruction = inp.graph.task_instruction.clone();
     let w = words(&instruction);
@@ -1587,6 +1771,17 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
                 ),
             )),
             None => {
+                let lead = cw.iter().find(|w| !is_order_word(w));
+                if let Some(v) = lead.filter(|v| UNSUPPORTED_VERBS.contains(&v.as_str())) {
+                    return Err(GoalError::UngroundedClause {
+                        instruction: instruction.clone(),
+                        clause: c.clone(),
+                        intent: "unknown".into(),
+                        reason: format!(
+                            "the compiler has no action for '{v}' (it knows turn on/off, open, close, fill, put on/in, plug in, set), and a clause is never dropped"
+                        ),
+                    });
+                }
                 let names = (0..inp.graph.nodes.len()).any(|n| mention_span(inp, &cw, n).is_some());
                 let det = cw
                     .first()
@@ -1616,6 +1811,7 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
     let mut groundings = Vec::new();
     let mut parts = Vec::new();
     let mut prev: Option<ClauseGoal> = None;
+    let mut stages: Vec<Stage> = Vec::new();
     for (c, ci, verb) in &asks {
         let g = ground_clause(
             inp,
@@ -1633,7 +1829,43 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
         }
         parts.push(g.words.clone());
         groundings.extend(g.groundings.iter().cloned());
+        stages.push(Stage {
+            clause: c.clone(),
+            atoms: g.atoms.clone(),
+        });
         prev = Some(g);
+    }
+    // States of one node that cannot both hold: an error naming the two
+    // clauses, whatever their order (a goal is one final state).
+    let ordered = !single && orders_clauses(&instruction);
+    for (i, si) in stages.iter().enumerate() {
+        for sj in &stages[i..] {
+            for a in &si.atoms {
+                if let Some(b) = sj.atoms.iter().find(|b| conflicts(a, b)) {
+                    let node = a.args.first().map_or(String::new(), |&n| inp.graph.nodes[n].id.clone());
+                    let show = |x: &GoalAtom| match &x.level {
+                        Some(l) => format!("({} {node} {l})", x.predicate),
+                        None => format!("({} {node})", x.predicate),
+                    };
+                    let reason = if std::ptr::eq(si, sj) {
+                        "the clause asks for both (the device runs with its door closed)".to_string()
+                    } else if ordered {
+                        "in that order, the first is a state the plan must pass through, and a goal of final states cannot carry it; give them as two tasks".to_string()
+                    } else {
+                        "both cannot hold at the end, and a goal is one final state".to_string()
+                    };
+                    return Err(GoalError::ConflictingClauses {
+                        instruction: instruction.clone(),
+                        first: si.clause.clone(),
+                        second: sj.clause.clone(),
+                        first_atom: show(a),
+                        second_atom: show(b),
+                        node,
+                        reason,
+                    });
+                }
+            }
+        }
     }
     let mut derivation = if single {
         parts.join("")
@@ -1643,15 +1875,6 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
             parts.join("; ")
         )
     };
-    let ordered = !single
-        && words(&instruction)
-            .iter()
-            .any(|x| x == "then" || x == "after" || x == "before" || x == "first");
-    if ordered {
-        derivation.push_str(
-            "; order: the instruction orders its clauses, but a goal is a conjunction of final states and carries no order: the plan reaches them in the order the planner finds cheapest",
-        );
-    }
     if !ignored.is_empty() {
         derivation.push_str(&format!(
             "; ignored (no verb, names no node): {}",
@@ -1662,11 +1885,12 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
                 .join(", ")
         ));
     }
-    Ok(GoalPlan {
+    let plan = GoalPlan {
         atoms,
         source: GoalSource::Derived,
         intent: Some(asks.first().map_or(intent, |a| a.1)),
         derivation,
         groundings,
-    })
+    };
+    Ok((plan, if ordered { stages } else { Vec::new() }))
 }

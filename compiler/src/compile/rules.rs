@@ -32,7 +32,7 @@ pub fn build(
     let cx = Cx::new(graph, opts)?;
     let edges = edges::classify(&cx);
     let fluents = fluents::collect(&edges.uses);
-    let mut goal = goal::derive(&GoalInput {
+    let (mut goal, stages) = goal::derive_staged(&GoalInput {
         graph,
         cats: &cx.cats,
         table: &cx.k.categories,
@@ -104,6 +104,11 @@ pub fn build(
         functions,
         actions: schemas.actions,
     };
+    // Ordered clauses: the trace says whether preconditions imply the order.
+    for note in goal::order_notes(&stages, &domain.actions, &|n| cx.id(n)) {
+        goal.derivation.push_str("; ");
+        goal.derivation.push_str(&note);
+    }
     let problem_name = super::names::sanitize(
         graph
             .subgraph_id
