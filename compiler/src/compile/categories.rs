@@ -69,7 +69,8 @@ impl CategoryTable {
     /// forms, then the words of a compound label by the documented
     /// precedence (`domains/categories.json`, `_doc`): the longest trailing
     /// run of words ("oven door handle" → handle), unless an `overriding`
-    /// word comes before the head ("drain stopper button" → stopper); then
+    /// word comes before the head ("drain stopper button", "drain button" →
+    /// drain); then
     /// any other word, from the right.
     pub fn canonical(&self, label: &str) -> Option<String> {
         if let Some(c) = self.canonical_whole(label) {
@@ -269,12 +270,14 @@ mod tests {
                 .and_then(|c| t.labels.get(&c).cloned())
                 .unwrap_or_default()
         };
-        // An overriding word before the head: the button is the stopper's.
+        // An overriding word before the head: the button is the drain's.
         assert_eq!(
             t.canonical("drain stopper button").as_deref(),
-            Some("stopper")
+            Some("drain")
         );
         assert_eq!(cats("drain stopper button"), ["drain"]);
+        assert_eq!(t.canonical("sink stopper lever").as_deref(), Some("stopper"));
+        assert_eq!(cats("sink stopper lever"), ["drain"]);
         // The longest trailing run, else the head noun.
         assert_eq!(t.canonical("faucet lever").as_deref(), Some("lever"));
         assert_eq!(cats("faucet lever"), ["faucet_handle"]);
@@ -286,8 +289,9 @@ mod tests {
             t.canonical("kitchen ceiling light").as_deref(),
             Some("light")
         );
-        // A button of a drain (no stopper named) stays a button.
-        assert_eq!(t.canonical("drain button").as_deref(), Some("button"));
+        // A button of a drain is the drain's too (the precedence).
+        assert_eq!(t.canonical("drain button").as_deref(), Some("drain"));
+        assert_eq!(cats("drain button"), ["drain"]);
         // Another word when the head is unknown.
         assert_eq!(t.canonical("stopper thingy").as_deref(), Some("stopper"));
     }

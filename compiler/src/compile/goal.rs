@@ -1058,17 +1058,37 @@ fn fill_basin(
     nps: &[Np],
 ) -> Result<Option<Filled>, GoalError> {
     let outlets: Vec<usize> = (0..inp.graph.nodes.len())
-        .filter(|&n| has(inp, n, Fluent::Water))
+        .filter(|&n| has(inp, n, Fluent::Water) && drain_trigger(inp, n).is_none())
         .collect();
     for np in nps {
         let basins: Vec<usize> = np
             .nodes
             .iter()
             .copied()
-            .filter(|&n| !has(inp, n, Fluent::Water))
+            .filter(|&n| !has(inp, n, Fluent::Water) || drain_trigger(inp, n).is_some())
             .collect();
         if basins.is_empty() {
             continue;
+        }
+        if let Some((b, (t, edge))) = basins
+            .iter()
+            .find_map(|&b| drain_trigger(inp, b).map(|t| (b, t)))
+        {
+            // "drain stopper button --activate--> sink": the stopper is the
+            // sink's drain, but the edge reads as running the sink's water.
+            return Err(GoalError::UngroundedClause {
+                instruction: instruction.to_string(),
+                clause: clause.to_string(),
+                intent: Intent::Fill.as_str().into(),
+                reason: format!(
+                    "{}'s drain is worked by {} (label {:?}, a drain), but edge {edge} from it activates {} itself, which reads as running its water, not closing its drain: never pressed to fill; write the edge to the drain node ({} → drain) or give an explicit goal",
+                    inp.graph.nodes[b].id,
+                    inp.graph.nodes[t].id,
+                    inp.graph.nodes[t].label,
+                    inp.graph.nodes[b].id,
+                    inp.graph.nodes[t].id
+                ),
+            });
         }
         let (set, mut evidence) =
             scene
@@ -1151,6 +1171,26 @@ fn fill_basin(
         return Ok(Some((picked, atoms, g)));
     }
     Ok(None)
+}
+
+/// A drain-category node (a "drain stopper button") whose activate edge
+/// ends at `outlet`, with the edge's relation id: what it works is the
+/// outlet's drain, not its water.
+fn drain_trigger(inp: &GoalInput<'_>, outlet: usize) -> Option<(usize, String)> {
+    let id = &inp.graph.nodes[outlet].id;
+    inp.graph.edges.iter().find_map(|e| {
+        if e.functional != Some(momagraph_graph::FunctionalRelation::Activate)
+            || &e.object2.id != id
+        {
+            return None;
+        }
+        let t = *inp.index.get(e.object1.id.as_str())?;
+        inp.cats[t]
+            .categories
+            .iter()
+            .any(|c| c == "drain")
+            .then(|| (t, e.relation_id.clone()))
+    })
 }
 
 /// The drains to close to fill `basin`, fed by `outlets`: those of the

@@ -410,6 +410,26 @@ for k in (1, 2):
     e.append(edge(f"e{k}", "activate", (f"fh{k}", "handle"), (f"f{k}", "faucet"), ["higher_than", "touching"], True))
 graph("bathroom_fill_sink_faucet_unknown", "Fill the sink.", n, e)
 
+# --- compound labels: a "drain stopper button" is the sink's drain ---------
+def stopper_sink(to_drain=True):
+    n = [node("sink", "sink", box=((1.0, 0.0, 0.8), (0.5, 0.45, 0.2))),
+         node("sb1", "drain stopper button", "part", "sink", ((0.8, 0.0, 0.9), (0.03, 0.03, 0.02))),
+         node("f1", "faucet", box=((1.2, 0.0, 1.0), (0.15, 0.05, 0.05)), state={"water": "off"}),
+         node("fh1", "handle", "part", "f1", ((1.22, 0.0, 1.06), (0.05, 0.03, 0.05)))]
+    e = [edge("w1", "activate", ("fh1", "handle"), ("f1", "faucet"), ["higher_than", "touching"], True)]
+    if to_drain:
+        n.append(node("dr1", "drain", "part", "sink", ((1.0, 0.0, 0.72), (0.06, 0.06, 0.02)), {"water": "on"}))
+        e.append(edge("d1", "activate", ("sb1", "drain stopper button"), ("dr1", "drain"), ["higher_than"]))
+    else:
+        e.append(edge("d1", "activate", ("sb1", "drain stopper button"), ("sink", "sink"), ["touching"], True))
+    return n, e
+
+
+n, e = stopper_sink()
+graph("bathroom_fill_sink_drain_stopper_button", "Fill the sink with water.", n, e)
+n, e = stopper_sink(to_drain=False)
+graph("bathroom_fill_sink_stopper_activates_sink", "Fill the sink with water.", n, e)
+
 for name, g in GRAPHS.items():
     with open(os.path.join(HERE, name + ".json"), "w") as f:
         json.dump(g, f, indent=1)
