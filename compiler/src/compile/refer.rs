@@ -579,7 +579,7 @@ impl<'a> Scene<'a> {
                             phrase: phrase.text.clone(),
                             candidates: self.ids(&set),
                             distinguish: format!(
-                                "an ordinal needs boxes on all of them ({} lack one) and a spread along an axis",
+                                "an ordinal needs boxes on all of them ({} lack one) and a spread along an axis, or stated spatial relations (left_of/right_of, higher_than/lower_than, in_front_of/behind) that put them in one chain",
                                 self.ids(
                                     &set.iter()
                                         .copied()
@@ -869,9 +869,88 @@ impl<'a> Scene<'a> {
         )
     }
 
+    /// The ordinal's node when boxes are missing: the stated relations
+    /// between the candidates (left_of/right_of, higher_than/lower_than,
+    /// in_front_of/behind, either way round) must order them in one chain
+    /// counted from `o.from` (default: top, else left, else front, the
+    /// first that orders them). `None` when no side's relations do.
+    fn ordinal_by_relations(&self, o: Ordinal, set: &[usize]) -> Option<(usize, String)> {
+        let sides = match o.from {
+            Some(s) => vec![s],
+            None => vec![Side::Top, Side::Left, Side::Front],
+        };
+        for from in sides {
+            let Some(rel) = from.relation() else {
+                continue;
+            };
+            // a → b: a is stated to be further toward `from` than b.
+            let mut beats: Vec<(usize, usize, String)> = Vec::new();
+            for &a in set {
+                for &b in set {
+                    if a != b {
+                        if let Some(e) = self.states(a, rel, b) {
+                            beats.push((a, b, e.to_string()));
+                        }
+                    }
+                }
+            }
+            // The order must be the only one the relations allow: one
+            // candidate with nothing before it at each step.
+            let mut left: Vec<usize> = set.to_vec();
+            let mut order = Vec::new();
+            while !left.is_empty() {
+                let sources: Vec<usize> = left
+                    .iter()
+                    .copied()
+                    .filter(|&x| !beats.iter().any(|(a, b, _)| *b == x && left.contains(a)))
+                    .collect();
+                let [first] = sources.as_slice() else {
+                    break;
+                };
+                order.push(*first);
+                left.retain(|x| x != first);
+            }
+            if !left.is_empty() {
+                continue;
+            }
+            let k = if o.n == 0 {
+                *order.last()?
+            } else {
+                *order.get(o.n - 1)?
+            };
+            let chain: Vec<String> = order
+                .windows(2)
+                .filter_map(|w| {
+                    beats
+                        .iter()
+                        .find(|(a, b, _)| *a == w[0] && *b == w[1])
+                        .map(|(a, b, e)| {
+                            format!("{} {} {} (edge {e})", self.id(*a), rel.as_str(), self.id(*b))
+                        })
+                })
+                .collect();
+            return Some((
+                k,
+                format!(
+                    "ordinal {}: {} counted from the {} by stated relations ({}): {}",
+                    if o.n == 0 {
+                        "last".to_string()
+                    } else {
+                        o.n.to_string()
+                    },
+                    self.id(k),
+                    from.word(),
+                    self.ids(&order).join(", then "),
+                    chain.join("; ")
+                ),
+            ));
+        }
+        None
+    }
+
     fn ordinal(&self, o: Ordinal, set: &[usize]) -> Option<(usize, String)> {
         if !set.iter().all(|&i| self.pos[i].is_some()) {
-            return None;
+            return self.ordinal_by_relations(o, set);
         }
         let p = |i: usize| self.pos[i].unwrap_or_default();
         let from = o.from.unwrap_or_else(|| match spread_axis(set, &p) {
@@ -1230,6 +1309,56 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
+    }
+
+    #[test]
+    fn ordinals_without_boxes_count_along_a_chain_of_stated_relations() {
+        // a left of b, c right of b (the inverse), c left of d: a, b, c, d.
+        let g = scene_graph(
+            &[
+                ("c", "knob", None),
+                ("a", "knob", None),
+                ("d", "knob", None),
+                ("b", "knob", None),
+            ],
+            &[("a", "left_of", "b"), ("c", "right_of", "b"), ("c", "left_of", "d")],
+        );
+        let all = [0, 1, 2, 3];
+        let p = |t: &str| pick(&g, t, (2, 3), false, &all);
+        assert_eq!(p("the third knob from the left").unwrap(), ["c"]);
+        assert_eq!(p("the first knob from the right").unwrap(), ["d"]);
+        assert_eq!(pick(&g, "the second knob", (2, 3), false, &all).unwrap(), ["b"]);
+        assert_eq!(pick(&g, "the last knob", (2, 3), false, &all).unwrap(), ["d"]);
+        // Drawers stated one above the other count from the top.
+        let g = scene_graph(
+            &[("x", "drawer", None), ("y", "drawer", None), ("z", "drawer", None)],
+            &[("z", "lower_than", "y"), ("x", "higher_than", "y")],
+        );
+        assert_eq!(
+            pick(&g, "the second drawer", (2, 3), false, &[0, 1, 2]).unwrap(),
+            ["y"]
+        );
+        // a left of b and of c, nothing between b and c: no one chain.
+        let g = scene_graph(
+            &[("a", "knob", None), ("b", "knob", None), ("c", "knob", None)],
+            &[("a", "left_of", "b"), ("a", "left_of", "c")],
+        );
+        match pick(&g, "the second knob from the left", (2, 3), false, &[0, 1, 2]) {
+            Err(ReferError::Ambiguous { distinguish, .. }) => {
+                assert!(distinguish.contains("put them in one chain"), "{distinguish}")
+            }
+            other => panic!("{other:?}"),
+        }
+        // The first from the left is still one.
+        assert_eq!(
+            pick(&g, "the first knob from the left", (2, 3), false, &[0, 1, 2]),
+            Err(ReferError::Ambiguous {
+                phrase: "the first knob from the left".into(),
+                candidates: vec!["a".into(), "b".into(), "c".into()],
+                distinguish: "an ordinal needs boxes on all of them (a, b, c lack one) and a spread along an axis, or stated spatial relations (left_of/right_of, higher_than/lower_than, in_front_of/behind) that put them in one chain".into(),
+            }),
+            "a partial order counts nothing: the whole chain must be stated"
+        );
     }
 
     #[test]

@@ -430,6 +430,22 @@ graph("bathroom_fill_sink_drain_stopper_button", "Fill the sink with water.", n,
 n, e = stopper_sink(to_drain=False)
 graph("bathroom_fill_sink_stopper_activates_sink", "Fill the sink with water.", n, e)
 
+# --- ordinals without boxes: a chain of stated relations ---------------------
+n, e = drawers(boxes=False)
+e += [edge("s1", None, ("d1", "drawer"), ("d2", "drawer"), ["higher_than"]),
+      edge("s2", None, ("d3", "drawer"), ("d2", "drawer"), ["lower_than"])]
+graph("kitchen_second_drawer_relations", "Open the second drawer.", n, e, "pull", "open_close_control")
+n, e = stove(boxes=False, burners=ROW)
+e += [edge("s1", None, ("b1", "burner"), ("b2", "burner"), ["left_of", "close"]),
+      edge("s2", None, ("b3", "burner"), ("b2", "burner"), ["right_of", "close"]),
+      edge("s3", None, ("b3", "burner"), ("b4", "burner"), ["left_of", "close"])]
+graph("kitchen_third_burner_from_left_relations", "Turn on the third burner from the left.", n, e,
+      "rotate", "device_control")
+n, e = stove(boxes=False, burners=ROW)
+e += [edge(f"s{k}", None, ("b1", "burner"), (b, "burner"), ["left_of"]) for k, b in enumerate(["b2", "b3", "b4"], 1)]
+graph("kitchen_second_burner_unordered_relations", "Turn on the second burner from the left.", n, e,
+      "rotate", "device_control")
+
 for name, g in GRAPHS.items():
     with open(os.path.join(HERE, name + ".json"), "w") as f:
         json.dump(g, f, indent=1)
