@@ -1237,6 +1237,73 @@ fn fill_drains(
     Ok(out)
 }
 
+/// "Boil water", whatever the graph's edges allow: a kettle on its base
+/// (a pair_with edge to a `base`) with the base plugged in when it is
+/// powered; a pot on the burner that is lit (its pair_with edge). Filling
+/// needs no atom: a pair_with edge into the kettle (the pitcher's water) is
+/// a precondition of switching it on (`needs-paired`); the notes say which,
+/// or that no edge fills it.
+fn boil(inp: &GoalInput<'_>, out: &mut ClauseGoal) -> Vec<String> {
+    let cat = |n: usize, c: &str| inp.cats[n].categories.iter().any(|x| x == c);
+    let atom = |p: &'static str, args: Vec<usize>| GoalAtom {
+        predicate: p,
+        args,
+        level: None,
+    };
+    let id = |n: usize| inp.graph.nodes[n].id.clone();
+    let mut notes = Vec::new();
+    let mut also: Vec<usize> = Vec::new();
+    for n in out.picked.clone() {
+        if cat(n, "kettle") {
+            for &(k, b) in inp.pairs.iter().filter(|p| p.0 == n && cat(p.1, "base")) {
+                let a = atom("paired", vec![k, b]);
+                if !out.atoms.contains(&a) {
+                    out.atoms.push(a);
+                    also.push(b);
+                    notes.push(format!("boil: {} on its base {}", id(k), id(b)));
+                }
+                let p = atom("plugged", vec![b]);
+                if has(inp, b, Fluent::Power) && !out.atoms.contains(&p) {
+                    out.atoms.push(p);
+                    notes.push(format!("boil: the base {} plugged in", id(b)));
+                }
+            }
+            let sources: Vec<usize> = inp.pairs.iter().filter(|p| p.1 == n).map(|p| p.0).collect();
+            also.extend(&sources);
+            let fill: Vec<String> = sources.iter().map(|&x| id(x)).collect();
+            notes.push(if fill.is_empty() {
+                format!("boil: no pair_with edge fills {}: the plan does not fill it", id(n))
+            } else {
+                format!(
+                    "boil: {} filled from {} first (a precondition of switching it on)",
+                    id(n),
+                    fill.join(", ")
+                )
+            });
+        }
+        if cat(n, "burner") {
+            for &(pot, b) in inp.pairs.iter().filter(|p| p.1 == n) {
+                let a = atom("paired", vec![pot, b]);
+                if !out.atoms.contains(&a) {
+                    out.atoms.insert(0, a);
+                    also.push(pot);
+                    notes.push(format!("boil: {} on the burner {} before it is lit", id(pot), id(b)));
+                }
+            }
+        }
+    }
+    // The nodes boiling acts on besides the one picked: picked too.
+    for x in also {
+        if !out.picked.contains(&x) {
+            out.picked.push(x);
+            if let Some(g) = out.groundings.last_mut() {
+                g.picked.push(id(x));
+            }
+        }
+    }
+    notes
+}
+
 /// Levels a clause can name without "to": "a warm shower", "on high".
 const LEVEL_WORDS: &[&str] = &[
     "high", "low", "medium", "max", "maximum", "min", "minimum", "warm", "hot", "cold", "cool",
@@ -1326,6 +1393,10 @@ fn task_semantics(
                 notes.push(format!("'power on': {id} plugged in"));
             }
         }
+    }
+    if intent == Intent::On && cw.iter().any(|w| matches!(w.as_str(), "boil" | "boiled" | "boiling"))
+    {
+        notes.extend(boil(inp, out));
     }
     if intent == Intent::Plug {
         // Follow power_by back: what powers a plugged node and needs power.

@@ -446,6 +446,28 @@ e += [edge(f"s{k}", None, ("b1", "burner"), (b, "burner"), ["left_of"]) for k, b
 graph("kitchen_second_burner_unordered_relations", "Turn on the second burner from the left.", n, e,
       "rotate", "device_control")
 
+# --- boil water: the kettle filled, on its base, the base powered, on --------
+def kettle_on_base(k=1, y=0.0, extra=True):
+    n = [node(f"k{k}", "kettle", box=((1.1, y, 1.0), (0.2, 0.2, 0.25)), state={"power": "off"}),
+         node(f"ks{k}", "switch", "part", f"k{k}", ((1.0, y, 0.9), (0.03, 0.03, 0.02))),
+         node(f"kb{k}", "kettle base", box=((1.3, y + 0.3, 0.9), (0.2, 0.2, 0.03)), state={"plugged": False})]
+    e = [edge(f"c{k}", "control", (f"ks{k}", "switch"), (f"k{k}", "kettle"), ["lower_than", "touching"], True),
+         edge(f"p{k}", "pair_with", (f"k{k}", "kettle"), (f"kb{k}", "kettle base"), ["in_front_of", "close"]),
+         edge(f"b{k}", "power_by", (f"kb{k}", "kettle base"), (f"k{k}", "kettle"), ["behind", "close"])]
+    if extra:
+        n += [node("outlet", "outlet", box=((1.6, 0.5, 1.2), (0.02, 0.1, 0.1))),
+              node("jug", "water jug", box=((1.0, -0.4, 1.0), (0.15, 0.15, 0.25)))]
+        e += [edge("o1", "power_by", ("outlet", "outlet"), (f"kb{k}", "kettle base"), ["behind", "higher_than"]),
+              edge("j1", "pair_with", ("jug", "water jug"), (f"k{k}", "kettle"), ["right_of", "close"])]
+    return n, e
+
+
+n, e = kettle_on_base()
+graph("kitchen_boil_water_kettle_on_base", "Boil some water.", n, e)
+n, e = kettle_on_base()
+n2, e2 = kettle_on_base(2, -0.8, extra=False)
+graph("kitchen_boil_water_two_kettles", "Boil some water.", n + n2, e + e2)
+
 for name, g in GRAPHS.items():
     with open(os.path.join(HERE, name + ".json"), "w") as f:
         json.dump(g, f, indent=1)
