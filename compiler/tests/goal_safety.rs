@@ -78,7 +78,10 @@ fn a_word_of_no_label_or_a_pronoun_with_nothing_before_it_fails() {
     assert_eq!(nearest[0], "microwave (m1)");
     // A phrase naming a node the verb cannot act on says so.
     let (reason, _, _) = names_nothing(&with(MICROWAVE, "Turn on the handle."));
-    assert_eq!(reason, "\"the handle\" names mh, but no edge lets the robot switch on it");
+    assert_eq!(
+        reason,
+        "\"the handle\" names mh, but no edge lets the robot switch on it"
+    );
 }
 
 /// A sink and two faucets that no edge, part_of or box links to it.
@@ -145,7 +148,10 @@ fn words_that_imply_a_device_pick_it_and_two_such_devices_are_ambiguous() {
     let c = compile(&parse_graph(COFFEE).unwrap()).unwrap();
     assert_eq!(c.trace.goal.facts, ["(on cm)"]);
     let g = &c.trace.goal.groundings[0];
-    assert!(g.evidence[0].contains("'coffee' implies a coffee machine"), "{g:?}");
+    assert!(
+        g.evidence[0].contains("'coffee' implies a coffee machine"),
+        "{g:?}"
+    );
     let two = COFFEE
         .replace(
             r#"{"id": "bt", "label": "button", "kind": "part", "part_of": "cm"}],"#,
@@ -160,7 +166,9 @@ fn words_that_imply_a_device_pick_it_and_two_such_devices_are_ambiguous() {
              "object1": {"id": "bt2", "label": "button"}, "object2": {"id": "cm2", "label": "espresso machine"},
              "spatial_relations": ["touching"], "is_touching": true}]}"#,
         );
-    let e = compile(&parse_graph(&two).unwrap()).unwrap_err().to_string();
+    let e = compile(&parse_graph(&two).unwrap())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("names one node but 2 match: cm, cm2"), "{e}");
 }
 
@@ -200,8 +208,14 @@ fn ordered_clauses_whose_states_conflict_fail_instead_of_an_unsolvable_goal() {
             reason,
             ..
         })) => {
-            assert_eq!((first.as_str(), second.as_str()), ("open the microwave", "close it"));
-            assert_eq!((first_atom.as_str(), second_atom.as_str()), ("(open m1)", "(closed m1)"));
+            assert_eq!(
+                (first.as_str(), second.as_str()),
+                ("open the microwave", "close it")
+            );
+            assert_eq!(
+                (first_atom.as_str(), second_atom.as_str()),
+                ("(open m1)", "(closed m1)")
+            );
             assert!(reason.contains("give them as two tasks"), "{reason}");
         }
         other => panic!("expected conflicting clauses, got {other:?}"),
@@ -221,7 +235,11 @@ fn the_trace_says_whether_preconditions_imply_the_order_of_ordered_clauses() {
         d.contains("order 'plug in the toaster' before 'switch it on': implied by preconditions: every action that makes (on toaster) true needs (plugged toaster)"),
         "{d}"
     );
-    let c = compile(&with(TOASTER, "First open the window, then switch on the toaster.")).unwrap();
+    let c = compile(&with(
+        TOASTER,
+        "First open the window, then switch on the toaster.",
+    ))
+    .unwrap();
     let d = &c.trace.goal.derivation;
     assert!(
         d.contains("order 'first open the window' before 'switch on the toaster': not carried"),
@@ -229,7 +247,11 @@ fn the_trace_says_whether_preconditions_imply_the_order_of_ordered_clauses() {
     );
     // Unordered clauses get no order note.
     let c = compile(&with(TOASTER, "Open the window and switch on the toaster.")).unwrap();
-    assert!(!c.trace.goal.derivation.contains("order '"), "{}", c.trace.goal.derivation);
+    assert!(
+        !c.trace.goal.derivation.contains("order '"),
+        "{}",
+        c.trace.goal.derivation
+    );
 }
 
 #[test]

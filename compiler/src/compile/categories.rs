@@ -276,7 +276,10 @@ mod tests {
             Some("drain")
         );
         assert_eq!(cats("drain stopper button"), ["drain"]);
-        assert_eq!(t.canonical("sink stopper lever").as_deref(), Some("stopper"));
+        assert_eq!(
+            t.canonical("sink stopper lever").as_deref(),
+            Some("stopper")
+        );
         assert_eq!(cats("sink stopper lever"), ["drain"]);
         // The longest trailing run, else the head noun.
         assert_eq!(t.canonical("faucet lever").as_deref(), Some("lever"));

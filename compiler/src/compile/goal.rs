@@ -769,14 +769,13 @@ fn ground_clause(
         let outlets = out.picked.clone();
         let mut notes = Vec::new();
         for o in outlets {
-            let found = fill_drains(inp, scene, o, &[]).map_err(|reason| {
-                GoalError::UngroundedClause {
+            let found =
+                fill_drains(inp, scene, o, &[]).map_err(|reason| GoalError::UngroundedClause {
                     instruction: instruction.to_string(),
                     clause: clause.to_string(),
                     intent: intent.as_str().into(),
                     reason,
-                }
-            })?;
+                })?;
             for (d, why) in found {
                 let a = GoalAtom {
                     predicate: "drain-closed",
@@ -1029,10 +1028,7 @@ fn names_nothing(
             ids(inp, nodes).join(", "),
             intent.as_str()
         ),
-        None => format!(
-            "{} names no node of the graph",
-            phrase_words(cw, verb_at)
-        ),
+        None => format!("{} names no node of the graph", phrase_words(cw, verb_at)),
     };
     GoalError::NamesNothing {
         instruction: instruction.to_string(),
@@ -1139,14 +1135,14 @@ fn fill_basin(
                 });
             }
             let fed: Vec<usize> = picked.clone();
-            for (d, why) in fill_drains(inp, scene, b, &fed).map_err(|reason| {
-                GoalError::UngroundedClause {
+            for (d, why) in
+                fill_drains(inp, scene, b, &fed).map_err(|reason| GoalError::UngroundedClause {
                     instruction: instruction.to_string(),
                     clause: clause.to_string(),
                     intent: Intent::Fill.as_str().into(),
                     reason,
-                }
-            })? {
+                })?
+            {
                 evidence.push(format!("drain: {why}"));
                 picked.push(d);
                 atoms.push(GoalAtom {
@@ -1272,7 +1268,10 @@ fn boil(inp: &GoalInput<'_>, out: &mut ClauseGoal) -> Vec<String> {
             also.extend(&sources);
             let fill: Vec<String> = sources.iter().map(|&x| id(x)).collect();
             notes.push(if fill.is_empty() {
-                format!("boil: no pair_with edge fills {}: the plan does not fill it", id(n))
+                format!(
+                    "boil: no pair_with edge fills {}: the plan does not fill it",
+                    id(n)
+                )
             } else {
                 format!(
                     "boil: {} filled from {} first (a precondition of switching it on)",
@@ -1287,7 +1286,11 @@ fn boil(inp: &GoalInput<'_>, out: &mut ClauseGoal) -> Vec<String> {
                 if !out.atoms.contains(&a) {
                     out.atoms.insert(0, a);
                     also.push(pot);
-                    notes.push(format!("boil: {} on the burner {} before it is lit", id(pot), id(b)));
+                    notes.push(format!(
+                        "boil: {} on the burner {} before it is lit",
+                        id(pot),
+                        id(b)
+                    ));
                 }
             }
         }
@@ -1394,7 +1397,10 @@ fn task_semantics(
             }
         }
     }
-    if intent == Intent::On && cw.iter().any(|w| matches!(w.as_str(), "boil" | "boiled" | "boiling"))
+    if intent == Intent::On
+        && cw
+            .iter()
+            .any(|w| matches!(w.as_str(), "boil" | "boiled" | "boiling"))
     {
         notes.extend(boil(inp, out));
     }
@@ -1924,15 +1930,7 @@ pub(crate) fn derive_staged(inp: &GoalInput<'_>) -> Result<(GoalPlan, Vec<Stage>
     let mut prev: Option<ClauseGoal> = None;
     let mut stages: Vec<Stage> = Vec::new();
     for (c, ci, verb) in &asks {
-        let g = ground_clause(
-            inp,
-            &scene,
-            &instruction,
-            c,
-            *ci,
-            verb,
-            prev.as_ref(),
-        )?;
+        let g = ground_clause(inp, &scene, &instruction, c, *ci, verb, prev.as_ref())?;
         for a in &g.atoms {
             if !atoms.contains(a) {
                 atoms.push(a.clone());
@@ -1953,13 +1951,17 @@ pub(crate) fn derive_staged(inp: &GoalInput<'_>) -> Result<(GoalPlan, Vec<Stage>
         for sj in &stages[i..] {
             for a in &si.atoms {
                 if let Some(b) = sj.atoms.iter().find(|b| conflicts(a, b)) {
-                    let node = a.args.first().map_or(String::new(), |&n| inp.graph.nodes[n].id.clone());
+                    let node = a
+                        .args
+                        .first()
+                        .map_or(String::new(), |&n| inp.graph.nodes[n].id.clone());
                     let show = |x: &GoalAtom| match &x.level {
                         Some(l) => format!("({} {node} {l})", x.predicate),
                         None => format!("({} {node})", x.predicate),
                     };
                     let reason = if std::ptr::eq(si, sj) {
-                        "the clause asks for both (the device runs with its door closed)".to_string()
+                        "the clause asks for both (the device runs with its door closed)"
+                            .to_string()
                     } else if ordered {
                         "in that order, the first is a state the plan must pass through, and a goal of final states cannot carry it; give them as two tasks".to_string()
                     } else {

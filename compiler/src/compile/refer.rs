@@ -925,7 +925,12 @@ impl<'a> Scene<'a> {
                         .iter()
                         .find(|(a, b, _)| *a == w[0] && *b == w[1])
                         .map(|(a, b, e)| {
-                            format!("{} {} {} (edge {e})", self.id(*a), rel.as_str(), self.id(*b))
+                            format!(
+                                "{} {} {} (edge {e})",
+                                self.id(*a),
+                                rel.as_str(),
+                                self.id(*b)
+                            )
                         })
                 })
                 .collect();
@@ -1321,17 +1326,31 @@ mod tests {
                 ("d", "knob", None),
                 ("b", "knob", None),
             ],
-            &[("a", "left_of", "b"), ("c", "right_of", "b"), ("c", "left_of", "d")],
+            &[
+                ("a", "left_of", "b"),
+                ("c", "right_of", "b"),
+                ("c", "left_of", "d"),
+            ],
         );
         let all = [0, 1, 2, 3];
         let p = |t: &str| pick(&g, t, (2, 3), false, &all);
         assert_eq!(p("the third knob from the left").unwrap(), ["c"]);
         assert_eq!(p("the first knob from the right").unwrap(), ["d"]);
-        assert_eq!(pick(&g, "the second knob", (2, 3), false, &all).unwrap(), ["b"]);
-        assert_eq!(pick(&g, "the last knob", (2, 3), false, &all).unwrap(), ["d"]);
+        assert_eq!(
+            pick(&g, "the second knob", (2, 3), false, &all).unwrap(),
+            ["b"]
+        );
+        assert_eq!(
+            pick(&g, "the last knob", (2, 3), false, &all).unwrap(),
+            ["d"]
+        );
         // Drawers stated one above the other count from the top.
         let g = scene_graph(
-            &[("x", "drawer", None), ("y", "drawer", None), ("z", "drawer", None)],
+            &[
+                ("x", "drawer", None),
+                ("y", "drawer", None),
+                ("z", "drawer", None),
+            ],
             &[("z", "lower_than", "y"), ("x", "higher_than", "y")],
         );
         assert_eq!(
@@ -1340,12 +1359,25 @@ mod tests {
         );
         // a left of b and of c, nothing between b and c: no one chain.
         let g = scene_graph(
-            &[("a", "knob", None), ("b", "knob", None), ("c", "knob", None)],
+            &[
+                ("a", "knob", None),
+                ("b", "knob", None),
+                ("c", "knob", None),
+            ],
             &[("a", "left_of", "b"), ("a", "left_of", "c")],
         );
-        match pick(&g, "the second knob from the left", (2, 3), false, &[0, 1, 2]) {
+        match pick(
+            &g,
+            "the second knob from the left",
+            (2, 3),
+            false,
+            &[0, 1, 2],
+        ) {
             Err(ReferError::Ambiguous { distinguish, .. }) => {
-                assert!(distinguish.contains("put them in one chain"), "{distinguish}")
+                assert!(
+                    distinguish.contains("put them in one chain"),
+                    "{distinguish}"
+                )
             }
             other => panic!("{other:?}"),
         }
