@@ -28,7 +28,7 @@ fn with(text: &str, instruction: &str) -> TaskGraph {
     g
 }
 
-fn names_nothing(g: &TaskGraph) -> (String, Vec<String>, String) {
+fn names_nothing(g: &TaskGraph) -> (String, Box<[String]>, String) {
     match compile(g) {
         Err(CompileError::Goal(e @ GoalError::NamesNothing { .. })) => {
             let msg = e.to_string();
@@ -201,21 +201,12 @@ fn ordered_clauses_whose_states_conflict_fail_instead_of_an_unsolvable_goal() {
     // which a goal of final states cannot carry.
     match compile(&with(MICROWAVE, "Open the microwave, then close it.")) {
         Err(CompileError::Goal(GoalError::ConflictingClauses {
-            first,
-            second,
-            first_atom,
-            second_atom,
+            clauses,
+            atoms,
             reason,
-            ..
         })) => {
-            assert_eq!(
-                (first.as_str(), second.as_str()),
-                ("open the microwave", "close it")
-            );
-            assert_eq!(
-                (first_atom.as_str(), second_atom.as_str()),
-                ("(open m1)", "(closed m1)")
-            );
+            assert_eq!(clauses, "\"open the microwave\" and \"close it\"");
+            assert_eq!(atoms, "(open m1) and (closed m1)");
             assert!(reason.contains("give them as two tasks"), "{reason}");
         }
         other => panic!("expected conflicting clauses, got {other:?}"),
@@ -224,7 +215,10 @@ fn ordered_clauses_whose_states_conflict_fail_instead_of_an_unsolvable_goal() {
     let e = compile(&with(MICROWAVE, "Open the microwave and turn it on."))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("ask for (open m1) and (closed m1) of m1"), "{e}");
+    assert!(
+        e.contains("ask for (open m1) and (closed m1): both cannot hold at the end"),
+        "{e}"
+    );
 }
 
 #[test]

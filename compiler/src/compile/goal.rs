@@ -153,7 +153,7 @@ pub enum GoalError {
     /// A clause names no node of the graph it can act on (never the first
     /// candidate instead).
     #[error(
-        "cannot ground the clause {clause:?} of {instruction:?} ({intent}): {reason}; nearest labels in the graph: {}",
+        "cannot ground the clause {clause:?} of {instruction:?}: {reason}; nearest labels in the graph: {}",
         if .nearest.is_empty() { "none".to_string() } else { .nearest.join(", ") }
     )]
     NamesNothing {
@@ -161,32 +161,20 @@ pub enum GoalError {
         instruction: String,
         /// The clause.
         clause: String,
-        /// What it asks for.
-        intent: String,
         /// Which phrase names nothing, or what it names that cannot be acted on.
         reason: String,
         /// The labels of the graph nearest to the clause's words, those the
         /// intent can act on first: `label (id, ...)`.
-        nearest: Vec<String>,
+        nearest: Box<[String]>,
     },
     /// Two clauses ask for states of one node that cannot both hold at the
     /// end (open, then close): a goal is one final state.
-    #[error(
-        "the clauses {first:?} and {second:?} of {instruction:?} ask for {first_atom} and {second_atom} of {node}: {reason}"
-    )]
+    #[error("the clauses {clauses} ask for {atoms}: {reason}")]
     ConflictingClauses {
-        /// The instruction.
-        instruction: String,
-        /// The earlier clause.
-        first: String,
-        /// The later clause.
-        second: String,
-        /// The earlier clause's atom, `(open m1)`.
-        first_atom: String,
-        /// The later clause's atom.
-        second_atom: String,
-        /// The node (id).
-        node: String,
+        /// The two clauses, quoted, earlier first: `"open the m" and "close it"`.
+        clauses: String,
+        /// The two atoms, earlier first: `(open m1) and (closed m1)`.
+        atoms: String,
         /// Why that cannot be one goal.
         reason: String,
     },
@@ -1033,9 +1021,8 @@ fn names_nothing(
     GoalError::NamesNothing {
         instruction: instruction.to_string(),
         clause: clause.to_string(),
-        intent: intent.as_str().into(),
         reason,
-        nearest: nearest_labels(inp, cw, &acting),
+        nearest: nearest_labels(inp, cw, &acting).into_boxed_slice(),
     }
 }
 
@@ -1486,12 +1473,11 @@ fn ground_targets(
             return Err(GoalError::NamesNothing {
                 instruction: instruction.to_string(),
                 clause: clause.to_string(),
-                intent: intent.as_str().into(),
                 reason: format!(
                     "{} names no node of a pair_with edge",
                     phrase_words(&cw, verb_at)
                 ),
-                nearest: nearest_labels(inp, &cw, &pair_nodes),
+                nearest: nearest_labels(inp, &cw, &pair_nodes).into_boxed_slice(),
             });
         }
         let how = "the pair_with edges whose nodes it names";
@@ -1968,12 +1954,8 @@ pub(crate) fn derive_staged(inp: &GoalInput<'_>) -> Result<(GoalPlan, Vec<Stage>
                         "both cannot hold at the end, and a goal is one final state".to_string()
                     };
                     return Err(GoalError::ConflictingClauses {
-                        instruction: instruction.clone(),
-                        first: si.clause.clone(),
-                        second: sj.clause.clone(),
-                        first_atom: show(a),
-                        second_atom: show(b),
-                        node,
+                        clauses: format!("{:?} and {:?}", si.clause, sj.clause),
+                        atoms: format!("{} and {}", show(a), show(b)),
                         reason,
                     });
                 }
