@@ -150,6 +150,34 @@ pub enum GoalError {
         /// Why.
         reason: String,
     },
+    /// A clause names no node of the graph it can act on (never the first
+    /// candidate instead).
+    #[error(
+        "cannot ground the clause {clause:?} of {instruction:?}: {reason}; nearest labels in the graph: {}",
+        if .nearest.is_empty() { "none".to_string() } else { .nearest.join(", ") }
+    )]
+    NamesNothing {
+        /// The instruction.
+        instruction: String,
+        /// The clause.
+        clause: String,
+        /// Which phrase names nothing, or what it names that cannot be acted on.
+        reason: String,
+        /// The labels of the graph nearest to the clause's words, those the
+        /// intent can act on first: `label (id, ...)`.
+        nearest: Box<[String]>,
+    },
+    /// Two clauses ask for states of one node that cannot both hold at the
+    /// end (open, then close): a goal is one final state.
+    #[error("the clauses {clauses} ask for {atoms}: {reason}")]
+    ConflictingClauses {
+        /// The two clauses, quoted, earlier first: `"open the m" and "close it"`.
+        clauses: String,
+        /// The two atoms, earlier first: `(open m1) and (closed m1)`.
+        atoms: String,
+        /// Why that cannot be one goal.
+        reason: String,
+    },
     /// A noun phrase names no node, or several where it names one.
     #[error("cannot ground the clause {clause:?} of {instruction:?}: {error}")]
     Refer {
@@ -721,10 +749,38 @@ fn ground_clause(
     clause: &str,
     intent: Intent,
     verb: &str,
-    single: bool,
     prev: Option<&ClauseGoal>,
 ) -> Result<ClauseGoal, GoalError> {
-    let mut out = ground_targets(inp, scene, instruction, clause, intent, verb, single, prev)?;
+    let mut out = ground_targets(inp, scene, instruction, clause, intent, verb, prev)?;
+    if intent == Intent::Fill && !out.atoms.iter().any(|a| a.predicate == "drain-closed") {
+        // "Fill the tub" where the tub is the outlet: its own drain closed.
+        let outlets = out.picked.clone();
+        let mut notes = Vec::new();
+        for o in outlets {
+            let found =
+                fill_drains(inp, scene, o, &[]).map_err(|reason| GoalError::UngroundedClause {
+                    instruction: instruction.to_string(),
+                    clause: clause.to_string(),
+                    intent: intent.as_str().into(),
+                    reason,
+                })?;
+            for (d, why) in found {
+                let a = GoalAtom {
+                    predicate: "drain-closed",
+                    args: vec![d],
+                    level: None,
+                };
+                if !out.atoms.contains(&a) {
+                    out.atoms.push(a);
+                    out.picked.push(d);
+                    notes.push(format!("drain: {why}"));
+                }
+            }
+        }
+        if let Some(g) = out.groundings.last_mut() {
+            g.evidence.extend(notes);
+        }
+    }
     if intent != Intent::Pair {
         let notes = task_semantics(inp, intent, verb, &words(clause), &mut out);
         if !notes.is_empty() {
@@ -735,6 +791,239 @@ fn ground_clause(
         }
     }
     Ok(out)
+}
+
+/// Devices that words imply when no phrase names a node (reviewed list):
+/// the words, then the canonical labels to look for, in order of preference.
+const IMPLIED: &[(&[&str], &[&str])] = &[
+    (&["boil", "boiled", "boiling"], &["kettle", "burner"]),
+    (&["coffee", "espresso"], &["coffee_machine"]),
+    (&["laundry", "clothes"], &["washing_machine"]),
+    (&["dishes"], &["dishwasher"]),
+    (&["toast", "bread"], &["toaster"]),
+];
+
+/// The targets the clause's words imply when no phrase names a node the
+/// clause can act on ("make coffee": the coffee machine; "boil water": the
+/// kettle, else a burner), resolved as a singular phrase (two kettles are
+/// ambiguous). `None` when the words imply nothing the graph has.
+fn implied_targets(
+    inp: &GoalInput<'_>,
+    scene: &Scene<'_>,
+    instruction: &str,
+    clause: &str,
+    intent: Intent,
+    cw: &[String],
+) -> Result<Option<Filled>, GoalError> {
+    for (trigger, canon) in IMPLIED {
+        let Some(w) = cw.iter().find(|x| trigger.contains(&x.as_str())) else {
+            continue;
+        };
+        for c in *canon {
+            let nodes: Vec<usize> = (0..inp.graph.nodes.len())
+                .filter(|&n| {
+                    inp.cats[n].canonical.as_deref() == Some(*c)
+                        || inp.cats[n].categories.iter().any(|x| x == c)
+                })
+                .collect();
+            let mut cands: Vec<usize> = nodes
+                .iter()
+                .copied()
+                .filter(|&n| primary_atom(inp, intent, n).is_some())
+                .collect();
+            if cands.is_empty() {
+                cands = (0..inp.graph.nodes.len())
+                    .filter(|&n| {
+                        scene.whole_of(n).is_some_and(|x| nodes.contains(&x))
+                            && primary_atom(inp, intent, n).is_some()
+                    })
+                    .collect();
+            }
+            if cands.is_empty() {
+                continue;
+            }
+            let phrase = Phrase {
+                text: format!("(a {}, implied by '{w}')", c.replace('_', " ")),
+                head: (0, 0),
+                plural: false,
+                quantifier: None,
+                sides: Vec::new(),
+                ordinal: None,
+                attributes: Vec::new(),
+                relation: None,
+            };
+            let (set, mut evidence) =
+                scene
+                    .resolve(&phrase, &cands, None)
+                    .map_err(|error| GoalError::Refer {
+                        instruction: instruction.to_string(),
+                        clause: clause.to_string(),
+                        error: Box::new(error),
+                    })?;
+            evidence.insert(
+                0,
+                format!(
+                    "no phrase names a node; '{w}' implies a {}: {}",
+                    c.replace('_', " "),
+                    ids(inp, &nodes).join(", ")
+                ),
+            );
+            let atoms: Vec<GoalAtom> = set
+                .iter()
+                .filter_map(|&n| primary_atom(inp, intent, n))
+                .collect();
+            let g = Grounding {
+                clause: clause.to_string(),
+                phrase: phrase.text.clone(),
+                intent: intent.as_str().into(),
+                plural: false,
+                candidates: ids(inp, &cands),
+                picked: ids(inp, &set),
+                evidence,
+            };
+            return Ok(Some((set, atoms, g)));
+        }
+    }
+    Ok(None)
+}
+
+/// Words that carry no noun: determiners, particles, prepositions.
+fn is_function_word(w: &str) -> bool {
+    matches!(
+        w,
+        "the"
+            | "a"
+            | "an"
+            | "some"
+            | "please"
+            | "on"
+            | "off"
+            | "up"
+            | "down"
+            | "out"
+            | "in"
+            | "of"
+            | "to"
+            | "with"
+            | "using"
+            | "for"
+            | "it"
+            | "them"
+            | "and"
+            | "then"
+            | "first"
+            | "my"
+            | "this"
+            | "that"
+    )
+}
+
+/// The clause's object words after its verb, quoted ("the oven"), for an
+/// error; `it` when there are none.
+fn phrase_words(cw: &[String], verb_at: Option<usize>) -> String {
+    let from = verb_at.map_or(0, |k| k + 1);
+    let mut v: Vec<&str> = cw
+        .iter()
+        .skip(from)
+        .map(String::as_str)
+        .skip_while(|w| matches!(*w, "on" | "off" | "up" | "down" | "out" | "please"))
+        .take_while(|w| !matches!(*w, "with" | "using" | "for" | "so" | "until" | "because"))
+        .collect();
+    while v
+        .last()
+        .is_some_and(|w| matches!(*w, "on" | "off" | "up" | "down" | "out"))
+    {
+        v.pop();
+    }
+    if v.is_empty() || v.iter().all(|w| is_function_word(w)) {
+        "it".into()
+    } else {
+        format!("{:?}", v.join(" "))
+    }
+}
+
+/// Edit distance of two words (for the nearest labels of an error).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+/// Up to three labels of the graph nearest to the clause's content words
+/// (edit distance over label words, relative to length), the nodes in
+/// `pool` (those the intent can act on) first: `label (id, ...)`.
+fn nearest_labels(inp: &GoalInput<'_>, cw: &[String], pool: &[usize]) -> Vec<String> {
+    let content: Vec<&str> = cw
+        .iter()
+        .map(String::as_str)
+        .filter(|w| !is_function_word(w) && w.len() > 1)
+        .collect();
+    let score = |n: usize| -> f64 {
+        let label = normalize(&inp.graph.nodes[n].label);
+        label
+            .split('_')
+            .filter(|l| !l.is_empty())
+            .flat_map(|l| {
+                content.iter().map(move |w| {
+                    edit_distance(w, l) as f64 / w.chars().count().max(l.chars().count()) as f64
+                })
+            })
+            .fold(1.0, f64::min)
+    };
+    let mut order: Vec<(bool, f64, usize)> = (0..inp.graph.nodes.len())
+        .map(|n| (!pool.contains(&n), score(n), n))
+        .collect();
+    order.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let mut out: Vec<(String, Vec<String>)> = Vec::new();
+    for (_, _, n) in order {
+        let nd = &inp.graph.nodes[n];
+        if let Some((_, v)) = out.iter_mut().find(|(l, _)| *l == nd.label) {
+            v.push(nd.id.clone());
+        } else if out.len() < 3 {
+            out.push((nd.label.clone(), vec![nd.id.clone()]));
+        }
+    }
+    out.into_iter()
+        .map(|(l, v)| format!("{l} ({})", v.join(", ")))
+        .collect()
+}
+
+/// The error of a clause that names no node it can act on.
+fn names_nothing(
+    inp: &GoalInput<'_>,
+    instruction: &str,
+    clause: &str,
+    intent: Intent,
+    cw: &[String],
+    verb_at: Option<usize>,
+    inert: &[(String, Vec<usize>)],
+) -> GoalError {
+    let acting: Vec<usize> = (0..inp.graph.nodes.len())
+        .filter(|&n| !atoms_for(inp, intent, n).is_empty())
+        .collect();
+    let reason = match inert.first() {
+        Some((p, nodes)) => format!(
+            "{p:?} names {}, but no edge lets the robot {} it",
+            ids(inp, nodes).join(", "),
+            intent.as_str()
+        ),
+        None => format!("{} names no node of the graph", phrase_words(cw, verb_at)),
+    };
+    GoalError::NamesNothing {
+        instruction: instruction.to_string(),
+        clause: clause.to_string(),
+        reason,
+        nearest: nearest_labels(inp, cw, &acting).into_boxed_slice(),
+    }
 }
 
 /// The nodes a fill picks, its atoms and its grounding.
@@ -752,17 +1041,37 @@ fn fill_basin(
     nps: &[Np],
 ) -> Result<Option<Filled>, GoalError> {
     let outlets: Vec<usize> = (0..inp.graph.nodes.len())
-        .filter(|&n| has(inp, n, Fluent::Water))
+        .filter(|&n| has(inp, n, Fluent::Water) && drain_trigger(inp, n).is_none())
         .collect();
     for np in nps {
         let basins: Vec<usize> = np
             .nodes
             .iter()
             .copied()
-            .filter(|&n| !has(inp, n, Fluent::Water))
+            .filter(|&n| !has(inp, n, Fluent::Water) || drain_trigger(inp, n).is_some())
             .collect();
         if basins.is_empty() {
             continue;
+        }
+        if let Some((b, (t, edge))) = basins
+            .iter()
+            .find_map(|&b| drain_trigger(inp, b).map(|t| (b, t)))
+        {
+            // "drain stopper button --activate--> sink": the stopper is the
+            // sink's drain, but the edge reads as running the sink's water.
+            return Err(GoalError::UngroundedClause {
+                instruction: instruction.to_string(),
+                clause: clause.to_string(),
+                intent: Intent::Fill.as_str().into(),
+                reason: format!(
+                    "{}'s drain is worked by {} (label {:?}, a drain), but edge {edge} from it activates {} itself, which reads as running its water, not closing its drain: never pressed to fill; write the edge to the drain node ({} → drain) or give an explicit goal",
+                    inp.graph.nodes[b].id,
+                    inp.graph.nodes[t].id,
+                    inp.graph.nodes[t].label,
+                    inp.graph.nodes[b].id,
+                    inp.graph.nodes[t].id
+                ),
+            });
         }
         let (set, mut evidence) =
             scene
@@ -786,16 +1095,48 @@ fn fill_basin(
                     });
                 }
             }
-            for d in (0..inp.graph.nodes.len()).filter(|&d| has(inp, d, Fluent::Drain)) {
-                if let Some(why) = scene.drains(d, b) {
-                    evidence.push(format!("drain: {why}"));
-                    picked.push(d);
-                    atoms.push(GoalAtom {
-                        predicate: "drain-closed",
-                        args: vec![d],
-                        level: None,
-                    });
-                }
+            if !atoms.iter().any(|a| a.predicate == "water-on") && outlets.len() == 1 {
+                // No edge, part_of or box says which outlet feeds the basin,
+                // but the graph has only one: recorded, never a first of many.
+                let o = outlets[0];
+                evidence.push(format!(
+                    "water: {} is the only water outlet of the graph (no edge, part_of or box says it flows into {})",
+                    inp.graph.nodes[o].id, inp.graph.nodes[b].id
+                ));
+                picked.push(o);
+                atoms.push(GoalAtom {
+                    predicate: "water-on",
+                    args: vec![o],
+                    level: None,
+                });
+            }
+            if !atoms.iter().any(|a| a.predicate == "water-on") && outlets.len() > 1 {
+                return Err(GoalError::Refer {
+                    instruction: instruction.to_string(),
+                    clause: clause.to_string(),
+                    error: Box::new(refer::ReferError::Ambiguous {
+                        phrase: format!("the water that flows into {}", inp.graph.nodes[b].id),
+                        candidates: ids(inp, &outlets),
+                        distinguish: "no edge, part_of or box says which flows into it: add an edge from the outlet to the basin, part_of, or boxes".into(),
+                    }),
+                });
+            }
+            let fed: Vec<usize> = picked.clone();
+            for (d, why) in
+                fill_drains(inp, scene, b, &fed).map_err(|reason| GoalError::UngroundedClause {
+                    instruction: instruction.to_string(),
+                    clause: clause.to_string(),
+                    intent: Intent::Fill.as_str().into(),
+                    reason,
+                })?
+            {
+                evidence.push(format!("drain: {why}"));
+                picked.push(d);
+                atoms.push(GoalAtom {
+                    predicate: "drain-closed",
+                    args: vec![d],
+                    level: None,
+                });
             }
         }
         if !atoms.iter().any(|a| a.predicate == "water-on") {
@@ -813,6 +1154,144 @@ fn fill_basin(
         return Ok(Some((picked, atoms, g)));
     }
     Ok(None)
+}
+
+/// A drain-category node (a "drain stopper button") whose activate edge
+/// ends at `outlet`, with the edge's relation id: what it works is the
+/// outlet's drain, not its water.
+fn drain_trigger(inp: &GoalInput<'_>, outlet: usize) -> Option<(usize, String)> {
+    let id = &inp.graph.nodes[outlet].id;
+    inp.graph.edges.iter().find_map(|e| {
+        if e.functional != Some(momagraph_graph::FunctionalRelation::Activate)
+            || &e.object2.id != id
+        {
+            return None;
+        }
+        let t = *inp.index.get(e.object1.id.as_str())?;
+        inp.cats[t]
+            .categories
+            .iter()
+            .any(|c| c == "drain")
+            .then(|| (t, e.relation_id.clone()))
+    })
+}
+
+/// The drains to close to fill `basin`, fed by `outlets`: those of the
+/// basin (part_of, an edge, a box inside it) or of an outlet; else the only
+/// drain of the graph (recorded); none when the graph has no drain. Several
+/// drains none of which is known to be the basin's: an error, never all.
+fn fill_drains(
+    inp: &GoalInput<'_>,
+    scene: &Scene<'_>,
+    basin: usize,
+    outlets: &[usize],
+) -> Result<Vec<(usize, String)>, String> {
+    let drains: Vec<usize> = (0..inp.graph.nodes.len())
+        .filter(|&d| has(inp, d, Fluent::Drain))
+        .collect();
+    let mut out = Vec::new();
+    for &d in &drains {
+        let why = std::iter::once(basin)
+            .chain(outlets.iter().copied())
+            .find_map(|x| scene.drains(d, x));
+        if let Some(why) = why {
+            out.push((d, why));
+        }
+    }
+    if out.is_empty() {
+        match drains.as_slice() {
+            [] => {}
+            [d] => out.push((
+                *d,
+                format!(
+                    "{} is the only drain of the graph (no edge, part_of or box says it drains {})",
+                    inp.graph.nodes[*d].id, inp.graph.nodes[basin].id
+                ),
+            )),
+            _ => {
+                return Err(format!(
+                    "the graph has drains {} and none is known to drain {} (no edge, part_of or box): say which, or add part_of",
+                    ids(inp, &drains).join(", "),
+                    inp.graph.nodes[basin].id
+                ));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// "Boil water", whatever the graph's edges allow: a kettle on its base
+/// (a pair_with edge to a `base`) with the base plugged in when it is
+/// powered; a pot on the burner that is lit (its pair_with edge). Filling
+/// needs no atom: a pair_with edge into the kettle (the pitcher's water) is
+/// a precondition of switching it on (`needs-paired`); the notes say which,
+/// or that no edge fills it.
+fn boil(inp: &GoalInput<'_>, out: &mut ClauseGoal) -> Vec<String> {
+    let cat = |n: usize, c: &str| inp.cats[n].categories.iter().any(|x| x == c);
+    let atom = |p: &'static str, args: Vec<usize>| GoalAtom {
+        predicate: p,
+        args,
+        level: None,
+    };
+    let id = |n: usize| inp.graph.nodes[n].id.clone();
+    let mut notes = Vec::new();
+    let mut also: Vec<usize> = Vec::new();
+    for n in out.picked.clone() {
+        if cat(n, "kettle") {
+            for &(k, b) in inp.pairs.iter().filter(|p| p.0 == n && cat(p.1, "base")) {
+                let a = atom("paired", vec![k, b]);
+                if !out.atoms.contains(&a) {
+                    out.atoms.push(a);
+                    also.push(b);
+                    notes.push(format!("boil: {} on its base {}", id(k), id(b)));
+                }
+                let p = atom("plugged", vec![b]);
+                if has(inp, b, Fluent::Power) && !out.atoms.contains(&p) {
+                    out.atoms.push(p);
+                    notes.push(format!("boil: the base {} plugged in", id(b)));
+                }
+            }
+            let sources: Vec<usize> = inp.pairs.iter().filter(|p| p.1 == n).map(|p| p.0).collect();
+            also.extend(&sources);
+            let fill: Vec<String> = sources.iter().map(|&x| id(x)).collect();
+            notes.push(if fill.is_empty() {
+                format!(
+                    "boil: no pair_with edge fills {}: the plan does not fill it",
+                    id(n)
+                )
+            } else {
+                format!(
+                    "boil: {} filled from {} first (a precondition of switching it on)",
+                    id(n),
+                    fill.join(", ")
+                )
+            });
+        }
+        if cat(n, "burner") {
+            for &(pot, b) in inp.pairs.iter().filter(|p| p.1 == n) {
+                let a = atom("paired", vec![pot, b]);
+                if !out.atoms.contains(&a) {
+                    out.atoms.insert(0, a);
+                    also.push(pot);
+                    notes.push(format!(
+                        "boil: {} on the burner {} before it is lit",
+                        id(pot),
+                        id(b)
+                    ));
+                }
+            }
+        }
+    }
+    // The nodes boiling acts on besides the one picked: picked too.
+    for x in also {
+        if !out.picked.contains(&x) {
+            out.picked.push(x);
+            if let Some(g) = out.groundings.last_mut() {
+                g.picked.push(id(x));
+            }
+        }
+    }
+    notes
 }
 
 /// Levels a clause can name without "to": "a warm shower", "on high".
@@ -905,6 +1384,13 @@ fn task_semantics(
             }
         }
     }
+    if intent == Intent::On
+        && cw
+            .iter()
+            .any(|w| matches!(w.as_str(), "boil" | "boiled" | "boiling"))
+    {
+        notes.extend(boil(inp, out));
+    }
     if intent == Intent::Plug {
         // Follow power_by back: what powers a plugged node and needs power.
         let mut i = 0;
@@ -946,7 +1432,6 @@ fn ground_targets(
     clause: &str,
     intent: Intent,
     verb: &str,
-    single: bool,
     prev: Option<&ClauseGoal>,
 ) -> Result<ClauseGoal, GoalError> {
     let cw = words(clause);
@@ -962,11 +1447,19 @@ fn ground_targets(
         intent: intent.as_str().into(),
         reason,
     };
+    // The verb's own word is no noun ("switch on the lamp", "light the burner").
+    let verb_at = verb
+        .split('\'')
+        .nth(1)
+        .unwrap_or("")
+        .split_whitespace()
+        .next()
+        .and_then(|v| cw.iter().position(|x| x == v));
     if intent == Intent::Pair {
         if inp.pairs.is_empty() {
             return Err(ungrounded(intent.missing().into()));
         }
-        let mut chosen: Vec<(usize, usize)> = inp
+        let chosen: Vec<(usize, usize)> = inp
             .pairs
             .iter()
             .copied()
@@ -974,15 +1467,20 @@ fn ground_targets(
                 mention_span(inp, &cw, a).is_some() || mention_span(inp, &cw, b).is_some()
             })
             .collect();
-        let how = if chosen.is_empty() {
-            if !single {
-                return Err(ungrounded("it names no node of a pair_with edge".into()));
-            }
-            chosen.push(inp.pairs[0]);
-            "the first pair_with edge (none is named)"
-        } else {
-            "the pair_with edges whose nodes it names"
-        };
+        if chosen.is_empty() {
+            // No node of a pairing is named: never the first pair_with edge.
+            let pair_nodes: Vec<usize> = inp.pairs.iter().flat_map(|&(a, b)| [a, b]).collect();
+            return Err(GoalError::NamesNothing {
+                instruction: instruction.to_string(),
+                clause: clause.to_string(),
+                reason: format!(
+                    "{} names no node of a pair_with edge",
+                    phrase_words(&cw, verb_at)
+                ),
+                nearest: nearest_labels(inp, &cw, &pair_nodes).into_boxed_slice(),
+            });
+        }
+        let how = "the pair_with edges whose nodes it names";
         for (a, b) in chosen {
             out.atoms.push(GoalAtom {
                 level: None,
@@ -1008,14 +1506,6 @@ fn ground_targets(
         out.words = format!("{verb} → {} {} ({how})", intent.as_str(), named.join(", "));
         return Ok(out);
     }
-    // The verb's own word is no noun ("switch on the lamp", "light the burner").
-    let verb_at = verb
-        .split('\'')
-        .nth(1)
-        .unwrap_or("")
-        .split_whitespace()
-        .next()
-        .and_then(|v| cw.iter().position(|x| x == v));
     let nps: Vec<Np> = noun_phrases(inp, &cw)
         .into_iter()
         .filter(|np| verb_at.is_none_or(|k| !(np.phrase.head.0 <= k && k < np.phrase.head.1)))
@@ -1051,6 +1541,8 @@ fn ground_targets(
             return Ok(out);
         }
     }
+    // Phrases that name nodes this clause cannot act on, for the error.
+    let mut inert: Vec<(String, Vec<usize>)> = Vec::new();
     for (i, np) in nps.iter().enumerate() {
         if is_adjunct[i] || in_relation(np) || instrument_from.is_some_and(|k| np.phrase.head.0 > k)
         {
@@ -1074,6 +1566,7 @@ fn ground_targets(
             via_parts = true;
         }
         if cands.is_empty() {
+            inert.push((np.phrase.text.clone(), np.nodes.clone()));
             continue;
         }
         let (set, mut evidence) =
@@ -1141,56 +1634,36 @@ fn ground_targets(
         }
     }
     if out.atoms.is_empty() {
-        if !single {
-            return Err(ungrounded(format!(
-                "it names nothing to {}",
-                intent.as_str()
-            )));
+        // No phrase spells a node this clause can act on: a word of a
+        // label ("coffee" of "coffee machine") or a device the words imply
+        // ("boil water": a kettle), resolved like any phrase. Never the
+        // first candidate: an instruction about the oven on a graph with
+        // only a microwave fails.
+        if let Some((set, atoms, g)) =
+            implied_targets(inp, scene, instruction, clause, intent, &cw)?
+        {
+            out.atoms = atoms;
+            out.picked = set;
+            out.groundings.push(g);
         }
-        // One clause naming nothing: the only candidate, else the first.
-        let mut cands: Vec<(usize, GoalAtom, bool)> = Vec::new();
-        for node in 0..inp.graph.nodes.len() {
-            for (a, primary) in atoms_for(inp, intent, node) {
-                cands.push((node, a, primary));
-            }
-        }
-        let primary: Vec<&(usize, GoalAtom, bool)> = cands.iter().filter(|c| c.2).collect();
-        let pool: Vec<&(usize, GoalAtom, bool)> = if primary.is_empty() {
-            cands.iter().collect()
-        } else {
-            primary
-        };
-        let Some(first) = pool.first() else {
+    }
+    if out.atoms.is_empty() {
+        if (0..inp.graph.nodes.len()).all(|n| atoms_for(inp, intent, n).is_empty()) {
             return Err(GoalError::Ungroundable {
                 instruction: instruction.to_string(),
                 intent: intent.as_str().into(),
                 missing: intent.missing().into(),
             });
-        };
-        out.atoms.push(first.1.clone());
-        out.picked.push(first.0);
-        let mut nodes: Vec<usize> = pool.iter().map(|c| c.0).collect();
-        nodes.dedup();
-        let how = if nodes.len() == 1 {
-            format!("the only candidate, {}", inp.graph.nodes[first.0].id)
-        } else {
-            format!(
-                "{} (first of {} candidates; the instruction names none)",
-                inp.graph.nodes[first.0].id,
-                nodes.len()
-            )
-        };
-        out.groundings.push(Grounding {
-            clause: clause.to_string(),
-            phrase: String::new(),
-            intent: intent.as_str().into(),
-            plural: false,
-            candidates: ids(inp, &nodes),
-            picked: ids(inp, &[first.0]),
-            evidence: vec![how.clone()],
-        });
-        out.words = format!("{verb} → {}; target: {how}", intent.as_str());
-        return Ok(out);
+        }
+        return Err(names_nothing(
+            inp,
+            instruction,
+            clause,
+            intent,
+            &cw,
+            verb_at,
+            &inert,
+        ));
     }
     out.words = format!(
         "{verb} → {} {}",
@@ -1202,8 +1675,171 @@ fn ground_targets(
 
 /// The goal for a graph: explicit when given, else derived clause by clause.
 pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
+    derive_staged(inp).map(|(g, _)| g)
+}
+
+/// The atoms one clause asks for, in the order the instruction performs
+/// its clauses.
+#[derive(Debug, Clone)]
+pub(crate) struct Stage {
+    /// The clause.
+    pub clause: String,
+    /// Its atoms.
+    pub atoms: Vec<GoalAtom>,
+}
+
+/// Verbs of manipulations the compiler has no action for: a clause led by
+/// one is an error, never dropped ("then take out the milk").
+const UNSUPPORTED_VERBS: &[&str] = &[
+    "take", "pick", "grab", "bring", "fetch", "carry", "move", "pour", "wipe", "remove", "hand",
+    "give", "throw", "hang", "fold", "water", "feed",
+];
+
+/// Words that lead an ordered clause ("first", "then", "after that").
+fn is_order_word(w: &str) -> bool {
+    matches!(
+        w,
+        "first" | "then" | "next" | "finally" | "afterwards" | "after" | "that" | "please" | "now"
+    )
+}
+
+/// Whether the instruction orders its clauses.
+fn orders_clauses(instruction: &str) -> bool {
+    let w = words(instruction);
+    w.iter().any(|x| {
+        matches!(
+            x.as_str(),
+            "then" | "first" | "afterwards" | "next" | "finally" | "before" | "after"
+        )
+    })
+}
+
+/// The two atoms' states of one node that cannot both hold.
+fn conflicts(a: &GoalAtom, b: &GoalAtom) -> bool {
+    if a.args != b.args {
+        return false;
+    }
+    let pair = |x: &str, y: &str| {
+        (a.predicate == x && b.predicate == y) || (a.predicate == y && b.predicate == x)
+    };
+    pair("open", "closed")
+        || pair("on", "off")
+        || pair("water-on", "water-off")
+        || pair("drain-open", "drain-closed")
+        || pair("lit", "unlit")
+        || (a.predicate == "setting" && b.predicate == "setting" && a.level != b.level)
+}
+
+/// Whether every action that makes `later` true needs `earlier` (same
+/// node, first argument) in its precondition: the order is then implied.
+pub(crate) fn implied_by_preconditions(
+    actions: &[crate::pddl::Action],
+    later: &'static str,
+    earlier: &'static str,
+) -> bool {
+    use crate::pddl::{Effect, Formula, Term};
+    fn adds<'e>(e: &'e Effect, p: &str, out: &mut Vec<&'e crate::pddl::Atom>) {
+        match e {
+            Effect::Add(a) if a.predicate.as_str() == p => out.push(a),
+            Effect::And(v) => v.iter().for_each(|x| adds(x, p, out)),
+            Effect::Forall(_, x) | Effect::When(_, x) => adds(x, p, out),
+            _ => {}
+        }
+    }
+    fn needs(f: &Formula, ok: &dyn Fn(&str) -> bool, var: &Term) -> bool {
+        match f {
+            Formula::Atom(a) => ok(a.predicate.as_str()) && a.args.first() == Some(var),
+            Formula::And(v) => v.iter().any(|x| needs(x, ok, var)),
+            _ => false,
+        }
+    }
+    // A fact only the actions that make `earlier` true produce (plug-in
+    // makes `powered` with `plugged`) stands for `earlier`.
+    let only_with_earlier = |q: &str| -> bool {
+        if q == earlier {
+            return true;
+        }
+        let mut any = false;
+        for act in actions {
+            let Some(e) = &act.effect else { continue };
+            let mut v = Vec::new();
+            adds(e, q, &mut v);
+            if v.is_empty() {
+                continue;
+            }
+            any = true;
+            let mut w = Vec::new();
+            adds(e, earlier, &mut w);
+            if w.is_empty() {
+                return false;
+            }
+        }
+        any
+    };
+    let mut any = false;
+    for act in actions {
+        let Some(e) = &act.effect else { continue };
+        let mut v = Vec::new();
+        adds(e, later, &mut v);
+        for a in v {
+            any = true;
+            let Some(var) = a.args.first() else {
+                return false;
+            };
+            if !act
+                .precondition
+                .as_ref()
+                .is_some_and(|f| needs(f, &only_with_earlier, var))
+            {
+                return false;
+            }
+        }
+    }
+    any
+}
+
+/// What the trace says about the order of ordered clauses: for each
+/// clause and the one before it, whether the domain's preconditions imply
+/// the order, or why a goal of final states does not carry it.
+pub(crate) fn order_notes(
+    stages: &[Stage],
+    actions: &[crate::pddl::Action],
+    id: &dyn Fn(usize) -> String,
+) -> Vec<String> {
+    let mut notes = Vec::new();
+    for w in stages.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        let implied = b.atoms.iter().find_map(|lb| {
+            a.atoms
+                .iter()
+                .find(|ea| {
+                    ea.args.first() == lb.args.first()
+                        && implied_by_preconditions(actions, lb.predicate, ea.predicate)
+                })
+                .map(|ea| (ea, lb))
+        });
+        notes.push(match implied {
+            Some((ea, lb)) => {
+                let n = lb.args.first().map_or(String::new(), |&n| id(n));
+                format!(
+                    "order '{}' before '{}': implied by preconditions: every action that makes ({} {n}) true needs ({} {n}) or what only reaching it gives",
+                    a.clause, b.clause, lb.predicate, ea.predicate
+                )
+            }
+            None => format!(
+                "order '{}' before '{}': not carried: no precondition orders them and a goal is a conjunction of final states, which both hold at the end whichever is reached first",
+                a.clause, b.clause
+            ),
+        });
+    }
+    notes
+}
+
+/// The goal and, for a derived goal, its atoms per clause in the order
+/// the instruction performs them.
+pub(crate) fn derive_staged(inp: &GoalInput<'_>) -> Result<(GoalPlan, Vec<Stage>), GoalError> {
     if let Some(specs) = &inp.graph.goal {
-        return explicit(inp, specs);
+        return explicit(inp, specs).map(|g| (g, Vec::new()));
     }
     let instruction = inp.graph.task_instruction.clone();
     let w = words(&instruction);
@@ -1238,6 +1874,17 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
                 ),
             )),
             None => {
+                let lead = cw.iter().find(|w| !is_order_word(w));
+                if let Some(v) = lead.filter(|v| UNSUPPORTED_VERBS.contains(&v.as_str())) {
+                    return Err(GoalError::UngroundedClause {
+                        instruction: instruction.clone(),
+                        clause: c.clone(),
+                        intent: "unknown".into(),
+                        reason: format!(
+                            "the compiler has no action for '{v}' (it knows turn on/off, open, close, fill, put on/in, plug in, set), and a clause is never dropped"
+                        ),
+                    });
+                }
                 let names = (0..inp.graph.nodes.len()).any(|n| mention_span(inp, &cw, n).is_some());
                 let det = cw
                     .first()
@@ -1267,17 +1914,9 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
     let mut groundings = Vec::new();
     let mut parts = Vec::new();
     let mut prev: Option<ClauseGoal> = None;
+    let mut stages: Vec<Stage> = Vec::new();
     for (c, ci, verb) in &asks {
-        let g = ground_clause(
-            inp,
-            &scene,
-            &instruction,
-            c,
-            *ci,
-            verb,
-            single,
-            prev.as_ref(),
-        )?;
+        let g = ground_clause(inp, &scene, &instruction, c, *ci, verb, prev.as_ref())?;
         for a in &g.atoms {
             if !atoms.contains(a) {
                 atoms.push(a.clone());
@@ -1285,19 +1924,41 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
         }
         parts.push(g.words.clone());
         groundings.extend(g.groundings.iter().cloned());
+        stages.push(Stage {
+            clause: c.clone(),
+            atoms: g.atoms.clone(),
+        });
         prev = Some(g);
     }
-    // A fill whose basin was not found closes every drain (as before).
-    let fill = asks.iter().any(|a| a.1 == Intent::Fill)
-        && !atoms.iter().any(|a| a.predicate == "drain-closed");
-    if fill {
-        for node in 0..inp.graph.nodes.len() {
-            if has(inp, node, Fluent::Drain) {
-                atoms.push(GoalAtom {
-                    level: None,
-                    predicate: "drain-closed",
-                    args: vec![node],
-                });
+    // States of one node that cannot both hold: an error naming the two
+    // clauses, whatever their order (a goal is one final state).
+    let ordered = !single && orders_clauses(&instruction);
+    for (i, si) in stages.iter().enumerate() {
+        for sj in &stages[i..] {
+            for a in &si.atoms {
+                if let Some(b) = sj.atoms.iter().find(|b| conflicts(a, b)) {
+                    let node = a
+                        .args
+                        .first()
+                        .map_or(String::new(), |&n| inp.graph.nodes[n].id.clone());
+                    let show = |x: &GoalAtom| match &x.level {
+                        Some(l) => format!("({} {node} {l})", x.predicate),
+                        None => format!("({} {node})", x.predicate),
+                    };
+                    let reason = if std::ptr::eq(si, sj) {
+                        "the clause asks for both (the device runs with its door closed)"
+                            .to_string()
+                    } else if ordered {
+                        "in that order, the first is a state the plan must pass through, and a goal of final states cannot carry it; give them as two tasks".to_string()
+                    } else {
+                        "both cannot hold at the end, and a goal is one final state".to_string()
+                    };
+                    return Err(GoalError::ConflictingClauses {
+                        clauses: format!("{:?} and {:?}", si.clause, sj.clause),
+                        atoms: format!("{} and {}", show(a), show(b)),
+                        reason,
+                    });
+                }
             }
         }
     }
@@ -1309,15 +1970,6 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
             parts.join("; ")
         )
     };
-    let ordered = !single
-        && words(&instruction)
-            .iter()
-            .any(|x| x == "then" || x == "after" || x == "before" || x == "first");
-    if ordered {
-        derivation.push_str(
-            "; order: the instruction orders its clauses, but a goal is a conjunction of final states and carries no order: the plan reaches them in the order the planner finds cheapest",
-        );
-    }
     if !ignored.is_empty() {
         derivation.push_str(&format!(
             "; ignored (no verb, names no node): {}",
@@ -1328,11 +1980,12 @@ pub fn derive(inp: &GoalInput<'_>) -> Result<GoalPlan, GoalError> {
                 .join(", ")
         ));
     }
-    Ok(GoalPlan {
+    let plan = GoalPlan {
         atoms,
         source: GoalSource::Derived,
         intent: Some(asks.first().map_or(intent, |a| a.1)),
         derivation,
         groundings,
-    })
+    };
+    Ok((plan, if ordered { stages } else { Vec::new() }))
 }

@@ -377,6 +377,97 @@ for name, text in [
     n, e = basins()
     graph(name, text, n, e)
 
+# --- safety: an instruction that names no node of the graph fails ----------
+# A microwave only: "the oven" is not it, even though it is the only thing
+# that can be switched on.
+def microwave():
+    return ([node("m1", "microwave", box=((1.2, 0.3, 1.1), (0.4, 0.5, 0.3)), state={"power": "off", "door": "closed"}),
+             node("mb", "button", "part", "m1", ((0.99, 0.5, 1.0), (0.02, 0.03, 0.02))),
+             node("mh", "handle", "part", "m1", ((0.99, 0.1, 1.1), (0.03, 0.03, 0.2)))],
+            [edge("e1", "activate", ("mb", "button"), ("m1", "microwave"), ["in_front_of", "touching"], True),
+             edge("e2", "open_or_close", ("mh", "handle"), ("m1", "microwave"), ["in_front_of", "touching"], True)])
+
+
+n, e = microwave()
+graph("kitchen_oven_not_in_graph", "Turn on the oven.", n, e, "press", "device_control")
+n, e = microwave()
+graph("kitchen_open_oven_not_in_graph", "Open the oven.", n, e, "pull", "open_close_control")
+# A drawer can be opened, not switched on; the kettle is not named.
+n, e = drawers(zs=(0.6,))
+n2, e2 = kettles()
+graph("kitchen_switch_on_drawer", "Switch on the drawer.", n + n2[:3], e + e2[:1], "press", "device_control")
+# A pairing none of whose nodes the instruction names.
+n = [node("lid", "lid", box=((1.0, 0.2, 0.95), (0.2, 0.2, 0.03))),
+     node("pot", "pot", box=((1.2, 0.0, 0.98), (0.25, 0.25, 0.15)))]
+e = [edge("e1", "pair_with", ("lid", "lid"), ("pot", "pot"), ["left_of", "close"])]
+graph("kitchen_put_it_on_nothing_named", "Put it on.", n, e, None, "assembly")
+# Two faucets, neither linked to the sink by an edge, part_of or a box.
+n = [node("sink", "sink")]
+e = []
+for k in (1, 2):
+    n.append(node(f"f{k}", "faucet", state={"water": "off"}))
+    n.append(node(f"fh{k}", "handle", "part", f"f{k}"))
+    e.append(edge(f"e{k}", "activate", (f"fh{k}", "handle"), (f"f{k}", "faucet"), ["higher_than", "touching"], True))
+graph("bathroom_fill_sink_faucet_unknown", "Fill the sink.", n, e)
+
+# --- compound labels: a "drain stopper button" is the sink's drain ---------
+def stopper_sink(to_drain=True):
+    n = [node("sink", "sink", box=((1.0, 0.0, 0.8), (0.5, 0.45, 0.2))),
+         node("sb1", "drain stopper button", "part", "sink", ((0.8, 0.0, 0.9), (0.03, 0.03, 0.02))),
+         node("f1", "faucet", box=((1.2, 0.0, 1.0), (0.15, 0.05, 0.05)), state={"water": "off"}),
+         node("fh1", "handle", "part", "f1", ((1.22, 0.0, 1.06), (0.05, 0.03, 0.05)))]
+    e = [edge("w1", "activate", ("fh1", "handle"), ("f1", "faucet"), ["higher_than", "touching"], True)]
+    if to_drain:
+        n.append(node("dr1", "drain", "part", "sink", ((1.0, 0.0, 0.72), (0.06, 0.06, 0.02)), {"water": "on"}))
+        e.append(edge("d1", "activate", ("sb1", "drain stopper button"), ("dr1", "drain"), ["higher_than"]))
+    else:
+        e.append(edge("d1", "activate", ("sb1", "drain stopper button"), ("sink", "sink"), ["touching"], True))
+    return n, e
+
+
+n, e = stopper_sink()
+graph("bathroom_fill_sink_drain_stopper_button", "Fill the sink with water.", n, e)
+n, e = stopper_sink(to_drain=False)
+graph("bathroom_fill_sink_stopper_activates_sink", "Fill the sink with water.", n, e)
+
+# --- ordinals without boxes: a chain of stated relations ---------------------
+n, e = drawers(boxes=False)
+e += [edge("s1", None, ("d1", "drawer"), ("d2", "drawer"), ["higher_than"]),
+      edge("s2", None, ("d3", "drawer"), ("d2", "drawer"), ["lower_than"])]
+graph("kitchen_second_drawer_relations", "Open the second drawer.", n, e, "pull", "open_close_control")
+n, e = stove(boxes=False, burners=ROW)
+e += [edge("s1", None, ("b1", "burner"), ("b2", "burner"), ["left_of", "close"]),
+      edge("s2", None, ("b3", "burner"), ("b2", "burner"), ["right_of", "close"]),
+      edge("s3", None, ("b3", "burner"), ("b4", "burner"), ["left_of", "close"])]
+graph("kitchen_third_burner_from_left_relations", "Turn on the third burner from the left.", n, e,
+      "rotate", "device_control")
+n, e = stove(boxes=False, burners=ROW)
+e += [edge(f"s{k}", None, ("b1", "burner"), (b, "burner"), ["left_of"]) for k, b in enumerate(["b2", "b3", "b4"], 1)]
+graph("kitchen_second_burner_unordered_relations", "Turn on the second burner from the left.", n, e,
+      "rotate", "device_control")
+
+# --- boil water: the kettle filled, on its base, the base powered, on --------
+def kettle_on_base(k=1, y=0.0, extra=True):
+    n = [node(f"k{k}", "kettle", box=((1.1, y, 1.0), (0.2, 0.2, 0.25)), state={"power": "off"}),
+         node(f"ks{k}", "switch", "part", f"k{k}", ((1.0, y, 0.9), (0.03, 0.03, 0.02))),
+         node(f"kb{k}", "kettle base", box=((1.3, y + 0.3, 0.9), (0.2, 0.2, 0.03)), state={"plugged": False})]
+    e = [edge(f"c{k}", "control", (f"ks{k}", "switch"), (f"k{k}", "kettle"), ["lower_than", "touching"], True),
+         edge(f"p{k}", "pair_with", (f"k{k}", "kettle"), (f"kb{k}", "kettle base"), ["in_front_of", "close"]),
+         edge(f"b{k}", "power_by", (f"kb{k}", "kettle base"), (f"k{k}", "kettle"), ["behind", "close"])]
+    if extra:
+        n += [node("outlet", "outlet", box=((1.6, 0.5, 1.2), (0.02, 0.1, 0.1))),
+              node("jug", "water jug", box=((1.0, -0.4, 1.0), (0.15, 0.15, 0.25)))]
+        e += [edge("o1", "power_by", ("outlet", "outlet"), (f"kb{k}", "kettle base"), ["behind", "higher_than"]),
+              edge("j1", "pair_with", ("jug", "water jug"), (f"k{k}", "kettle"), ["right_of", "close"])]
+    return n, e
+
+
+n, e = kettle_on_base()
+graph("kitchen_boil_water_kettle_on_base", "Boil some water.", n, e)
+n, e = kettle_on_base()
+n2, e2 = kettle_on_base(2, -0.8, extra=False)
+graph("kitchen_boil_water_two_kettles", "Boil some water.", n + n2, e + e2)
+
 for name, g in GRAPHS.items():
     with open(os.path.join(HERE, name + ".json"), "w") as f:
         json.dump(g, f, indent=1)
