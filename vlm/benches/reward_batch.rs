@@ -2,10 +2,17 @@
 //! scores/s). Generates a deterministic batch of realistic lines (a few
 //! hundred characters of reasoning, an `Answer:` graph of 3–6 nodes and 2–4
 //! edges, a ground truth in annotation form), scores it through
-//! [`score_jsonl`] into memory, and prints scores per second, once with a new
-//! ground truth on every line and once with groups of 8 lines sharing one
-//! (the rollouts of a prompt); then [`score_text`] alone (output parse and
-//! reward) with the ground truth reduced up front.
+//! [`score_jsonl_with`] into memory, and prints scores per second, once with
+//! a new ground truth on every line and once with groups of 8 lines sharing
+//! one (the rollouts of a prompt); then [`score_text`] alone (output parse
+//! and reward) with the ground truth reduced up front. Each is measured by
+//! the fast path and by the full path (the reference, `ScorePath::Full`,
+//! [`score_text_full`]) in the same run, checked to give the same output,
+//! and the ratio is printed.
+//!
+//! The rate that counts is the on-CPU one (this thread's CPU time, so other
+//! load on the machine does not dilute it); pin the process to one core
+//! with `taskset -c 0` for single-core numbers.
 //!
 //! Run: `cargo bench -p momagraph-vlm --bench reward_batch`
 //! (`-- --lines N` to change the batch size, default 20,000).
@@ -15,9 +22,9 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use momagraph_vlm::batch::score_jsonl;
+use momagraph_vlm::batch::{ScorePath, score_jsonl_with};
 use momagraph_vlm::length::LengthMeasure;
-use momagraph_vlm::reward::{RewardConfig, ScoreGraph, score_text};
+use momagraph_vlm::reward::{RewardConfig, ScoreGraph, score_text, score_text_full};
 use serde_json::json;
 
 const LABELS: [&str; 8] = [
@@ -60,6 +67,14 @@ fn best_of_three(mut f: impl FnMut()) -> (f64, Option<f64>) {
         }
     }
     (wall, cpu)
+}
+
+/// The speed-up of `fast` over `full` (on-CPU when both have it, else wall).
+fn ratio(fast: (f64, Option<f64>), full: (f64, Option<f64>)) -> f64 {
+    match (fast.1, full.1) {
+        (Some(a), Some(b)) => b / a,
+        _ => full.0 / fast.0,
+    }
 }
 
 fn report(what: &str, lines: usize, (wall, cpu): (f64, Option<f64>)) {
@@ -163,18 +178,33 @@ fn main() {
             input.len() as f64 / 1e6,
             input.len() / lines
         );
-        let mut sink = Vec::with_capacity(input.len() / 4);
-        // Warm up.
-        score_jsonl(input.as_bytes(), &mut sink, &measure, &cfg).unwrap();
-        let timing = best_of_three(|| {
-            sink.clear();
-            let s = score_jsonl(input.as_bytes(), &mut sink, &measure, &cfg).unwrap();
-            assert_eq!(s.scored, lines);
-        });
-        report(
-            "score_jsonl (line JSON + gt graph + pred parse + reward)",
-            lines,
-            timing,
+        let mut timings = Vec::new();
+        let mut outputs = Vec::new();
+        for path in [ScorePath::Fast, ScorePath::Full] {
+            let mut sink = Vec::with_capacity(input.len() / 4);
+            // Warm up.
+            score_jsonl_with(input.as_bytes(), &mut sink, &measure, &cfg, path).unwrap();
+            let timing = best_of_three(|| {
+                sink.clear();
+                let s =
+                    score_jsonl_with(input.as_bytes(), &mut sink, &measure, &cfg, path).unwrap();
+                assert_eq!(s.scored, lines);
+            });
+            report(
+                &format!("score_jsonl, {path:?} path (line JSON + gt graph + pred parse + reward)"),
+                lines,
+                timing,
+            );
+            timings.push(timing);
+            outputs.push(sink);
+        }
+        assert!(
+            outputs[0] == outputs[1],
+            "the two paths wrote different scores"
+        );
+        println!(
+            "  fast / full: {:.2}x (same output)",
+            ratio(timings[0], timings[1])
         );
     }
 
@@ -190,10 +220,17 @@ fn main() {
             )
         })
         .collect();
-    let timing = best_of_three(|| {
+    let fast = best_of_three(|| {
         for (pred, gt) in &items {
             black_box(score_text(black_box(pred), gt, 100.0, &cfg));
         }
     });
-    report("score_text (pred parse + reward)", lines, timing);
+    report("score_text, fast path (pred parse + reward)", lines, fast);
+    let full = best_of_three(|| {
+        for (pred, gt) in &items {
+            black_box(score_text_full(black_box(pred), gt, 100.0, &cfg));
+        }
+    });
+    report("score_text_full (pred parse + reward)", lines, full);
+    println!("  fast / full: {:.2}x", ratio(fast, full));
 }

@@ -15,6 +15,7 @@
 //! be scored (not JSON, no `pred`, an unreadable ground truth): one bad line
 //! never stops the batch.
 
+use std::borrow::Cow;
 use std::io::{BufRead, Write};
 
 use momagraph_graph::json::{from_value, parse_graph};
@@ -23,7 +24,7 @@ use serde_json::Value;
 use serde_json::value::RawValue;
 
 use crate::length::LengthMeasure;
-use crate::reward::{Reward, RewardConfig, ScoreGraph, score_text};
+use crate::reward::{Reward, RewardConfig, ScoreGraph, score_text, score_text_full};
 
 /// Why a batch stopped (only I/O; bad lines are reported in the output).
 #[derive(Debug, thiserror::Error)]
@@ -57,30 +58,67 @@ pub struct BatchSummary {
 struct Line<'a> {
     #[serde(default)]
     id: Option<Value>,
-    pred: String,
+    #[serde(borrow)]
+    pred: Cow<'a, str>,
     #[serde(borrow)]
     gt: &'a RawValue,
     #[serde(default)]
     length: Option<f64>,
 }
 
-/// The ground truth of the previous line, reduced, keyed by its raw text.
+/// Which way lines are scored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ScorePath {
+    /// The fast path ([`crate::fast`]) where it applies, else the full one.
+    #[default]
+    Fast,
+    /// Always the full path (a `Value`, a `TaskGraph`, its reduction): the
+    /// reference the fast path is tested and benchmarked against.
+    Full,
+}
+
+/// The ground truth of the previous line, reduced, keyed by its raw text;
+/// and the path lines are scored by.
 #[derive(Default)]
 pub struct GtCache {
     last: Option<(String, ScoreGraph)>,
+    path: ScorePath,
 }
 
 impl GtCache {
+    /// An empty cache for lines scored by `path`.
+    pub fn new(path: ScorePath) -> GtCache {
+        GtCache { last: None, path }
+    }
+
     fn get(&mut self, raw: &str) -> Result<&ScoreGraph, String> {
         let hit = self.last.as_ref().is_some_and(|(k, _)| k == raw);
         if !hit {
-            let v: Value = serde_json::from_str(raw).map_err(|e| e.to_string())?;
-            let g = match v {
-                Value::String(s) => parse_graph(&s),
-                v => from_value(v),
+            let fast = match self.path {
+                ScorePath::Fast => crate::fast::reduce_graph(raw),
+                ScorePath::Full => None,
+            };
+            let g = match fast {
+                Some(g) => g,
+                None => {
+                    let v: Value = serde_json::from_str(raw).map_err(|e| e.to_string())?;
+                    let g = match v {
+                        Value::String(s) => parse_graph(&s),
+                        v => from_value(v),
+                    }
+                    .map_err(|e| e.to_string())?;
+                    ScoreGraph::from_graph(&g)
+                }
+            };
+            match &mut self.last {
+                // Reuse the key's buffer.
+                Some((k, cached)) => {
+                    k.clear();
+                    k.push_str(raw);
+                    *cached = g;
+                }
+                None => self.last = Some((raw.to_string(), g)),
             }
-            .map_err(|e| e.to_string())?;
-            self.last = Some((raw.to_string(), ScoreGraph::from_graph(&g)));
         }
         match &self.last {
             Some((_, g)) => Ok(g),
@@ -115,6 +153,7 @@ pub fn score_line(
 ) -> Result<(Option<Value>, Reward), (Option<Value>, String)> {
     let l: Line =
         serde_json::from_str(line).map_err(|e| (None, format!("not a score line: {e}")))?;
+    let path = cache.path;
     let gt = match cache.get(l.gt.get()) {
         Ok(g) => g,
         Err(e) => return Err((l.id, format!("gt: {e}"))),
@@ -126,30 +165,57 @@ pub fn score_line(
             Err(e) => return Err((l.id, e.to_string())),
         },
     };
-    Ok((l.id, score_text(&l.pred, gt, len, cfg)))
+    let reward = match path {
+        ScorePath::Fast => score_text(&l.pred, gt, len, cfg),
+        ScorePath::Full => score_text_full(&l.pred, gt, len, cfg),
+    };
+    Ok((l.id, reward))
 }
 
 /// Scores every line of `input`, writing one JSON line per input line.
 pub fn score_jsonl(
     input: impl BufRead,
+    out: impl Write,
+    measure: &LengthMeasure,
+    cfg: &RewardConfig,
+) -> Result<BatchSummary, BatchError> {
+    score_jsonl_with(input, out, measure, cfg, ScorePath::Fast)
+}
+
+/// [`score_jsonl`] by the given path (the output is the same either way).
+pub fn score_jsonl_with(
+    mut input: impl BufRead,
     mut out: impl Write,
     measure: &LengthMeasure,
     cfg: &RewardConfig,
+    path: ScorePath,
 ) -> Result<BatchSummary, BatchError> {
     let mut summary = BatchSummary::default();
     let mut total = 0.0;
     let mut buf = Vec::with_capacity(256);
-    let mut cache = GtCache::default();
-    for (i, line) in input.lines().enumerate() {
-        let line = line.map_err(|source| BatchError::Read {
-            line: i + 1,
-            source,
-        })?;
+    let mut cache = GtCache::new(path);
+    let mut text = String::with_capacity(4096);
+    for i in 0.. {
+        text.clear();
+        let read = input
+            .read_line(&mut text)
+            .map_err(|source| BatchError::Read {
+                line: i + 1,
+                source,
+            })?;
+        if read == 0 {
+            break;
+        }
+        // As `BufRead::lines`: without the `\n` or `\r\n` ending.
+        let line = match text.strip_suffix('\n') {
+            Some(l) => l.strip_suffix('\r').unwrap_or(l),
+            None => &text,
+        };
         if line.trim().is_empty() {
             continue;
         }
         buf.clear();
-        let written = match score_line(&line, &mut cache, measure, cfg) {
+        let written = match score_line(line, &mut cache, measure, cfg) {
             Ok((id, reward)) => {
                 summary.scored += 1;
                 total += reward.overall;

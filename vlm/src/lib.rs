@@ -7,10 +7,12 @@
 //! * [`prompt`]: the MomaGraph prompts (graph with `Answer:`, multiple choice);
 //! * [`reward`]: the graph reward of MomaGraph-R1 (Eq. 2), term by term;
 //! * [`batch`]: the reward over JSONL lines, for RL loops;
+//! * [`fast`]: the reward's fast path (an answer read straight into its reduced form);
 //! * [`length`]: output length in tokens (feature `tokenizer`) or characters / 4.
 
 pub mod backend;
 pub mod batch;
+pub mod fast;
 pub mod length;
 pub mod parse;
 pub mod perceive;

@@ -113,28 +113,31 @@ impl ParsedOutput {
 }
 
 /// The byte offset just after the last `Answer:` marker (case-insensitive,
-/// with optional `*`/`#` emphasis around the word), if any.
+/// with optional `*`/`_`/space emphasis between the word and the colon and
+/// `*`/`_` after it), if any.
+///
+/// Scans backwards from the end without copying the text: the last marker
+/// is usually near the end of an output.
 pub fn answer_start(text: &str) -> Option<usize> {
-    let lower = text.to_ascii_lowercase();
-    let mut best = None;
-    let mut from = 0;
-    while let Some(pos) = lower[from..].find("answer") {
-        let at = from + pos;
-        let mut j = at + "answer".len();
-        let bytes = lower.as_bytes();
-        while j < bytes.len() && matches!(bytes[j], b'*' | b'_' | b' ') {
-            j += 1;
-        }
-        if j < bytes.len() && bytes[j] == b':' {
-            j += 1;
-            while j < bytes.len() && matches!(bytes[j], b'*' | b'_') {
+    const WORD: &[u8] = b"answer";
+    let bytes = text.as_bytes();
+    let mut at = bytes.len().checked_sub(WORD.len())?;
+    loop {
+        if bytes[at..at + WORD.len()].eq_ignore_ascii_case(WORD) {
+            let mut j = at + WORD.len();
+            while j < bytes.len() && matches!(bytes[j], b'*' | b'_' | b' ') {
                 j += 1;
             }
-            best = Some(j);
+            if j < bytes.len() && bytes[j] == b':' {
+                j += 1;
+                while j < bytes.len() && matches!(bytes[j], b'*' | b'_') {
+                    j += 1;
+                }
+                return Some(j);
+            }
         }
-        from = at + "answer".len();
+        at = at.checked_sub(1)?;
     }
-    best
 }
 
 /// The body of the last fenced code block (```` ``` ```` or ```` ```json ````),
@@ -397,6 +400,60 @@ Answer: {"task_instruction": "Power on the toaster.", "nodes": ["electric outlet
                 fallback: "the first JSON object of the text"
             }]
         );
+    }
+
+    /// The first version of [`answer_start`] (a lowercased copy searched
+    /// forwards), the reference for the backward scan.
+    fn answer_start_forward(text: &str) -> Option<usize> {
+        let lower = text.to_ascii_lowercase();
+        let mut best = None;
+        let mut from = 0;
+        while let Some(pos) = lower[from..].find("answer") {
+            let at = from + pos;
+            let mut j = at + "answer".len();
+            let bytes = lower.as_bytes();
+            while j < bytes.len() && matches!(bytes[j], b'*' | b'_' | b' ') {
+                j += 1;
+            }
+            if j < bytes.len() && bytes[j] == b':' {
+                j += 1;
+                while j < bytes.len() && matches!(bytes[j], b'*' | b'_') {
+                    j += 1;
+                }
+                best = Some(j);
+            }
+            from = at + "answer".len();
+        }
+        best
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn backward_answer_scan_equals_the_forward_one(
+            parts in proptest::collection::vec(
+                proptest::prop_oneof![
+                    proptest::strategy::Just("Answer".to_string()),
+                    proptest::strategy::Just("ANSWER".to_string()),
+                    proptest::strategy::Just("answeranswer".to_string()),
+                    "[*_ :]{0,3}",
+                    "[a-zé\\n]{0,4}",
+                ],
+                0..12,
+            )
+        ) {
+            let text = parts.concat();
+            proptest::prop_assert_eq!(answer_start(&text), answer_start_forward(&text));
+        }
+    }
+
+    #[test]
+    fn answer_marker_positions() {
+        assert_eq!(answer_start("x Answer: {}"), Some(9));
+        assert_eq!(answer_start("**Answer:** {} answer : y"), Some(23));
+        assert_eq!(answer_start("answer"), None);
+        assert_eq!(answer_start("Answer :"), Some(8));
+        assert_eq!(answer_start("no marker"), None);
+        assert_eq!(answer_start(""), None);
     }
 
     #[test]

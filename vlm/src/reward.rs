@@ -134,28 +134,81 @@ pub fn normalize_label(s: &str) -> String {
     out
 }
 
-/// One edge reduced to what the reward compares.
+/// [`normalize_label`], borrowing `s` when it is already normalized.
+pub fn normalize_cow(s: &str) -> std::borrow::Cow<'_, str> {
+    let mut prev_space = true;
+    let mut clean = true;
+    for c in s.chars() {
+        let ok = if c == ' ' {
+            !prev_space
+        } else if c.is_ascii() {
+            !c.is_ascii_uppercase() && c != '_' && !c.is_whitespace()
+        } else {
+            let mut l = c.to_lowercase();
+            !c.is_whitespace() && l.next() == Some(c) && l.next().is_none()
+        };
+        if !ok {
+            clean = false;
+            break;
+        }
+        prev_space = c == ' ';
+    }
+    if clean && (!prev_space || s.is_empty()) {
+        std::borrow::Cow::Borrowed(s)
+    } else {
+        std::borrow::Cow::Owned(normalize_label(s))
+    }
+}
+
+/// One edge reduced to what the reward compares; `S` is the string type
+/// (owned for a ground truth kept across lines, borrowed by the fast path).
 #[derive(Debug, Clone, PartialEq, Eq)]
-struct ScoreEdge {
-    from: String,
-    to: String,
-    functional: Option<String>,
+pub(crate) struct ScoreEdge<S> {
+    pub(crate) from: S,
+    pub(crate) to: S,
+    pub(crate) functional: Option<S>,
     /// Known spatial relations as a bit set (bit = position in `SpatialRelation::ALL`).
-    spatial: u16,
+    pub(crate) spatial: u16,
     /// Spatial words outside the vocabulary, normalized, sorted, unique.
-    spatial_other: Vec<String>,
+    pub(crate) spatial_other: Vec<S>,
 }
 
 /// A graph reduced to what the reward compares: normalized labels and words.
+///
+/// `S` is the string type: `String` (the default) for graphs read once and
+/// kept, such as a ground truth; the fast path of [`score_text`] borrows from
+/// the model output instead ([`crate::fast`]).
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
-pub struct ScoreGraph {
-    action: Option<String>,
+pub struct ScoreGraph<S = String> {
+    pub(crate) action: Option<S>,
     /// Sorted, unique.
-    nodes: Vec<String>,
-    edges: Vec<ScoreEdge>,
+    pub(crate) nodes: Vec<S>,
+    pub(crate) edges: Vec<ScoreEdge<S>>,
 }
 
-fn spatial_bit(r: SpatialRelation) -> u16 {
+impl<S: AsRef<str>> ScoreGraph<S> {
+    /// The same graph with owned strings.
+    pub fn to_owned_graph(&self) -> ScoreGraph {
+        let own = |s: &S| s.as_ref().to_string();
+        ScoreGraph {
+            action: self.action.as_ref().map(own),
+            nodes: self.nodes.iter().map(own).collect(),
+            edges: self
+                .edges
+                .iter()
+                .map(|e| ScoreEdge {
+                    from: own(&e.from),
+                    to: own(&e.to),
+                    functional: e.functional.as_ref().map(own),
+                    spatial: e.spatial,
+                    spatial_other: e.spatial_other.iter().map(own).collect(),
+                })
+                .collect(),
+        }
+    }
+}
+
+pub(crate) fn spatial_bit(r: SpatialRelation) -> u16 {
     SpatialRelation::ALL
         .iter()
         .position(|&x| x == r)
@@ -178,7 +231,7 @@ fn word<V: Vocabulary>(
     }
 }
 
-impl ScoreGraph {
+impl ScoreGraph<String> {
     /// Reduces a graph for scoring.
     pub fn from_graph(g: &TaskGraph) -> ScoreGraph {
         let labels: Vec<(&str, String)> = g
@@ -244,10 +297,10 @@ fn unknown_spatial(e: &Edge) -> Vec<String> {
 }
 
 /// |a ∩ b| and |a ∪ b| of two sorted, unique lists.
-fn overlap(a: &[String], b: &[String]) -> (usize, usize) {
+fn overlap<A: AsRef<str>, B: AsRef<str>>(a: &[A], b: &[B]) -> (usize, usize) {
     let (mut i, mut j, mut inter) = (0, 0, 0);
     while i < a.len() && j < b.len() {
-        match a[i].cmp(&b[j]) {
+        match a[i].as_ref().cmp(b[j].as_ref()) {
             std::cmp::Ordering::Less => i += 1,
             std::cmp::Ordering::Greater => j += 1,
             std::cmp::Ordering::Equal => {
@@ -261,15 +314,18 @@ fn overlap(a: &[String], b: &[String]) -> (usize, usize) {
 }
 
 /// R_action.
-pub fn action_reward(pred: &ScoreGraph, gt: &ScoreGraph) -> f64 {
+pub fn action_reward<P: AsRef<str>, G: AsRef<str>>(
+    pred: &ScoreGraph<P>,
+    gt: &ScoreGraph<G>,
+) -> f64 {
     match (&pred.action, &gt.action) {
-        (Some(p), Some(g)) if p == g => 1.0,
+        (Some(p), Some(g)) if p.as_ref() == g.as_ref() => 1.0,
         _ => 0.0,
     }
 }
 
 /// R_nodes: Jaccard of the normalized label sets (1 when both are empty).
-pub fn nodes_reward(pred: &ScoreGraph, gt: &ScoreGraph) -> f64 {
+pub fn nodes_reward<P: AsRef<str>, G: AsRef<str>>(pred: &ScoreGraph<P>, gt: &ScoreGraph<G>) -> f64 {
     let (inter, union) = overlap(&pred.nodes, &gt.nodes);
     if union == 0 {
         1.0
@@ -278,7 +334,7 @@ pub fn nodes_reward(pred: &ScoreGraph, gt: &ScoreGraph) -> f64 {
     }
 }
 
-fn spatial_jaccard(a: &ScoreEdge, b: &ScoreEdge) -> f64 {
+fn spatial_jaccard<P: AsRef<str>, G: AsRef<str>>(a: &ScoreEdge<P>, b: &ScoreEdge<G>) -> f64 {
     let inter_bits = (a.spatial & b.spatial).count_ones() as usize;
     let union_bits = (a.spatial | b.spatial).count_ones() as usize;
     let (inter_o, union_o) = overlap(&a.spatial_other, &b.spatial_other);
@@ -290,20 +346,21 @@ fn spatial_jaccard(a: &ScoreEdge, b: &ScoreEdge) -> f64 {
     }
 }
 
-fn edge_similarity(p: &ScoreEdge, g: &ScoreEdge) -> f64 {
-    if p.from != g.from || p.to != g.to {
+fn edge_similarity<P: AsRef<str>, G: AsRef<str>>(p: &ScoreEdge<P>, g: &ScoreEdge<G>) -> f64 {
+    if p.from.as_ref() != g.from.as_ref() || p.to.as_ref() != g.to.as_ref() {
         return 0.0;
     }
-    let functional = if p.functional == g.functional {
-        1.0
-    } else {
-        0.0
+    let same = match (&p.functional, &g.functional) {
+        (None, None) => true,
+        (Some(a), Some(b)) => a.as_ref() == b.as_ref(),
+        _ => false,
     };
+    let functional = if same { 1.0 } else { 0.0 };
     0.5 * functional + 0.5 * spatial_jaccard(p, g)
 }
 
 /// R_edges: mean over ground-truth edges of the best match among predicted edges.
-pub fn edges_reward(pred: &ScoreGraph, gt: &ScoreGraph) -> f64 {
+pub fn edges_reward<P: AsRef<str>, G: AsRef<str>>(pred: &ScoreGraph<P>, gt: &ScoreGraph<G>) -> f64 {
     match (pred.edges.is_empty(), gt.edges.is_empty()) {
         (true, true) => 1.0,
         (true, false) | (false, true) => 0.0,
@@ -324,19 +381,34 @@ pub fn edges_reward(pred: &ScoreGraph, gt: &ScoreGraph) -> f64 {
 }
 
 /// The reward of a parsed output of length `len` (in the penalty's unit).
-pub fn reward(parsed: &ParsedOutput, gt: &ScoreGraph, len: f64, cfg: &RewardConfig) -> Reward {
-    let (action, nodes, edges) = match &parsed.graph {
-        Some(g) => {
-            let p = ScoreGraph::from_graph(g);
-            (
-                action_reward(&p, gt),
-                nodes_reward(&p, gt),
-                edges_reward(&p, gt),
-            )
-        }
+pub fn reward<G: AsRef<str>>(
+    parsed: &ParsedOutput,
+    gt: &ScoreGraph<G>,
+    len: f64,
+    cfg: &RewardConfig,
+) -> Reward {
+    let p = parsed.graph.as_ref().map(ScoreGraph::from_graph);
+    combine(p.as_ref(), parsed.well_formed(), gt, len, cfg)
+}
+
+/// The reward of a reduced prediction (`None`: no readable graph) with its
+/// format flag, against a reduced ground truth.
+pub(crate) fn combine<P: AsRef<str>, G: AsRef<str>>(
+    pred: Option<&ScoreGraph<P>>,
+    well_formed: bool,
+    gt: &ScoreGraph<G>,
+    len: f64,
+    cfg: &RewardConfig,
+) -> Reward {
+    let (action, nodes, edges) = match pred {
+        Some(p) => (
+            action_reward(p, gt),
+            nodes_reward(p, gt),
+            edges_reward(p, gt),
+        ),
         None => (0.0, 0.0, 0.0),
     };
-    let format = if parsed.well_formed() { 1.0 } else { 0.0 };
+    let format = if well_formed { 1.0 } else { 0.0 };
     let length = cfg.length.penalty(len);
     let w = cfg.weights;
     Reward {
@@ -352,6 +424,31 @@ pub fn reward(parsed: &ParsedOutput, gt: &ScoreGraph, len: f64, cfg: &RewardConf
 }
 
 /// Parses a raw model output and scores it; the length is `len` units.
-pub fn score_text(output: &str, gt: &ScoreGraph, len: f64, cfg: &RewardConfig) -> Reward {
+///
+/// Takes the fast path of [`crate::fast`] (the answer read straight into
+/// its reduced form) when it applies, which is the common case of a strict
+/// JSON answer; otherwise, and always with the same result, the full path
+/// of [`score_text_full`].
+pub fn score_text<G: AsRef<str>>(
+    output: &str,
+    gt: &ScoreGraph<G>,
+    len: f64,
+    cfg: &RewardConfig,
+) -> Reward {
+    match crate::fast::reduce_output(output) {
+        Some(fast) => combine(Some(&fast.graph), fast.well_formed, gt, len, cfg),
+        None => score_text_full(output, gt, len, cfg),
+    }
+}
+
+/// Scores a raw model output through the full parse ([`parse_output`], a
+/// [`TaskGraph`], its reduction): the reference the fast path is tested
+/// against.
+pub fn score_text_full<G: AsRef<str>>(
+    output: &str,
+    gt: &ScoreGraph<G>,
+    len: f64,
+    cfg: &RewardConfig,
+) -> Reward {
     reward(&parse_output(output), gt, len, cfg)
 }
