@@ -127,12 +127,35 @@ impl GtCache {
     }
 }
 
-#[derive(Serialize)]
-struct Scored<'a> {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    id: Option<&'a Value>,
-    #[serde(flatten)]
-    reward: Reward,
+/// Writes `{"id", "action", "nodes", "edges", "format", "length",
+/// "overall"}` (no `id` when the line had none), as serde_json writes the
+/// struct, without going through a flattened map.
+fn write_scored(buf: &mut Vec<u8>, id: Option<&Value>, r: &Reward) -> serde_json::Result<()> {
+    buf.push(b'{');
+    if let Some(id) = id {
+        buf.extend_from_slice(b"\"id\":");
+        serde_json::to_writer(&mut *buf, id)?;
+        buf.push(b',');
+    }
+    let terms = [
+        ("action", r.action),
+        ("nodes", r.nodes),
+        ("edges", r.edges),
+        ("format", r.format),
+        ("length", r.length),
+        ("overall", r.overall),
+    ];
+    for (i, (name, v)) in terms.into_iter().enumerate() {
+        if i > 0 {
+            buf.push(b',');
+        }
+        buf.push(b'"');
+        buf.extend_from_slice(name.as_bytes());
+        buf.extend_from_slice(b"\":");
+        serde_json::to_writer(&mut *buf, &v)?;
+    }
+    buf.push(b'}');
+    Ok(())
 }
 
 #[derive(Serialize)]
@@ -219,13 +242,7 @@ pub fn score_jsonl_with(
             Ok((id, reward)) => {
                 summary.scored += 1;
                 total += reward.overall;
-                serde_json::to_writer(
-                    &mut buf,
-                    &Scored {
-                        id: id.as_ref(),
-                        reward,
-                    },
-                )
+                write_scored(&mut buf, id.as_ref(), &reward)
             }
             Err((id, error)) => {
                 summary.errors += 1;
@@ -295,6 +312,42 @@ mod tests {
         assert_eq!(lines[3]["id"], 3);
         assert!(lines[3]["error"].as_str().unwrap().starts_with("gt:"));
         assert_eq!(s.mean_overall, 0.75);
+    }
+
+    #[test]
+    fn scored_lines_are_written_as_the_flattened_struct() {
+        #[derive(Serialize)]
+        struct Scored<'a> {
+            #[serde(skip_serializing_if = "Option::is_none")]
+            id: Option<&'a Value>,
+            #[serde(flatten)]
+            reward: Reward,
+        }
+        let r = Reward {
+            action: 0.0,
+            nodes: 2.0 / 3.0,
+            edges: 0.75,
+            format: 1.0,
+            length: -0.125,
+            overall: 0.577_777_777_777_777_8,
+        };
+        for id in [
+            None,
+            Some(serde_json::json!(7)),
+            Some(serde_json::json!({"a": "b\"c"})),
+        ] {
+            let mut buf = Vec::new();
+            write_scored(&mut buf, id.as_ref(), &r).unwrap();
+            let want = serde_json::to_vec(&Scored {
+                id: id.as_ref(),
+                reward: r,
+            })
+            .unwrap();
+            assert_eq!(
+                String::from_utf8(buf).unwrap(),
+                String::from_utf8(want).unwrap()
+            );
+        }
     }
 
     #[test]

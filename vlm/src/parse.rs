@@ -121,23 +121,26 @@ impl ParsedOutput {
 pub fn answer_start(text: &str) -> Option<usize> {
     const WORD: &[u8] = b"answer";
     let bytes = text.as_bytes();
-    let mut at = bytes.len().checked_sub(WORD.len())?;
-    loop {
-        if bytes[at..at + WORD.len()].eq_ignore_ascii_case(WORD) {
-            let mut j = at + WORD.len();
-            while j < bytes.len() && matches!(bytes[j], b'*' | b'_' | b' ') {
-                j += 1;
-            }
-            if j < bytes.len() && bytes[j] == b':' {
-                j += 1;
-                while j < bytes.len() && matches!(bytes[j], b'*' | b'_') {
-                    j += 1;
-                }
-                return Some(j);
-            }
+    let mut end = text.len();
+    // Each colon from the back (a vectorized search): a marker is "answer"
+    // right before the run of `*`, `_` and spaces that precedes it (the
+    // run cannot swallow the word's final `r`, so it ends where the word
+    // must); the last such colon belongs to the last marker.
+    while let Some(colon) = text[..end].rfind(':') {
+        end = colon;
+        let mut k = colon;
+        while k > 0 && matches!(bytes[k - 1], b'*' | b'_' | b' ') {
+            k -= 1;
         }
-        at = at.checked_sub(1)?;
+        if k >= WORD.len() && bytes[k - WORD.len()..k].eq_ignore_ascii_case(WORD) {
+            let mut j = colon + 1;
+            while j < bytes.len() && matches!(bytes[j], b'*' | b'_') {
+                j += 1;
+            }
+            return Some(j);
+        }
     }
+    None
 }
 
 /// The body of the last fenced code block (```` ``` ```` or ```` ```json ````),
