@@ -362,3 +362,210 @@ fn a_killed_bench_resumes_without_redoing_items() {
         "{err}"
     );
 }
+
+/// A graph answer of the built-in scenes' shape, as a model prints it.
+fn graph_answer(task: &str, nodes: &[&str], edges: &str, action: &str, function: &str) -> String {
+    let nodes: Vec<String> = nodes.iter().map(|n| format!("\"{n}\"")).collect();
+    format!(
+        "Looking at the views.\nAnswer: {{\"task_instruction\": \"{task}\", \"nodes\": [{}], \
+         \"edges\": [{edges}], \"action_type\": \"{action}\", \"function_type\": \"{function}\"}}",
+        nodes.join(", ")
+    )
+}
+
+#[test]
+fn graph_then_plan_outcomes_per_item() {
+    let worlds = root().join("examples/bench/worlds");
+    let world = |name: &str| worlds.join(name).display().to_string();
+    let toaster_edge = r#"{"functional_relationship": "power_by", "object1": "electric outlet", "object2": "toaster", "spatial_relations": ["higher_than", "close"]}"#;
+    let toaster = graph_answer(
+        "Power on the toaster.",
+        &["electric outlet", "toaster"],
+        toaster_edge,
+        "insert",
+        "power_supply",
+    );
+    let items = [
+        // The right graph: plugging the toaster in reaches the true goal.
+        (
+            "good",
+            "Power on the toaster.",
+            Some("scene0_power_on_the_toaster.json"),
+            toaster.clone(),
+        ),
+        // No edge from the remote to the TV: nothing in the graph can turn
+        // the TV on, so there is no plan (or the run stops), never success.
+        (
+            "no-edge",
+            "Turn on the TV.",
+            Some("scene1_turn_on_the_tv.json"),
+            graph_answer(
+                "Turn on the TV.",
+                &["remote control", "tv"],
+                "",
+                "press",
+                "device_control",
+            ),
+        ),
+        // Cut off inside the JSON: not well formed, a format failure.
+        (
+            "cut",
+            "Power on the toaster.",
+            Some("scene0_power_on_the_toaster.json"),
+            toaster[..toaster.find("\"object2\"").unwrap()].to_string(),
+        ),
+        // The graph has no door state: the planner takes the door for not
+        // open, i.e. done, and acts not at all; the world's door stays open.
+        (
+            "believed-done",
+            "Close the microwave.",
+            Some("scene8_close_the_microwave.json"),
+            graph_answer(
+                "Close the microwave.",
+                &["microwave door", "microwave"],
+                r#"{"functional_relationship": "open_or_close", "object1": "microwave door", "object2": "microwave", "spatial_relations": ["touching"]}"#,
+                "push",
+                "open_close_control",
+            ),
+        ),
+        // The sofa the graph names as the TV's trigger is not in the world:
+        // pressing it fails, and the loop stops safely.
+        (
+            "wrong-trigger",
+            "Turn on the TV.",
+            Some("scene1_turn_on_the_tv.json"),
+            graph_answer(
+                "Turn on the TV.",
+                &["sofa", "tv"],
+                r#"{"functional_relationship": "control", "object1": "sofa", "object2": "tv", "spatial_relations": ["far"]}"#,
+                "press",
+                "device_control",
+            ),
+        ),
+        // No world to run in.
+        (
+            "nowhere",
+            "Turn up the air conditioner.",
+            None,
+            toaster.clone(),
+        ),
+    ];
+    let items_path = scratch("plan-items.jsonl");
+    let replay_path = scratch("plan-replay.jsonl");
+    let results = scratch("plan-results.jsonl");
+    let _ = std::fs::remove_file(&results);
+    let (mut it, mut rp) = (String::new(), String::new());
+    for (idx, task, w, output) in &items {
+        let mut item = serde_json::json!({"idx": idx, "images": [], "task_instruction": task,
+            "question": "q", "options": ["a", "b"], "correct_answer": "A", "tier": "T1"});
+        if let Some(w) = w {
+            item["world"] = serde_json::json!(world(w));
+        }
+        it.push_str(&format!("{item}\n"));
+        rp.push_str(&format!(
+            "{}\n",
+            serde_json::json!({"id": format!("{idx}:graph"), "output": output})
+        ));
+    }
+    std::fs::write(&items_path, it).unwrap();
+    std::fs::write(&replay_path, rp).unwrap();
+    let args = [
+        "bench",
+        items_path.to_str().unwrap(),
+        "--backend",
+        "replay",
+        "--responses",
+        replay_path.to_str().unwrap(),
+        "--mode",
+        "graph-then-plan",
+        "--results",
+        results.to_str().unwrap(),
+        "--json",
+    ];
+    let (code, out, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&results)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let by = |idx: &str| lines.iter().find(|l| l["idx"] == idx).unwrap().clone();
+    let outcome = |idx: &str| by(idx)["outcome"].as_str().unwrap().to_string();
+    assert_eq!(outcome("good"), "success", "{:?}", by("good"));
+    // Same nodes, edge and action as the world: every term 1, short output.
+    assert_eq!(by("good")["reward"]["overall"], 1.0);
+    assert_eq!(by("good")["is_correct"], true);
+    let no_edge = outcome("no-edge");
+    assert!(
+        no_edge == "not-planned" || no_edge == "safe-stop",
+        "{:?}",
+        by("no-edge")
+    );
+    // R_nodes 1, R_action 1, R_edges 0 (the world has an edge): 0.8·2/3 + 0.2.
+    let r = by("no-edge")["reward"]["overall"].as_f64().unwrap();
+    assert!((r - (0.8 * 2.0 / 3.0 + 0.2)).abs() < 1e-9, "{r}");
+    assert_eq!(outcome("cut"), "format-failure");
+    assert_eq!(by("cut")["reward"]["format"], 0.0);
+    assert_eq!(
+        outcome("believed-done"),
+        "goal-not-reached",
+        "{:?}",
+        by("believed-done")
+    );
+    assert_eq!(
+        outcome("wrong-trigger"),
+        "safe-stop",
+        "{:?}",
+        by("wrong-trigger")
+    );
+    assert_eq!(outcome("nowhere"), "no-world");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let o = &v["summary"]["overall"];
+    assert_eq!(
+        (
+            o["items"].as_u64(),
+            o["success"].as_u64(),
+            o["no_world"].as_u64()
+        ),
+        (Some(6), Some(1), Some(1))
+    );
+    assert_eq!(o["format_failure"], 1);
+    // A second run resumes every item.
+    let (code, again, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("6 items: 6 from") && err.contains("0 run now"),
+        "{err}"
+    );
+    let s = |o: &str| serde_json::from_str::<serde_json::Value>(o).unwrap()["summary"].clone();
+    assert_eq!(s(&out), s(&again));
+}
+
+#[test]
+fn bench_builtin_set_runs_graph_then_plan() {
+    let mut successes = Vec::new();
+    for q in ["good", "mixed", "poor"] {
+        let results = scratch(&format!("bench-plan-{q}.jsonl"));
+        let _ = std::fs::remove_file(&results);
+        let (code, out, err) =
+            run_strings(&bench_args(q, results.to_str().unwrap(), "graph-then-plan"));
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let o = &v["summary"]["overall"];
+        assert_eq!(o["items"], 40);
+        // The air conditioner's four items have no world.
+        assert_eq!(o["no_world"], 4);
+        assert_eq!(v["summary"]["tiers"].as_object().unwrap().len(), 4);
+        successes.push((
+            o["success"].as_u64().unwrap(),
+            o["format_failure"].as_u64().unwrap(),
+        ));
+    }
+    // Good: every graph right; only the four microwave items (believed
+    // closed already) miss the goal. Poor: its truncated graphs fail format.
+    assert_eq!(successes[0], (32, 0), "{successes:?}");
+    assert!(
+        successes[2].0 < successes[0].0 && successes[2].1 > 0,
+        "{successes:?}"
+    );
+}

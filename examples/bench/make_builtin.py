@@ -3,8 +3,10 @@
 multiple-choice items, text only) and replay outputs of three qualities in
 replay/: good (every answer right, well-formed graphs), mixed (about 60 %
 right, some choices only as a last "(X)", some missing), poor (about 25 %
-right, broken and truncated graphs). Deterministic: run it again and the
-files do not change.
+right, broken and truncated graphs). Also the worlds of graph-then-plan in
+worlds/: one per scene (the air conditioner's excepted: turning it up is a
+setting the goal format cannot state), the scene's truth with its states and
+its true `goal`. Deterministic: run it again and the files do not change.
 
     python3 examples/bench/make_builtin.py
 """
@@ -27,6 +29,21 @@ SCENES = [
     ("Close the microwave.", "microwave door", "microwave", "open_or_close", ["touching", "in_front_of"], "push", "open_close_control", "closed"),
     ("Charge the phone.", "charger", "phone", "power_by", ["close", "left_of"], "insert", "power_supply", "charging"),
 ]
+# The true initial state of each scene's target and the true goal (None:
+# the scene has no world). The goals are what the task means in this
+# system's domain: "power on the toaster" with an insert action is its plug.
+TRUTH = [
+    ({"power": "off", "plugged": False}, {"plugged": True}),
+    ({"power": "off"}, {"power": "on"}),
+    ({"door": "closed"}, {"door": "open"}),
+    ({"power": "off"}, {"power": "on"}),
+    ({"power": "off"}, {"power": "on"}),
+    ({"power": "off"}, {"power": "on"}),
+    ({"door": "closed"}, {"door": "open"}),
+    None,
+    ({"door": "open"}, {"door": "closed"}),
+    ({"plugged": False}, {"plugged": True}),
+]
 DISTRACTORS = ["sofa", "dining table", "window", "rug", "book shelf", "plant", "mirror", "trash can"]
 ACTIONS = ["press", "rotate", "pull", "push", "open", "close", "insert"]
 SPATIAL_WORDS = {
@@ -36,6 +53,31 @@ SPATIAL_WORDS = {
 }
 CAPABILITIES = ["functional relation", "action type", "spatial relation", "state"]
 LETTERS = "ABCD"
+
+
+def node_id(label):
+    return "_".join("".join(c if c.isalnum() else " " for c in label.lower()).split())
+
+
+def world_name(k):
+    task = SCENES[k][0]
+    return f"worlds/scene{k}_{node_id(task)}.json"
+
+
+def world(k):
+    task, trig, tgt, func, spatial, action, ftype, _ = SCENES[k]
+    state, goal = TRUTH[k]
+    ref = lambda label: {"id": node_id(label), "label": label}
+    return {
+        "task_instruction": task,
+        "action_type": action,
+        "function_type": ftype,
+        "nodes": [ref(trig), dict(ref(tgt), state=state)],
+        "edges": [{"relation_id": "e1", "functional_relationship": func,
+                   "object1": ref(trig), "object2": ref(tgt),
+                   "spatial_relations": spatial, "is_touching": "touching" in spatial}],
+        "goal": [{"node": node_id(tgt), "state": goal}],
+    }
 
 
 def items(rng):
@@ -75,6 +117,8 @@ def items(rng):
             "tier": tier,
             "capability": cap,
         }
+        if TRUTH[i % len(SCENES)] is not None:
+            item["world"] = world_name(i % len(SCENES))
         out.append((item, SCENES[i % len(SCENES)]))
     return out
 
@@ -112,6 +156,11 @@ def answer(item, quality, rng):
 
 def main():
     rng = random.Random(15)
+    (HERE / "worlds").mkdir(exist_ok=True)
+    for k in range(len(SCENES)):
+        if TRUTH[k] is not None:
+            with open(HERE / world_name(k), "w") as f:
+                f.write(json.dumps(world(k), indent=1) + "\n")
     its = items(rng)
     with open(HERE / "items.jsonl", "w") as f:
         for item, _ in its:

@@ -1,11 +1,15 @@
 //! `momagraph bench`: MomaGraph-Bench-style multiple-choice items through a
-//! VLM backend; accuracy per tier and capability; a resumable results file.
+//! VLM backend; accuracy per tier and capability (or, in graph-then-plan
+//! mode, executable-plan success with the graph reward beside it); a
+//! resumable results file.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use momagraph::bench::{Mode, Summary, load_items, run_bench, summarize};
+use momagraph::bench::{
+    Mode, PlanStats, PlanSummary, Summary, load_items, run_bench, summarize, summarize_plan,
+};
 
 use crate::cli::output::{print_error, print_stdout};
 use crate::cli::perceive::{BackendKind, BackendOptions, make_backend};
@@ -17,6 +21,9 @@ pub enum ModeArg {
     Direct,
     /// A scene graph first, then the question with the graph as context.
     GraphThenAnswer,
+    /// A scene graph, compiled, planned and run in the item's world: success
+    /// per tier, with the graph reward.
+    GraphThenPlan,
 }
 
 /// Arguments of `momagraph bench`.
@@ -24,7 +31,8 @@ pub enum ModeArg {
 #[command(
     after_help = "Items are JSON lines with idx, images (or image), task_instruction, \
 question, options (a list or one string), correct_answer ((C) or C), and optional tier and \
-capability. Each finished item is appended to --results at once; a run with the same results \
+capability; graph-then-plan items also name a world file (`world`, whose `goal` is the true \
+goal). Each finished item is appended to --results at once; a run with the same results \
 file skips the items already there for its mode, so a killed run resumes where it stopped. \
 The built-in set: examples/bench/items.jsonl with replays in examples/bench/replay/. \
 Exit status: 0 done, 1 bad input."
@@ -77,6 +85,48 @@ fn table(
     out
 }
 
+fn plan_table(title: &str, rows: &std::collections::BTreeMap<String, PlanStats>) -> String {
+    let mut out = format!(
+        "{title:<22} {:>5} {:>7} {:>8} {:>6} {:>6} {:>7} {:>6} {:>7}\n",
+        "items", "success", "rate", "missed", "stop", "no-plan", "format", "reward"
+    );
+    for (k, a) in rows {
+        out.push_str(&format!(
+            "{k:<22} {:>5} {:>7} {:>7.1}% {:>6} {:>6} {:>7} {:>6} {:>7.3}\n",
+            a.items,
+            a.success,
+            100.0 * a.rate(),
+            a.goal_not_reached,
+            a.safe_stop,
+            a.not_planned,
+            a.format_failure,
+            a.mean_reward
+        ));
+    }
+    out
+}
+
+fn render_plan(s: &PlanSummary, backend: &str) -> String {
+    let o = &s.overall;
+    let mut out = format!(
+        "{backend}, graph-then-plan: {}/{} executed successfully ({:.1}%), mean graph reward {:.3}; \
+{} goal not reached, {} safe stops, {} not planned, {} format failures, {} without a world\n\n",
+        o.success,
+        o.items - o.no_world,
+        100.0 * o.rate(),
+        o.mean_reward,
+        o.goal_not_reached,
+        o.safe_stop,
+        o.not_planned,
+        o.format_failure,
+        o.no_world
+    );
+    out.push_str(&plan_table("tier", &s.tiers));
+    out.push('\n');
+    out.push_str(&plan_table("capability", &s.capabilities));
+    out
+}
+
 fn render(s: &Summary, mode: Mode, backend: &str) -> String {
     let mut out = format!(
         "{backend}, {}: {}/{} correct ({:.1}%), {} without a readable choice\n\n",
@@ -96,6 +146,7 @@ fn execute(args: &BenchArgs) -> Result<u8, String> {
     let mode = match args.mode {
         ModeArg::Direct => Mode::Direct,
         ModeArg::GraphThenAnswer => Mode::GraphThenAnswer,
+        ModeArg::GraphThenPlan => Mode::GraphThenPlan,
     };
     if args.backend.backend == BackendKind::Replay && args.backend.responses.is_none() {
         return Err("--backend replay needs --responses FILE".into());
@@ -148,15 +199,22 @@ fn execute(args: &BenchArgs) -> Result<u8, String> {
             "warning: {errors} items have no answer because the backend failed (see the results file)"
         );
     }
-    let summary = summarize(&report.results);
+    let summary = if mode == Mode::GraphThenPlan {
+        serde_json::to_value(summarize_plan(&report.results))
+    } else {
+        serde_json::to_value(summarize(&report.results))
+    }
+    .map_err(|e| e.to_string())?;
     let text = if args.json {
         let v = serde_json::json!({
             "backend": backend.name(), "mode": mode.as_str(), "results": results.display().to_string(),
             "summary": summary,
         });
         format!("{v}\n")
+    } else if mode == Mode::GraphThenPlan {
+        render_plan(&summarize_plan(&report.results), &backend.name())
     } else {
-        render(&summary, mode, &backend.name())
+        render(&summarize(&report.results), mode, &backend.name())
     };
     print_stdout(&text).map_err(|e| e.to_string())?;
     Ok(0)
