@@ -562,10 +562,13 @@ fn bench_builtin_set_runs_graph_then_plan() {
         ));
     }
     // Good: every graph right; only the four microwave items (believed
-    // closed already) miss the goal. Poor: its truncated graphs fail format.
+    // closed already) miss the goal. Mixed names wrong triggers now and
+    // then; poor's truncated graphs fail format.
     assert_eq!(successes[0], (32, 0), "{successes:?}");
+    assert_eq!(successes[1].1, 0, "{successes:?}");
+    assert!(successes[2].1 > 0, "{successes:?}");
     assert!(
-        successes[2].0 < successes[0].0 && successes[2].1 > 0,
+        successes[0].0 > successes[1].0 && successes[1].0 > successes[2].0,
         "{successes:?}"
     );
 }

@@ -2,8 +2,9 @@
 """Writes the built-in bench set: items.jsonl (40 MomaGraph-Bench-style
 multiple-choice items, text only) and replay outputs of three qualities in
 replay/: good (every answer right, well-formed graphs), mixed (about 60 %
-right, some choices only as a last "(X)", some missing), poor (about 25 %
-right, broken and truncated graphs). Also the worlds of graph-then-plan in
+right, some choices only as a last "(X)", some missing, some graphs naming a
+wrong trigger), poor (about 25 % right, broken and truncated graphs, some
+without their edge). Also the worlds of graph-then-plan in
 worlds/: one per scene (the air conditioner's excepted: turning it up is a
 setting the goal format cannot state), the scene's truth with its states and
 its true `goal`. Deterministic: run it again and the files do not change.
@@ -123,8 +124,15 @@ def items(rng):
     return out
 
 
-def graph(scene, quality, rng):
+def graph(scene, quality, rng, prng):
     task, trig, tgt, func, spatial, action, ftype, _ = scene
+    # Errors that matter to execution (drawn from their own generator, so
+    # the other outputs stay as they were): mixed names a wrong trigger now
+    # and then, poor sometimes leaves the edge out.
+    wrong_trigger = quality == "mixed" and prng.random() < 0.2
+    no_edge = quality == "poor" and prng.random() < 0.3
+    if wrong_trigger:
+        trig = prng.choice(DISTRACTORS)
     g = {
         "task_instruction": task,
         "nodes": [trig, tgt],
@@ -133,6 +141,8 @@ def graph(scene, quality, rng):
         "action_type": action,
         "function_type": ftype,
     }
+    if no_edge:
+        g["edges"] = []
     text = json.dumps(g)
     if quality == "poor" and rng.random() < 0.5:
         return f"The {trig} is probably relevant.\nAnswer: {text[: len(text) // 2]}"
@@ -167,9 +177,10 @@ def main():
             f.write(json.dumps(item) + "\n")
     for quality in ["good", "mixed", "poor"]:
         qrng = random.Random(f"{quality}-15")
+        prng = random.Random(f"{quality}-plan-15")
         with open(HERE / "replay" / f"{quality}.jsonl", "w") as f:
             for item, scene in its:
-                f.write(json.dumps({"id": f"{item['idx']}:graph", "output": graph(scene, quality, qrng)}) + "\n")
+                f.write(json.dumps({"id": f"{item['idx']}:graph", "output": graph(scene, quality, qrng, prng)}) + "\n")
                 f.write(json.dumps({"id": item["idx"], "output": answer(item, quality, qrng)}) + "\n")
 
 
