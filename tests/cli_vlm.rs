@@ -572,3 +572,74 @@ fn bench_builtin_set_runs_graph_then_plan() {
         "{successes:?}"
     );
 }
+
+#[test]
+fn bench_sends_the_builtin_views_to_an_openai_server() {
+    // A server that records each request and answers with a choice.
+    let l = TcpListener::bind("127.0.0.1:0").unwrap();
+    let url = format!("http://{}/v1", l.local_addr().unwrap());
+    let (tx, rx) = std::sync::mpsc::channel::<Vec<u8>>();
+    let body = serde_json::json!({"choices": [{"message": {"content": "Final Choice: (A)"}, "finish_reason": "stop"}]})
+        .to_string();
+    std::thread::spawn(move || {
+        let Ok((mut s, _)) = l.accept() else { return };
+        let mut buf = Vec::new();
+        let mut tmp = [0u8; 65536];
+        while let Ok(n) = s.read(&mut tmp) {
+            if n == 0 {
+                break;
+            }
+            buf.extend_from_slice(&tmp[..n]);
+            if buf.ends_with(b"}") {
+                break;
+            }
+        }
+        let _ = write!(
+            s,
+            "HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+            body.len()
+        );
+        let _ = tx.send(buf);
+    });
+    // The first built-in item, its view resolved against the built-in folder.
+    let builtin = root().join("examples/bench/items.jsonl");
+    let first = std::fs::read_to_string(&builtin).unwrap();
+    let mut item: serde_json::Value = serde_json::from_str(first.lines().next().unwrap()).unwrap();
+    let image = root()
+        .join("examples/bench")
+        .join(item["images"][0].as_str().unwrap());
+    assert!(
+        std::fs::read(&image)
+            .unwrap()
+            .starts_with(b"\x89PNG\r\n\x1a\n")
+    );
+    item["images"] = serde_json::json!([image.display().to_string()]);
+    item.as_object_mut().unwrap().remove("world");
+    let items = scratch("openai-items.jsonl");
+    std::fs::write(&items, format!("{item}\n")).unwrap();
+    let results = scratch("openai-results.jsonl");
+    let _ = std::fs::remove_file(&results);
+    let (code, out, err) = run(&[
+        "bench",
+        items.to_str().unwrap(),
+        "--backend",
+        "openai",
+        "--base-url",
+        &url,
+        "--model",
+        "momagraph-r1",
+        "--results",
+        results.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let request = String::from_utf8(rx.recv().unwrap()).unwrap();
+    // The view travels as a base64 PNG data URL ("iVBORw0KGgo" is the PNG signature).
+    assert!(
+        request.contains("data:image/png;base64,iVBORw0KGgo"),
+        "{request}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    // Item 0's answer is (A).
+    assert_eq!(v["summary"]["overall"]["correct"], 1, "{out}");
+}

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Writes the built-in bench set: items.jsonl (40 MomaGraph-Bench-style
-multiple-choice items, text only) and replay outputs of three qualities in
+multiple-choice items, each with one small schematic view in images/) and replay outputs of three qualities in
 replay/: good (every answer right, well-formed graphs), mixed (about 60 %
 right, some choices only as a last "(X)", some missing, some graphs naming a
 wrong trigger), poor (about 25 % right, broken and truncated graphs, some
@@ -13,6 +13,8 @@ its true `goal`. Deterministic: run it again and the files do not change.
 """
 import json
 import random
+import struct
+import zlib
 from pathlib import Path
 
 HERE = Path(__file__).parent
@@ -54,6 +56,47 @@ SPATIAL_WORDS = {
 }
 CAPABILITIES = ["functional relation", "action type", "spatial relation", "state"]
 LETTERS = "ABCD"
+
+
+def png(width, height, pixel):
+    """A truecolour PNG of `pixel(x, y) -> (r, g, b)`, written with zlib only."""
+    rows = b"".join(
+        b"\x00" + b"".join(bytes(pixel(x, y)) for x in range(width)) for y in range(height)
+    )
+
+    def chunk(kind, data):
+        body = kind + data
+        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body) & 0xFFFFFFFF)
+
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
+            + chunk(b"IDAT", zlib.compress(rows, 9)) + chunk(b"IEND", b""))
+
+
+def view(k):
+    """A small schematic view of scene k: the trigger (a small box) and the
+    target (a large one) on a floor, placed by the scene's first spatial
+    relation. Not a photograph: it gives the image path real PNGs."""
+    _, _, _, _, spatial, *_ = SCENES[k]
+    w, h = 64, 48
+    target = (30, 14, 56, 40)
+    trigger = {"higher_than": (8, 4, 18, 12), "lower_than": (8, 36, 18, 44),
+               "left_of": (4, 22, 14, 32), "right_of": (4, 22, 14, 32),
+               "in_front_of": (8, 30, 20, 42), "touching": (24, 20, 31, 30),
+               "close": (18, 24, 28, 34), "far": (2, 2, 10, 10)}[spatial[0]]
+    hue = [(200, 60, 60), (60, 160, 60), (60, 90, 200), (200, 160, 40), (150, 60, 170)][k % 5]
+
+    def inside(box, x, y):
+        return box[0] <= x < box[2] and box[1] <= y < box[3]
+
+    def pixel(x, y):
+        if inside(trigger, x, y):
+            return (30, 30, 30)
+        if inside(target, x, y):
+            return hue
+        return (225, 225, 215) if y < 36 else (160, 130, 100)
+
+    return png(w, h, pixel)
 
 
 def node_id(label):
@@ -110,7 +153,7 @@ def items(rng):
         options.insert(pos, right)
         item = {
             "idx": i,
-            "images": [],
+            "images": [f"images/scene{i % len(SCENES)}.png"],
             "task_instruction": task,
             "question": q,
             "options": options if i % 5 else " ".join(f"({LETTERS[k]}) {o}" for k, o in enumerate(options)),
@@ -167,6 +210,9 @@ def answer(item, quality, rng):
 def main():
     rng = random.Random(15)
     (HERE / "worlds").mkdir(exist_ok=True)
+    (HERE / "images").mkdir(exist_ok=True)
+    for k in range(len(SCENES)):
+        (HERE / "images" / f"scene{k}.png").write_bytes(view(k))
     for k in range(len(SCENES)):
         if TRUTH[k] is not None:
             with open(HERE / world_name(k), "w") as f:
