@@ -1,15 +1,20 @@
 #!/usr/bin/env python3
 """Writes the built-in bench set: items.jsonl (40 MomaGraph-Bench-style
-multiple-choice items, text only) and replay outputs of three qualities in
+multiple-choice items, each with one small schematic view in images/) and replay outputs of three qualities in
 replay/: good (every answer right, well-formed graphs), mixed (about 60 %
-right, some choices only as a last "(X)", some missing), poor (about 25 %
-right, broken and truncated graphs). Deterministic: run it again and the
-files do not change.
+right, some choices only as a last "(X)", some missing, some graphs naming a
+wrong trigger), poor (about 25 % right, broken and truncated graphs, some
+without their edge). Also the worlds of graph-then-plan in
+worlds/: one per scene (the air conditioner's excepted: turning it up is a
+setting the goal format cannot state), the scene's truth with its states and
+its true `goal`. Deterministic: run it again and the files do not change.
 
     python3 examples/bench/make_builtin.py
 """
 import json
 import random
+import struct
+import zlib
 from pathlib import Path
 
 HERE = Path(__file__).parent
@@ -27,6 +32,21 @@ SCENES = [
     ("Close the microwave.", "microwave door", "microwave", "open_or_close", ["touching", "in_front_of"], "push", "open_close_control", "closed"),
     ("Charge the phone.", "charger", "phone", "power_by", ["close", "left_of"], "insert", "power_supply", "charging"),
 ]
+# The true initial state of each scene's target and the true goal (None:
+# the scene has no world). The goals are what the task means in this
+# system's domain: "power on the toaster" with an insert action is its plug.
+TRUTH = [
+    ({"power": "off", "plugged": False}, {"plugged": True}),
+    ({"power": "off"}, {"power": "on"}),
+    ({"door": "closed"}, {"door": "open"}),
+    ({"power": "off"}, {"power": "on"}),
+    ({"power": "off"}, {"power": "on"}),
+    ({"power": "off"}, {"power": "on"}),
+    ({"door": "closed"}, {"door": "open"}),
+    None,
+    ({"door": "open"}, {"door": "closed"}),
+    ({"plugged": False}, {"plugged": True}),
+]
 DISTRACTORS = ["sofa", "dining table", "window", "rug", "book shelf", "plant", "mirror", "trash can"]
 ACTIONS = ["press", "rotate", "pull", "push", "open", "close", "insert"]
 SPATIAL_WORDS = {
@@ -36,6 +56,72 @@ SPATIAL_WORDS = {
 }
 CAPABILITIES = ["functional relation", "action type", "spatial relation", "state"]
 LETTERS = "ABCD"
+
+
+def png(width, height, pixel):
+    """A truecolour PNG of `pixel(x, y) -> (r, g, b)`, written with zlib only."""
+    rows = b"".join(
+        b"\x00" + b"".join(bytes(pixel(x, y)) for x in range(width)) for y in range(height)
+    )
+
+    def chunk(kind, data):
+        body = kind + data
+        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body) & 0xFFFFFFFF)
+
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
+            + chunk(b"IDAT", zlib.compress(rows, 9)) + chunk(b"IEND", b""))
+
+
+def view(k):
+    """A small schematic view of scene k: the trigger (a small box) and the
+    target (a large one) on a floor, placed by the scene's first spatial
+    relation. Not a photograph: it gives the image path real PNGs."""
+    _, _, _, _, spatial, *_ = SCENES[k]
+    w, h = 64, 48
+    target = (30, 14, 56, 40)
+    trigger = {"higher_than": (8, 4, 18, 12), "lower_than": (8, 36, 18, 44),
+               "left_of": (4, 22, 14, 32), "right_of": (4, 22, 14, 32),
+               "in_front_of": (8, 30, 20, 42), "touching": (24, 20, 31, 30),
+               "close": (18, 24, 28, 34), "far": (2, 2, 10, 10)}[spatial[0]]
+    hue = [(200, 60, 60), (60, 160, 60), (60, 90, 200), (200, 160, 40), (150, 60, 170)][k % 5]
+
+    def inside(box, x, y):
+        return box[0] <= x < box[2] and box[1] <= y < box[3]
+
+    def pixel(x, y):
+        if inside(trigger, x, y):
+            return (30, 30, 30)
+        if inside(target, x, y):
+            return hue
+        return (225, 225, 215) if y < 36 else (160, 130, 100)
+
+    return png(w, h, pixel)
+
+
+def node_id(label):
+    return "_".join("".join(c if c.isalnum() else " " for c in label.lower()).split())
+
+
+def world_name(k):
+    task = SCENES[k][0]
+    return f"worlds/scene{k}_{node_id(task)}.json"
+
+
+def world(k):
+    task, trig, tgt, func, spatial, action, ftype, _ = SCENES[k]
+    state, goal = TRUTH[k]
+    ref = lambda label: {"id": node_id(label), "label": label}
+    return {
+        "task_instruction": task,
+        "action_type": action,
+        "function_type": ftype,
+        "nodes": [ref(trig), dict(ref(tgt), state=state)],
+        "edges": [{"relation_id": "e1", "functional_relationship": func,
+                   "object1": ref(trig), "object2": ref(tgt),
+                   "spatial_relations": spatial, "is_touching": "touching" in spatial}],
+        "goal": [{"node": node_id(tgt), "state": goal}],
+    }
 
 
 def items(rng):
@@ -67,7 +153,7 @@ def items(rng):
         options.insert(pos, right)
         item = {
             "idx": i,
-            "images": [],
+            "images": [f"images/scene{i % len(SCENES)}.png"],
             "task_instruction": task,
             "question": q,
             "options": options if i % 5 else " ".join(f"({LETTERS[k]}) {o}" for k, o in enumerate(options)),
@@ -75,12 +161,21 @@ def items(rng):
             "tier": tier,
             "capability": cap,
         }
+        if TRUTH[i % len(SCENES)] is not None:
+            item["world"] = world_name(i % len(SCENES))
         out.append((item, SCENES[i % len(SCENES)]))
     return out
 
 
-def graph(scene, quality, rng):
+def graph(scene, quality, rng, prng):
     task, trig, tgt, func, spatial, action, ftype, _ = scene
+    # Errors that matter to execution (drawn from their own generator, so
+    # the other outputs stay as they were): mixed names a wrong trigger now
+    # and then, poor sometimes leaves the edge out.
+    wrong_trigger = quality == "mixed" and prng.random() < 0.2
+    no_edge = quality == "poor" and prng.random() < 0.3
+    if wrong_trigger:
+        trig = prng.choice(DISTRACTORS)
     g = {
         "task_instruction": task,
         "nodes": [trig, tgt],
@@ -89,6 +184,8 @@ def graph(scene, quality, rng):
         "action_type": action,
         "function_type": ftype,
     }
+    if no_edge:
+        g["edges"] = []
     text = json.dumps(g)
     if quality == "poor" and rng.random() < 0.5:
         return f"The {trig} is probably relevant.\nAnswer: {text[: len(text) // 2]}"
@@ -112,15 +209,24 @@ def answer(item, quality, rng):
 
 def main():
     rng = random.Random(15)
+    (HERE / "worlds").mkdir(exist_ok=True)
+    (HERE / "images").mkdir(exist_ok=True)
+    for k in range(len(SCENES)):
+        (HERE / "images" / f"scene{k}.png").write_bytes(view(k))
+    for k in range(len(SCENES)):
+        if TRUTH[k] is not None:
+            with open(HERE / world_name(k), "w") as f:
+                f.write(json.dumps(world(k), indent=1) + "\n")
     its = items(rng)
     with open(HERE / "items.jsonl", "w") as f:
         for item, _ in its:
             f.write(json.dumps(item) + "\n")
     for quality in ["good", "mixed", "poor"]:
         qrng = random.Random(f"{quality}-15")
+        prng = random.Random(f"{quality}-plan-15")
         with open(HERE / "replay" / f"{quality}.jsonl", "w") as f:
             for item, scene in its:
-                f.write(json.dumps({"id": f"{item['idx']}:graph", "output": graph(scene, quality, qrng)}) + "\n")
+                f.write(json.dumps({"id": f"{item['idx']}:graph", "output": graph(scene, quality, qrng, prng)}) + "\n")
                 f.write(json.dumps({"id": item["idx"], "output": answer(item, quality, qrng)}) + "\n")
 
 

@@ -15,6 +15,7 @@
 //! be scored (not JSON, no `pred`, an unreadable ground truth): one bad line
 //! never stops the batch.
 
+use std::borrow::Cow;
 use std::io::{BufRead, Write};
 
 use momagraph_graph::json::{from_value, parse_graph};
@@ -23,7 +24,7 @@ use serde_json::Value;
 use serde_json::value::RawValue;
 
 use crate::length::LengthMeasure;
-use crate::reward::{Reward, RewardConfig, ScoreGraph, score_text};
+use crate::reward::{Reward, RewardConfig, ScoreGraph, score_text, score_text_full};
 
 /// Why a batch stopped (only I/O; bad lines are reported in the output).
 #[derive(Debug, thiserror::Error)]
@@ -57,30 +58,67 @@ pub struct BatchSummary {
 struct Line<'a> {
     #[serde(default)]
     id: Option<Value>,
-    pred: String,
+    #[serde(borrow)]
+    pred: Cow<'a, str>,
     #[serde(borrow)]
     gt: &'a RawValue,
     #[serde(default)]
     length: Option<f64>,
 }
 
-/// The ground truth of the previous line, reduced, keyed by its raw text.
+/// Which way lines are scored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ScorePath {
+    /// The fast path ([`crate::fast`]) where it applies, else the full one.
+    #[default]
+    Fast,
+    /// Always the full path (a `Value`, a `TaskGraph`, its reduction): the
+    /// reference the fast path is tested and benchmarked against.
+    Full,
+}
+
+/// The ground truth of the previous line, reduced, keyed by its raw text;
+/// and the path lines are scored by.
 #[derive(Default)]
 pub struct GtCache {
     last: Option<(String, ScoreGraph)>,
+    path: ScorePath,
 }
 
 impl GtCache {
+    /// An empty cache for lines scored by `path`.
+    pub fn new(path: ScorePath) -> GtCache {
+        GtCache { last: None, path }
+    }
+
     fn get(&mut self, raw: &str) -> Result<&ScoreGraph, String> {
         let hit = self.last.as_ref().is_some_and(|(k, _)| k == raw);
         if !hit {
-            let v: Value = serde_json::from_str(raw).map_err(|e| e.to_string())?;
-            let g = match v {
-                Value::String(s) => parse_graph(&s),
-                v => from_value(v),
+            let fast = match self.path {
+                ScorePath::Fast => crate::fast::reduce_graph(raw),
+                ScorePath::Full => None,
+            };
+            let g = match fast {
+                Some(g) => g,
+                None => {
+                    let v: Value = serde_json::from_str(raw).map_err(|e| e.to_string())?;
+                    let g = match v {
+                        Value::String(s) => parse_graph(&s),
+                        v => from_value(v),
+                    }
+                    .map_err(|e| e.to_string())?;
+                    ScoreGraph::from_graph(&g)
+                }
+            };
+            match &mut self.last {
+                // Reuse the key's buffer.
+                Some((k, cached)) => {
+                    k.clear();
+                    k.push_str(raw);
+                    *cached = g;
+                }
+                None => self.last = Some((raw.to_string(), g)),
             }
-            .map_err(|e| e.to_string())?;
-            self.last = Some((raw.to_string(), ScoreGraph::from_graph(&g)));
         }
         match &self.last {
             Some((_, g)) => Ok(g),
@@ -89,12 +127,35 @@ impl GtCache {
     }
 }
 
-#[derive(Serialize)]
-struct Scored<'a> {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    id: Option<&'a Value>,
-    #[serde(flatten)]
-    reward: Reward,
+/// Writes `{"id", "action", "nodes", "edges", "format", "length",
+/// "overall"}` (no `id` when the line had none), as serde_json writes the
+/// struct, without going through a flattened map.
+fn write_scored(buf: &mut Vec<u8>, id: Option<&Value>, r: &Reward) -> serde_json::Result<()> {
+    buf.push(b'{');
+    if let Some(id) = id {
+        buf.extend_from_slice(b"\"id\":");
+        serde_json::to_writer(&mut *buf, id)?;
+        buf.push(b',');
+    }
+    let terms = [
+        ("action", r.action),
+        ("nodes", r.nodes),
+        ("edges", r.edges),
+        ("format", r.format),
+        ("length", r.length),
+        ("overall", r.overall),
+    ];
+    for (i, (name, v)) in terms.into_iter().enumerate() {
+        if i > 0 {
+            buf.push(b',');
+        }
+        buf.push(b'"');
+        buf.extend_from_slice(name.as_bytes());
+        buf.extend_from_slice(b"\":");
+        serde_json::to_writer(&mut *buf, &v)?;
+    }
+    buf.push(b'}');
+    Ok(())
 }
 
 #[derive(Serialize)]
@@ -115,6 +176,7 @@ pub fn score_line(
 ) -> Result<(Option<Value>, Reward), (Option<Value>, String)> {
     let l: Line =
         serde_json::from_str(line).map_err(|e| (None, format!("not a score line: {e}")))?;
+    let path = cache.path;
     let gt = match cache.get(l.gt.get()) {
         Ok(g) => g,
         Err(e) => return Err((l.id, format!("gt: {e}"))),
@@ -126,40 +188,61 @@ pub fn score_line(
             Err(e) => return Err((l.id, e.to_string())),
         },
     };
-    Ok((l.id, score_text(&l.pred, gt, len, cfg)))
+    let reward = match path {
+        ScorePath::Fast => score_text(&l.pred, gt, len, cfg),
+        ScorePath::Full => score_text_full(&l.pred, gt, len, cfg),
+    };
+    Ok((l.id, reward))
 }
 
 /// Scores every line of `input`, writing one JSON line per input line.
 pub fn score_jsonl(
     input: impl BufRead,
+    out: impl Write,
+    measure: &LengthMeasure,
+    cfg: &RewardConfig,
+) -> Result<BatchSummary, BatchError> {
+    score_jsonl_with(input, out, measure, cfg, ScorePath::Fast)
+}
+
+/// [`score_jsonl`] by the given path (the output is the same either way).
+pub fn score_jsonl_with(
+    mut input: impl BufRead,
     mut out: impl Write,
     measure: &LengthMeasure,
     cfg: &RewardConfig,
+    path: ScorePath,
 ) -> Result<BatchSummary, BatchError> {
     let mut summary = BatchSummary::default();
     let mut total = 0.0;
     let mut buf = Vec::with_capacity(256);
-    let mut cache = GtCache::default();
-    for (i, line) in input.lines().enumerate() {
-        let line = line.map_err(|source| BatchError::Read {
-            line: i + 1,
-            source,
-        })?;
+    let mut cache = GtCache::new(path);
+    let mut text = String::with_capacity(4096);
+    for i in 0.. {
+        text.clear();
+        let read = input
+            .read_line(&mut text)
+            .map_err(|source| BatchError::Read {
+                line: i + 1,
+                source,
+            })?;
+        if read == 0 {
+            break;
+        }
+        // As `BufRead::lines`: without the `\n` or `\r\n` ending.
+        let line = match text.strip_suffix('\n') {
+            Some(l) => l.strip_suffix('\r').unwrap_or(l),
+            None => &text,
+        };
         if line.trim().is_empty() {
             continue;
         }
         buf.clear();
-        let written = match score_line(&line, &mut cache, measure, cfg) {
+        let written = match score_line(line, &mut cache, measure, cfg) {
             Ok((id, reward)) => {
                 summary.scored += 1;
                 total += reward.overall;
-                serde_json::to_writer(
-                    &mut buf,
-                    &Scored {
-                        id: id.as_ref(),
-                        reward,
-                    },
-                )
+                write_scored(&mut buf, id.as_ref(), &reward)
             }
             Err((id, error)) => {
                 summary.errors += 1;
@@ -229,6 +312,42 @@ mod tests {
         assert_eq!(lines[3]["id"], 3);
         assert!(lines[3]["error"].as_str().unwrap().starts_with("gt:"));
         assert_eq!(s.mean_overall, 0.75);
+    }
+
+    #[test]
+    fn scored_lines_are_written_as_the_flattened_struct() {
+        #[derive(Serialize)]
+        struct Scored<'a> {
+            #[serde(skip_serializing_if = "Option::is_none")]
+            id: Option<&'a Value>,
+            #[serde(flatten)]
+            reward: Reward,
+        }
+        let r = Reward {
+            action: 0.0,
+            nodes: 2.0 / 3.0,
+            edges: 0.75,
+            format: 1.0,
+            length: -0.125,
+            overall: 0.577_777_777_777_777_8,
+        };
+        for id in [
+            None,
+            Some(serde_json::json!(7)),
+            Some(serde_json::json!({"a": "b\"c"})),
+        ] {
+            let mut buf = Vec::new();
+            write_scored(&mut buf, id.as_ref(), &r).unwrap();
+            let want = serde_json::to_vec(&Scored {
+                id: id.as_ref(),
+                reward: r,
+            })
+            .unwrap();
+            assert_eq!(
+                String::from_utf8(buf).unwrap(),
+                String::from_utf8(want).unwrap()
+            );
+        }
     }
 
     #[test]
