@@ -16,6 +16,48 @@ pub enum Status {
         /// Why, in words (`knob1 not found`, `the door is stuck`).
         reason: String,
     },
+    /// The connection to the robot was lost and the outcome could not be
+    /// learned: the skill may or may not have run (the executor stops).
+    Unknown {
+        /// Why, in words.
+        reason: String,
+    },
+    /// The robot could not be reached; the skill was not sent (the
+    /// executor stops).
+    Unreachable {
+        /// Why, in words.
+        reason: String,
+    },
+    /// The skill was cancelled (Ctrl-C; the executor stops).
+    Cancelled {
+        /// Why, in words.
+        reason: String,
+    },
+}
+
+impl Status {
+    /// Why the run must stop safely after this status: the robot's state
+    /// is not known well enough to go on (`None` for success and failure).
+    pub fn stop_reason(&self) -> Option<String> {
+        match self {
+            Status::Success | Status::Failure { .. } => None,
+            Status::Unknown { reason } => Some(format!("the outcome is unknown: {reason}")),
+            Status::Unreachable { reason } => Some(format!("the robot is unreachable: {reason}")),
+            Status::Cancelled { reason } => Some(format!("cancelled: {reason}")),
+        }
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Status::Success => f.write_str("ok"),
+            Status::Failure { reason } => write!(f, "FAILED: {reason}"),
+            Status::Unknown { reason } => write!(f, "OUTCOME UNKNOWN: {reason}"),
+            Status::Unreachable { reason } => write!(f, "NOT SENT: {reason}"),
+            Status::Cancelled { reason } => write!(f, "CANCELLED: {reason}"),
+        }
+    }
 }
 
 /// What one skill call returned.

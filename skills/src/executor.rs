@@ -543,6 +543,9 @@ impl Loop<'_> {
     ) -> Option<Stop> {
         let touched = call.touched();
         let outcome = adapter.execute(call);
+        if let Some(why) = outcome.status.stop_reason() {
+            return Some(self.stop_unknown(call, &outcome, why));
+        }
         self.actions += 1;
         self.time += outcome.duration_s;
         let target = call
@@ -689,6 +692,30 @@ impl Loop<'_> {
             replan: None,
         });
         stop
+    }
+}
+
+impl Loop<'_> {
+    /// A step whose outcome leaves the robot's state unknown (connection
+    /// lost, cancelled, unreachable): no graph update, a safe stop.
+    fn stop_unknown(&mut self, call: &SkillCall, outcome: &crate::Outcome, why: String) -> Stop {
+        // A skill that may have run counts as a call made.
+        let sent = !matches!(outcome.status, Status::Unreachable { .. });
+        if sent {
+            self.actions += 1;
+        }
+        self.time += outcome.duration_s;
+        self.timeline.push(TimelineEntry {
+            step: self.actions + usize::from(!sent),
+            call: call.clone(),
+            outcome: outcome.status.clone(),
+            duration_s: outcome.duration_s,
+            observation: ObservationSummary::default(),
+            update: Vec::new(),
+            divergence: vec![why.clone()],
+            replan: None,
+        });
+        Stop::Safe(format!("stopped at {}: {why}", call.text))
     }
 }
 

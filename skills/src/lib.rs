@@ -11,13 +11,18 @@
 //!   [`Simulator`]) with seeded failure injection;
 //! - [`executor`]: the loop that executes, observes, updates the belief
 //!   graph, detects divergence, re-plans with bounded retries per edge and
-//!   stops safely, keeping a timeline ([`run`], [`Report`]).
+//!   stops safely, keeping a timeline ([`run`], [`Report`]);
+//! - [`remote`] (feature `remote`, on by default): the remote skill protocol
+//!   of `skills/PROTOCOL.md`, its client adapter ([`remote::RemoteAdapter`])
+//!   and its server over any adapter ([`remote::serve`]).
 //!
 //! The world-file format is documented in `skills/README.md`.
 
 pub mod adapter;
 pub mod effects;
 pub mod executor;
+#[cfg(feature = "remote")]
+pub mod remote;
 pub mod sim;
 pub mod skill;
 
