@@ -51,6 +51,8 @@ enum Command {
     Plan(cli::plan::PlanArgs),
     /// Execute a belief graph's plan on the simulator: observe, update the graph, re-plan.
     Run(cli::run::RunArgs),
+    /// Serve the remote skill protocol on a TCP port, backed by the simulator over a world file.
+    SkillServer(cli::skill_server::SkillServerArgs),
     /// Score a model output against a ground-truth graph (the graph reward), or a JSONL batch.
     Score(cli::score::ScoreArgs),
     /// Ask a VLM backend for the task scene graph of images and an instruction.
@@ -91,6 +93,7 @@ fn main() -> ExitCode {
         Command::ValidatePlan(args) => cli::validate_plan::run(args),
         Command::Plan(args) => cli::plan::run(args),
         Command::Run(args) => cli::run::run(args),
+        Command::SkillServer(args) => cli::skill_server::run(args),
         Command::Score(args) => cli::score::run(args),
         Command::Perceive(args) => cli::perceive::run(args),
         Command::Bench(args) => cli::bench::run(args),

@@ -11,5 +11,6 @@ pub mod pipeline;
 pub mod plan;
 pub mod run;
 pub mod score;
+pub mod skill_server;
 pub mod validate;
 pub mod validate_plan;

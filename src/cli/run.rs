@@ -1,7 +1,7 @@
-//! `momagraph run`: the closed loop on the household simulator. Plans for
-//! the belief graph, executes each step on the world, observes, updates the
-//! graph and re-plans, and prints the run step by step or as one JSON
-//! report.
+//! `momagraph run`: the closed loop on the household simulator, or on a
+//! robot through the remote skill protocol (`--robot`). Plans for the
+//! belief graph, executes each step, observes, updates the graph and
+//! re-plans, and prints the run step by step or as one JSON report.
 //!
 //! Exit codes: 0 the goal was reached; 1 bad input or a safe stop (the
 //! report says why); 2 usage error.
@@ -10,7 +10,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 use momagraph::skills::{
-    Report, RunConfig, SimConfig, Simulator, Status, World, WorldError, run as run_loop,
+    Report, RunConfig, SimConfig, Simulator, SkillAdapter, World, WorldError, run as run_loop,
 };
 use serde_json::{Value, json};
 
@@ -24,7 +24,10 @@ use super::pipeline::{failure, load_and_compile};
 the loop: after each skill the robot observes what it can see, the graph is updated \
 (hypotheses confirmed or pruned, states set, missing objects marked, new objects added), \
 divergence is detected and the task re-planned, with bounded retries per edge and a safe \
-stop after repeated failure. The world file holds the truth (skills/README.md).",
+stop after repeated failure. The world file holds the truth (skills/README.md). With \
+--robot the skills run on a robot's skill server instead (skills/PROTOCOL.md; e.g. \
+`momagraph skill-server` or examples/robot/skill_server.py); a lost connection whose \
+outcome cannot be learned, and Ctrl-C, stop the run safely with its report.",
     after_help = "Exit status: 0 the goal was reached, 1 bad input or a safe stop (the report \
 says why), 2 usage error."
 )]
@@ -33,8 +36,14 @@ pub struct RunArgs {
     #[arg(value_name = "GRAPH.json")]
     pub graph: PathBuf,
     /// The world file: the truth the simulator runs on.
-    #[arg(long, value_name = "WORLD.json")]
-    pub world: PathBuf,
+    #[arg(long, value_name = "WORLD.json", required_unless_present = "robot")]
+    pub world: Option<PathBuf>,
+    /// Execute on the robot's skill server at this address instead.
+    #[arg(long, value_name = "tcp://HOST:PORT", conflicts_with_all = ["world", "seed", "fail_rate"])]
+    pub robot: Option<String>,
+    /// The file holding the robot's token (with --robot).
+    #[arg(long, value_name = "F", requires = "robot")]
+    pub token_file: Option<PathBuf>,
     /// Seed of the failure injection.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -49,7 +58,8 @@ pub struct RunArgs {
     pub json: bool,
 }
 
-fn probability(s: &str) -> Result<f64, String> {
+/// Parses a probability between 0 and 1.
+pub fn probability(s: &str) -> Result<f64, String> {
     let p: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
     if (0.0..=1.0).contains(&p) {
         Ok(p)
@@ -84,25 +94,45 @@ pub fn run(args: RunArgs) -> u8 {
 
 fn execute(args: &RunArgs) -> Result<Report, Failure> {
     let prepared = load_and_compile(&args.graph)?;
-    let world_name = args.world.display().to_string();
-    let world = World::load(&args.world).map_err(|e| world_failure(&e, &world_name))?;
-    world
-        .check_against(&prepared.graph)
-        .map_err(|e| world_failure(&e, &world_name))?;
-    let cfg = SimConfig {
-        seed: args.seed,
-        fail_rate: args.fail_rate,
-        ..SimConfig::default()
+    let (mut sim, mut robot) = (None, None);
+    let adapter: &mut dyn SkillAdapter = match (&args.robot, &args.world) {
+        (Some(url), _) => robot.insert(super::skill_server::connect_robot(
+            url,
+            args.token_file.as_deref(),
+        )?),
+        (None, Some(world_file)) => {
+            let world_name = world_file.display().to_string();
+            let world = World::load(world_file).map_err(|e| world_failure(&e, &world_name))?;
+            world
+                .check_against(&prepared.graph)
+                .map_err(|e| world_failure(&e, &world_name))?;
+            let cfg = SimConfig {
+                seed: args.seed,
+                fail_rate: args.fail_rate,
+                ..SimConfig::default()
+            };
+            sim.insert(Simulator::new(world, cfg))
+        }
+        (None, None) => {
+            return Err(Failure::usage(
+                "give --world WORLD.json or --robot tcp://HOST:PORT",
+            ));
+        }
     };
-    let mut sim = Simulator::new(world, cfg);
     let run_cfg = RunConfig {
         max_retries: args.max_retries,
         ..RunConfig::default()
     };
-    run_loop(prepared.graph, &prepared.source_name, &mut sim, &run_cfg).map_err(|e| match e {
-        momagraph::skills::ExecError::Pipeline(p) => failure(&p),
-        other => Failure::from_error("internal", &other),
-    })
+    let report =
+        run_loop(prepared.graph, &prepared.source_name, adapter, &run_cfg).map_err(|e| match e {
+            momagraph::skills::ExecError::Pipeline(p) => failure(&p),
+            other => Failure::from_error("internal", &other),
+        });
+    // What happened to the connection (reconnections, errors), on stderr.
+    for note in robot.iter().flat_map(|r| r.notes()) {
+        eprintln!("robot: {note}");
+    }
+    report
 }
 
 /// The JSON report (`status`, `success`, `steps`, `replans`, `actions`,
@@ -119,10 +149,7 @@ pub fn report_text(r: &Report) -> String {
     out.push_str(&format!("goal: {}\n", r.goal.join(", ")));
     out.push_str(&format!("first plan: {}\n", r.first_plan.join(" ")));
     for t in &r.timeline {
-        let outcome = match &t.outcome {
-            Status::Success => "ok".to_string(),
-            Status::Failure { reason } => format!("FAILED: {reason}"),
-        };
+        let outcome = t.outcome.to_string();
         out.push_str(&format!(
             "{:>3}. {} [{}] {outcome} ({:.1} s)\n",
             t.step, t.call.text, t.call.skill, t.duration_s

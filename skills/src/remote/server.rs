@@ -452,8 +452,11 @@ fn connection<A: SkillAdapter + Send + 'static>(
         st.controller = None;
     }
     st.conns.retain(|(c, _)| *c != id);
-    let name = conn.client.as_deref().unwrap_or("(no hello)");
-    shared.log(&mut st, format!("client {name:?} from {peer} left: {why}"));
+    let line = match conn.client.as_deref() {
+        Some(name) => format!("client {name:?} from {peer} left: {why}"),
+        None => format!("connection from {peer} ended without a session: {why}"),
+    };
+    shared.log(&mut st, line);
     let _ = stream.shutdown(Shutdown::Both);
 }
 

@@ -1,0 +1,176 @@
+//! `momagraph skill-server` and `momagraph run --robot` end to end over
+//! loopback (issue 17): the run through the server is the run on the
+//! simulator, the server's log shows each step executed once, a wrong
+//! token is refused (and never logged), and a server other hosts could
+//! reach needs a token.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // a failure should panic
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+fn p(rel: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join(rel)
+        .display()
+        .to_string()
+}
+
+fn momagraph(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_momagraph"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const BELIEF: &str = "examples/worlds/beliefs/kitchen_t4_light_burner_four_knobs.json";
+const WORLD: &str = "examples/worlds/kitchen_t4_true_knob_third.json";
+
+/// A running `momagraph skill-server` and the lines of its log.
+struct Server {
+    child: Child,
+    addr: String,
+    log: Arc<Mutex<Vec<String>>>,
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Server {
+    fn start(world: &str, token_file: &Path) -> Server {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_momagraph"))
+            .args(["skill-server", "--world", &p(world), "--bind", "127.0.0.1:0"])
+            .arg("--token-file")
+            .arg(token_file)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut first = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut first)
+            .unwrap();
+        let addr = first
+            .trim()
+            .strip_prefix("listening on ")
+            .unwrap_or_else(|| panic!("{first:?}"))
+            .to_string();
+        let log = Arc::new(Mutex::new(Vec::new()));
+        let l = Arc::clone(&log);
+        let err = child.stderr.take().unwrap();
+        std::thread::spawn(move || {
+            for line in BufReader::new(err).lines().map_while(Result::ok) {
+                l.lock().unwrap().push(line);
+            }
+        });
+        Server { child, addr, log }
+    }
+
+    /// The log once it has `n` lines containing `what` (or after 5 s).
+    fn log_with(&self, what: &str, n: usize) -> Vec<String> {
+        let t = Instant::now();
+        loop {
+            let log = self.log.lock().unwrap().clone();
+            if log.iter().filter(|l| l.contains(what)).count() >= n || t.elapsed() > Duration::from_secs(5) {
+                return log;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+fn token_file(dir: &str, token: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("momagraph-cli-robot-{}-{dir}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let f = d.join("token");
+    std::fs::write(&f, format!("{token}\n")).unwrap();
+    f
+}
+
+#[test]
+fn issue17_run_through_the_skill_server_is_the_simulator_run() {
+    let tok = token_file("same", "cli-token-4242");
+    let server = Server::start(WORLD, &tok);
+    let url = format!("tcp://{}", server.addr);
+    let (code, out, err) = momagraph(&["run", &p(BELIEF), "--robot", &url, "--token-file", tok.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{out}{err}");
+    let remote: Value = serde_json::from_str(&out).unwrap();
+    let (code, out, err) = momagraph(&["run", &p(BELIEF), "--world", &p(WORLD), "--json"]);
+    assert_eq!(code, 0, "{out}{err}");
+    let local: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(remote, local);
+    assert_eq!(remote["status"], "success");
+    let actions = remote["actions"].as_u64().unwrap() as usize;
+    let log = server.log_with(": success", actions);
+    let ran: Vec<&String> = log.iter().filter(|l| l.contains("request ")).collect();
+    assert_eq!(ran.len(), actions, "{log:#?}");
+    for (i, t) in remote["timeline"].as_array().unwrap().iter().enumerate() {
+        let text = t["call"]["text"].as_str().unwrap();
+        assert!(ran[i].contains(&format!("request {} ({text})", i + 1)), "{} vs {text}", ran[i]);
+    }
+    // The text form runs too, and says it reached the goal.
+    let (code, out, _) = momagraph(&["run", &p(BELIEF), "--robot", &url, "--token-file", tok.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(out.contains("success: goal reached"), "{out}");
+}
+
+#[test]
+fn issue17_run_with_a_wrong_token_is_refused_nothing_runs_and_the_token_is_not_logged() {
+    let tok = token_file("right", "the-right-token-77");
+    let wrong = token_file("wrong", "a-wrong-token-88");
+    let server = Server::start(WORLD, &tok);
+    let url = format!("tcp://{}", server.addr);
+    let (code, out, _) = momagraph(&["run", &p(BELIEF), "--robot", &url, "--token-file", wrong.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 1, "{out}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["error"]["code"], "robot-refused", "{v}");
+    assert!(v["error"]["message"].as_str().unwrap().contains("unauthorized"), "{v}");
+    let (code, _, err) = momagraph(&["run", &p(BELIEF), "--robot", &url]);
+    assert_eq!(code, 1);
+    assert!(err.contains("unauthorized"), "{err}");
+    let log = server.log_with("refused", 2);
+    let joined = log.join("\n");
+    assert!(joined.contains("wrong token") && joined.contains("no token"), "{joined}");
+    assert!(!joined.contains("request "), "nothing executed: {joined}");
+    assert!(!joined.contains("the-right-token-77") && !joined.contains("a-wrong-token-88"), "{joined}");
+}
+
+#[test]
+fn issue17_skill_server_usage_errors() {
+    // Reachable from other hosts without a token.
+    let (code, _, err) = momagraph(&["skill-server", "--world", &p(WORLD), "--bind", "0.0.0.0:0"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("a token is required"), "{err}");
+    let empty = token_file("empty", "");
+    let (code, _, err) = momagraph(&["skill-server", "--world", &p(WORLD), "--token-file", empty.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("the token file is empty"), "{err}");
+    let (code, _, err) = momagraph(&["run", &p(BELIEF)]);
+    assert_eq!(code, 2, "{err}");
+    let (code, _, err) = momagraph(&["run", &p(BELIEF), "--world", &p(WORLD), "--robot", "tcp://127.0.0.1:9"]);
+    assert_eq!(code, 2, "{err}");
+    let (code, _, err) = momagraph(&["run", &p(BELIEF), "--robot", "http://x:1"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("not a robot address"), "{err}");
+    // Nobody listens: a clear error, exit 1.
+    let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = l.local_addr().unwrap().port();
+    drop(l);
+    let (code, _, err) = momagraph(&["run", &p(BELIEF), "--robot", &format!("tcp://127.0.0.1:{port}")]);
+    assert_eq!(code, 1);
+    assert!(err.contains("cannot connect"), "{err}");
+}
