@@ -8,9 +8,8 @@ fn main() {
     println!("cargo::rerun-if-changed=build.rs");
     println!("cargo::rerun-if-env-changed=PATH");
     println!("cargo::rerun-if-env-changed=MOMAGRAPH_REQUIRE_PEERS");
-    let on_path = std::env::var_os("PATH").is_some_and(|p| {
-        std::env::split_paths(&p).any(|d| d.join("python3").is_file())
-    });
+    let on_path = std::env::var_os("PATH")
+        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("python3").is_file()));
     let required = std::env::var("MOMAGRAPH_REQUIRE_PEERS").is_ok_and(|v| v == "1");
     if on_path || required {
         println!("cargo::rustc-cfg=momagraph_python");

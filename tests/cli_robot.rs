@@ -53,7 +53,13 @@ impl Drop for Server {
 impl Server {
     fn start(world: &str, token_file: &Path) -> Server {
         let mut child = Command::new(env!("CARGO_BIN_EXE_momagraph"))
-            .args(["skill-server", "--world", &p(world), "--bind", "127.0.0.1:0"])
+            .args([
+                "skill-server",
+                "--world",
+                &p(world),
+                "--bind",
+                "127.0.0.1:0",
+            ])
             .arg("--token-file")
             .arg(token_file)
             .stdout(Stdio::piped())
@@ -85,7 +91,9 @@ impl Server {
         let t = Instant::now();
         loop {
             let log = self.log.lock().unwrap().clone();
-            if log.iter().filter(|l| l.contains(what)).count() >= n || t.elapsed() > Duration::from_secs(5) {
+            if log.iter().filter(|l| l.contains(what)).count() >= n
+                || t.elapsed() > Duration::from_secs(5)
+            {
                 return log;
             }
             std::thread::sleep(Duration::from_millis(20));
@@ -106,7 +114,15 @@ fn issue17_run_through_the_skill_server_is_the_simulator_run() {
     let tok = token_file("same", "cli-token-4242");
     let server = Server::start(WORLD, &tok);
     let url = format!("tcp://{}", server.addr);
-    let (code, out, err) = momagraph(&["run", &p(BELIEF), "--robot", &url, "--token-file", tok.to_str().unwrap(), "--json"]);
+    let (code, out, err) = momagraph(&[
+        "run",
+        &p(BELIEF),
+        "--robot",
+        &url,
+        "--token-file",
+        tok.to_str().unwrap(),
+        "--json",
+    ]);
     assert_eq!(code, 0, "{out}{err}");
     let remote: Value = serde_json::from_str(&out).unwrap();
     let (code, out, err) = momagraph(&["run", &p(BELIEF), "--world", &p(WORLD), "--json"]);
@@ -120,10 +136,21 @@ fn issue17_run_through_the_skill_server_is_the_simulator_run() {
     assert_eq!(ran.len(), actions, "{log:#?}");
     for (i, t) in remote["timeline"].as_array().unwrap().iter().enumerate() {
         let text = t["call"]["text"].as_str().unwrap();
-        assert!(ran[i].contains(&format!("request {} ({text})", i + 1)), "{} vs {text}", ran[i]);
+        assert!(
+            ran[i].contains(&format!("request {} ({text})", i + 1)),
+            "{} vs {text}",
+            ran[i]
+        );
     }
     // The text form runs too, and says it reached the goal.
-    let (code, out, _) = momagraph(&["run", &p(BELIEF), "--robot", &url, "--token-file", tok.to_str().unwrap()]);
+    let (code, out, _) = momagraph(&[
+        "run",
+        &p(BELIEF),
+        "--robot",
+        &url,
+        "--token-file",
+        tok.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0);
     assert!(out.contains("success: goal reached"), "{out}");
 }
@@ -134,19 +161,39 @@ fn issue17_run_with_a_wrong_token_is_refused_nothing_runs_and_the_token_is_not_l
     let wrong = token_file("wrong", "a-wrong-token-88");
     let server = Server::start(WORLD, &tok);
     let url = format!("tcp://{}", server.addr);
-    let (code, out, _) = momagraph(&["run", &p(BELIEF), "--robot", &url, "--token-file", wrong.to_str().unwrap(), "--json"]);
+    let (code, out, _) = momagraph(&[
+        "run",
+        &p(BELIEF),
+        "--robot",
+        &url,
+        "--token-file",
+        wrong.to_str().unwrap(),
+        "--json",
+    ]);
     assert_eq!(code, 1, "{out}");
     let v: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["error"]["code"], "robot-refused", "{v}");
-    assert!(v["error"]["message"].as_str().unwrap().contains("unauthorized"), "{v}");
+    assert!(
+        v["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("unauthorized"),
+        "{v}"
+    );
     let (code, _, err) = momagraph(&["run", &p(BELIEF), "--robot", &url]);
     assert_eq!(code, 1);
     assert!(err.contains("unauthorized"), "{err}");
     let log = server.log_with("refused", 2);
     let joined = log.join("\n");
-    assert!(joined.contains("wrong token") && joined.contains("no token"), "{joined}");
+    assert!(
+        joined.contains("wrong token") && joined.contains("no token"),
+        "{joined}"
+    );
     assert!(!joined.contains("request "), "nothing executed: {joined}");
-    assert!(!joined.contains("the-right-token-77") && !joined.contains("a-wrong-token-88"), "{joined}");
+    assert!(
+        !joined.contains("the-right-token-77") && !joined.contains("a-wrong-token-88"),
+        "{joined}"
+    );
 }
 
 #[test]
@@ -156,12 +203,25 @@ fn issue17_skill_server_usage_errors() {
     assert_eq!(code, 1);
     assert!(err.contains("a token is required"), "{err}");
     let empty = token_file("empty", "");
-    let (code, _, err) = momagraph(&["skill-server", "--world", &p(WORLD), "--token-file", empty.to_str().unwrap()]);
+    let (code, _, err) = momagraph(&[
+        "skill-server",
+        "--world",
+        &p(WORLD),
+        "--token-file",
+        empty.to_str().unwrap(),
+    ]);
     assert_eq!(code, 1);
     assert!(err.contains("the token file is empty"), "{err}");
     let (code, _, err) = momagraph(&["run", &p(BELIEF)]);
     assert_eq!(code, 2, "{err}");
-    let (code, _, err) = momagraph(&["run", &p(BELIEF), "--world", &p(WORLD), "--robot", "tcp://127.0.0.1:9"]);
+    let (code, _, err) = momagraph(&[
+        "run",
+        &p(BELIEF),
+        "--world",
+        &p(WORLD),
+        "--robot",
+        "tcp://127.0.0.1:9",
+    ]);
     assert_eq!(code, 2, "{err}");
     let (code, _, err) = momagraph(&["run", &p(BELIEF), "--robot", "http://x:1"]);
     assert_eq!(code, 1);
@@ -170,7 +230,12 @@ fn issue17_skill_server_usage_errors() {
     let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let port = l.local_addr().unwrap().port();
     drop(l);
-    let (code, _, err) = momagraph(&["run", &p(BELIEF), "--robot", &format!("tcp://127.0.0.1:{port}")]);
+    let (code, _, err) = momagraph(&[
+        "run",
+        &p(BELIEF),
+        "--robot",
+        &format!("tcp://127.0.0.1:{port}"),
+    ]);
     assert_eq!(code, 1);
     assert!(err.contains("cannot connect"), "{err}");
 }

@@ -20,7 +20,10 @@
 //! `max_retries` failed attempts on one, an unsolvable belief, or the action
 //! budget spent end the run with a safe stop whose report says why. Every
 //! step is kept in a timeline: skill call, outcome, observation, graph
-//! update, divergence and re-plan.
+//! update, divergence and re-plan. A status that leaves the robot's state
+//! unknown (a remote robot's lost connection whose outcome could not be
+//! learned, an unreachable robot, a cancel: [`Status::stop_reason`]) stops
+//! the run safely at once, without updating the graph from it.
 
 use std::time::{Duration, Instant};
 

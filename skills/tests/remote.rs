@@ -43,7 +43,10 @@ fn world_files() -> Vec<PathBuf> {
 
 fn load(path: &Path) -> (World, TaskGraph) {
     let world = World::load(path).unwrap();
-    let b = path.parent().unwrap().join(world.belief.as_deref().unwrap());
+    let b = path
+        .parent()
+        .unwrap()
+        .join(world.belief.as_deref().unwrap());
     let belief = load_graph(&b).unwrap();
     world.check_against(&belief).unwrap();
     (world, belief)
@@ -73,7 +76,12 @@ fn paced(ms: u64) -> ServerConfig {
 
 fn sim_server(name: &str, cfg: ServerConfig) -> (ServerHandle<Simulator>, TaskGraph, World) {
     let (w, belief) = world(name);
-    let h = serve(local(), Simulator::new(w.clone(), SimConfig::default()), cfg).unwrap();
+    let h = serve(
+        local(),
+        Simulator::new(w.clone(), SimConfig::default()),
+        cfg,
+    )
+    .unwrap();
     (h, belief, w)
 }
 
@@ -154,7 +162,9 @@ impl Raw {
         matches!(self.r.read_line(&mut l), Ok(0) | Err(_))
     }
     fn hello(&mut self, token: &str) -> Value {
-        self.send(&json!({"type": "hello", "version": 1, "token": token, "client": "raw"}).to_string());
+        self.send(
+            &json!({"type": "hello", "version": 1, "token": token, "client": "raw"}).to_string(),
+        );
         let w = self.recv();
         assert_eq!(w["type"], "welcome", "{w}");
         let c = self.recv();
@@ -185,22 +195,36 @@ fn issue17_wrong_or_missing_token_is_refused_and_nothing_executes() {
     }
     // A raw client that ignores the refusal and sends a request anyway.
     let mut raw = Raw::open(addr);
-    raw.send(&json!({"type": "hello", "version": 1, "token": "guess", "client": "intruder"}).to_string());
+    raw.send(
+        &json!({"type": "hello", "version": 1, "token": "guess", "client": "intruder"}).to_string(),
+    );
     let e = raw.recv();
     assert_eq!(e["code"], "unauthorized", "{e}");
-    let _ = raw.s.write_all(format!("{}\n", request_json(1, "switch1")).as_bytes());
-    assert!(raw.closed(), "the server closes the connection after a refusal");
+    let _ = raw
+        .s
+        .write_all(format!("{}\n", request_json(1, "switch1")).as_bytes());
+    assert!(
+        raw.closed(),
+        "the server closes the connection after a refusal"
+    );
     assert!(h.executed().is_empty(), "{:?}", h.executed());
     let log = h.log().join("\n");
     assert!(log.contains("refused client \"intruder\""), "{log}");
-    assert!(log.contains("wrong token") && log.contains("no token"), "{log}");
+    assert!(
+        log.contains("wrong token") && log.contains("no token"),
+        "{log}"
+    );
     for secret in [TOKEN, "wrong-token-xyz", "guess"] {
         assert!(!log.contains(secret), "the log shows a token: {log}");
     }
     // The right token works.
     let mut ok = connect(addr);
     let o = ok.execute(&press("switch1", 1));
-    assert!(matches!(o.status, Status::Success | Status::Failure { .. }), "{:?}", o.status);
+    assert!(
+        matches!(o.status, Status::Success | Status::Failure { .. }),
+        "{:?}",
+        o.status
+    );
     assert_eq!(h.executed().len(), 1);
 }
 
@@ -212,7 +236,10 @@ fn issue17_one_controlling_client_at_a_time() {
     match &e {
         ConnectError::Refused { code, message, .. } => {
             assert_eq!(code, "busy");
-            assert!(message.contains("one controlling client at a time"), "{message}");
+            assert!(
+                message.contains("one controlling client at a time"),
+                "{message}"
+            );
         }
         other => panic!("{other}"),
     }
@@ -241,12 +268,24 @@ fn issue17_one_controlling_client_at_a_time() {
 fn issue17_a_server_reachable_from_other_hosts_requires_a_token() {
     let (w, _) = world("bathroom_t1_turn_on_light.json");
     let l = TcpListener::bind("0.0.0.0:0").unwrap();
-    let e = serve(l, Simulator::new(w.clone(), SimConfig::default()), ServerConfig::default());
-    assert!(matches!(e, Err(ServeError::TokenRequired { .. })), "{:?}", e.err());
+    let e = serve(
+        l,
+        Simulator::new(w.clone(), SimConfig::default()),
+        ServerConfig::default(),
+    );
+    assert!(
+        matches!(e, Err(ServeError::TokenRequired { .. })),
+        "{:?}",
+        e.err()
+    );
     let l = TcpListener::bind("0.0.0.0:0").unwrap();
     let h = serve(l, Simulator::new(w, SimConfig::default()), cfg_with_token()).unwrap();
     let port = h.addr().port();
-    let c = RemoteAdapter::connect(&format!("tcp://127.0.0.1:{port}"), Some(TOKEN.into()), quick());
+    let c = RemoteAdapter::connect(
+        &format!("tcp://127.0.0.1:{port}"),
+        Some(TOKEN.into()),
+        quick(),
+    );
     assert!(c.is_ok(), "{:?}", c.err());
 }
 
@@ -275,7 +314,8 @@ fn proxy(upstream: std::net::SocketAddr, fault: Fault) -> (std::net::SocketAddr,
                 continue;
             };
             let armed = Arc::clone(&armed);
-            let (mut s_read, mut c_write) = (server.try_clone().unwrap(), client.try_clone().unwrap());
+            let (mut s_read, mut c_write) =
+                (server.try_clone().unwrap(), client.try_clone().unwrap());
             thread::spawn(move || {
                 let _ = std::io::copy(&mut s_read, &mut c_write);
                 let _ = c_write.shutdown(Shutdown::Both);
@@ -319,14 +359,21 @@ fn issue17_connection_killed_mid_skill_outcome_learned_and_executed_once() {
     let o = c.execute(&call);
     // What the same simulator does with the same call, in process.
     let expected = Simulator::new(w, SimConfig::default()).execute(&call);
-    assert_eq!(o, expected, "the outcome learned after reconnecting is the robot's");
+    assert_eq!(
+        o, expected,
+        "the outcome learned after reconnecting is the robot's"
+    );
     let ex = h.executed();
     assert_eq!(ex.len(), 1, "{ex:?}");
     assert!(ex[0].executed && ex[0].id == 1);
     let st = c.stats();
     assert_eq!((st.reconnects, st.queries, st.resent), (1, 1, 0), "{st:?}");
     assert_eq!(conns.load(Ordering::SeqCst), 2);
-    assert!(c.notes().iter().any(|n| n.contains("session resumed")), "{:?}", c.notes());
+    assert!(
+        c.notes().iter().any(|n| n.contains("session resumed")),
+        "{:?}",
+        c.notes()
+    );
     // The next call goes on in the same session.
     c.execute(&press("switch1", 2));
     assert_eq!(h.executed().len(), 2);
@@ -376,11 +423,18 @@ fn silent_server() -> (std::net::SocketAddr, Arc<Mutex<Vec<Value>>>) {
                         let _ = writeln!(w, "{}", json!({"type": "heartbeat", "seq": v["seq"]}));
                     }
                     if greet && v["type"] == "hello" {
-                        let caps: Vec<Value> = ["navigate", "press", "rotate", "pull", "push", "grasp", "insert", "place"]
-                            .iter()
-                            .map(|n| json!({"name": n, "params": {}}))
-                            .collect();
-                        let _ = writeln!(w, "{}", json!({"type": "welcome", "version": 1, "session": "s1", "resumed": false, "idle_timeout_s": 60}));
+                        let caps: Vec<Value> = [
+                            "navigate", "press", "rotate", "pull", "push", "grasp", "insert",
+                            "place",
+                        ]
+                        .iter()
+                        .map(|n| json!({"name": n, "params": {}}))
+                        .collect();
+                        let _ = writeln!(
+                            w,
+                            "{}",
+                            json!({"type": "welcome", "version": 1, "session": "s1", "resumed": false, "idle_timeout_s": 60})
+                        );
                         let _ = writeln!(w, "{}", json!({"type": "capabilities", "skills": caps}));
                     }
                     g.lock().unwrap().push(v);
@@ -399,14 +453,25 @@ fn issue17_server_that_stops_answering_heartbeat_time_out_and_safe_stop() {
     let r = run(belief, "belief", &mut c, &RunConfig::default()).unwrap();
     assert!(!r.success);
     let why = r.reason.clone().unwrap();
-    assert!(why.contains("heartbeat time-out") && why.contains("outcome is unknown"), "{why}");
+    assert!(
+        why.contains("heartbeat time-out") && why.contains("outcome is unknown"),
+        "{why}"
+    );
     let last = r.timeline.last().unwrap();
-    assert!(matches!(last.outcome, Status::Unknown { .. }), "{:?}", last.outcome);
+    assert!(
+        matches!(last.outcome, Status::Unknown { .. }),
+        "{:?}",
+        last.outcome
+    );
     assert_eq!(r.steps, 1);
     let got = got.lock().unwrap();
     let count = |t: &str| got.iter().filter(|v| v["type"] == t).count();
     assert_eq!(count("request"), 1, "the request was never sent twice");
-    assert!(count("hello") >= 2, "it tried to reconnect: {}", count("hello"));
+    assert!(
+        count("hello") >= 2,
+        "it tried to reconnect: {}",
+        count("hello")
+    );
     assert!(count("heartbeat") >= 1);
 }
 
@@ -464,9 +529,14 @@ fn issue17_server_restarted_between_steps_continues_and_never_repeats_a_step() {
     let ran: Vec<&str> = a.logs.iter().map(|e| e.text.as_str()).collect();
     let planned: Vec<&str> = r.timeline.iter().map(|t| t.call.text.as_str()).collect();
     assert_eq!(ran, planned);
-    let sessions: std::collections::BTreeSet<&str> = a.logs.iter().map(|e| e.session.as_str()).collect();
+    let sessions: std::collections::BTreeSet<&str> =
+        a.logs.iter().map(|e| e.session.as_str()).collect();
     assert_eq!(sessions.len(), 2, "{sessions:?}");
-    assert!(a.inner.notes().iter().any(|n| n.contains("new session")), "{:?}", a.inner.notes());
+    assert!(
+        a.inner.notes().iter().any(|n| n.contains("new session")),
+        "{:?}",
+        a.inner.notes()
+    );
     // And the run is the one the simulator gives in process.
     let mut sim = Simulator::new(w, SimConfig::default());
     let local = run(belief, "belief", &mut sim, &RunConfig::default()).unwrap();
@@ -499,11 +569,21 @@ fn issue17_server_restarted_during_a_skill_outcome_unknown_safe_stop_not_resent(
     let second = restarted.join().unwrap();
     assert!(!r.success);
     let why = r.reason.unwrap();
-    assert!(why.contains("new session") && why.contains("not re-sent"), "{why}");
+    assert!(
+        why.contains("new session") && why.contains("not re-sent"),
+        "{why}"
+    );
     let first = slot.lock().unwrap().executed();
     assert_eq!(first.len(), 1, "{first:?}");
-    assert!(first[0].executed, "the skill ran to its end on the old server");
-    assert!(second.executed().is_empty(), "nothing was re-sent: {:?}", second.executed());
+    assert!(
+        first[0].executed,
+        "the skill ran to its end on the old server"
+    );
+    assert!(
+        second.executed().is_empty(),
+        "nothing was re-sent: {:?}",
+        second.executed()
+    );
 }
 
 // ---- cancel and time-outs ---------------------------------------------------
@@ -528,10 +608,17 @@ fn issue17_interrupt_cancels_the_running_skill_and_the_run_stops() {
     });
     let r = run(belief, "belief", &mut c, &RunConfig::default()).unwrap();
     assert!(!r.success);
-    assert!(r.reason.as_deref().unwrap().contains("cancelled"), "{:?}", r.reason);
+    assert!(
+        r.reason.as_deref().unwrap().contains("cancelled"),
+        "{:?}",
+        r.reason
+    );
     let ex = h.executed();
     assert_eq!(ex.len(), 1);
-    assert_eq!((ex[0].status.as_str(), ex[0].executed), ("cancelled", false));
+    assert_eq!(
+        (ex[0].status.as_str(), ex[0].executed),
+        ("cancelled", false)
+    );
     assert_eq!(c.stats().cancels, 1);
 }
 
@@ -567,35 +654,62 @@ fn issue17_malformed_oversized_and_out_of_order_messages_to_the_server() {
     assert_eq!(code(&mut raw, "not json"), "malformed");
     assert_eq!(code(&mut raw, "[1, 2]"), "malformed");
     assert_eq!(code(&mut raw, "{\"no\": \"type\"}"), "malformed");
-    let huge = format!("{{\"type\": \"hello\", \"pad\": \"{}\"}}", "x".repeat(MAX_MESSAGE_BYTES + 10));
+    let huge = format!(
+        "{{\"type\": \"hello\", \"pad\": \"{}\"}}",
+        "x".repeat(MAX_MESSAGE_BYTES + 10)
+    );
     assert_eq!(code(&mut raw, &huge), "too-large");
     assert_eq!(code(&mut raw, &request_json(1, "switch1")), "hello-first");
-    assert_eq!(code(&mut raw, "{\"type\": \"result\", \"id\": 1}"), "unexpected");
+    assert_eq!(
+        code(&mut raw, "{\"type\": \"result\", \"id\": 1}"),
+        "unexpected"
+    );
     assert_eq!(code(&mut raw, "{\"type\": \"teleport\"}"), "unknown-type");
     raw.s.write_all(b"\xff\xfe\n").unwrap();
     assert_eq!(raw.recv()["code"], "not-utf8");
-    assert_eq!(code(&mut raw, "{\"type\": \"hello\", \"version\": \"one\"}"), "malformed");
+    assert_eq!(
+        code(&mut raw, "{\"type\": \"hello\", \"version\": \"one\"}"),
+        "malformed"
+    );
     raw.hello(TOKEN);
-    assert_eq!(code(&mut raw, &json!({"type": "hello", "version": 1, "token": TOKEN}).to_string()), "already-greeted");
+    assert_eq!(
+        code(
+            &mut raw,
+            &json!({"type": "hello", "version": 1, "token": TOKEN}).to_string()
+        ),
+        "already-greeted"
+    );
     let bad = json!({"type": "request", "id": 1, "skill": "press", "params": {"part": 7}});
     assert_eq!(code(&mut raw, &bad.to_string()), "bad-params");
-    let bad = json!({"type": "request", "id": 1, "skill": "press", "params": {"part": "x", "force": 9}});
+    let bad =
+        json!({"type": "request", "id": 1, "skill": "press", "params": {"part": "x", "force": 9}});
     assert_eq!(code(&mut raw, &bad.to_string()), "bad-params");
     let bad = json!({"type": "request", "id": 1, "skill": "fly", "params": {}});
     assert_eq!(code(&mut raw, &bad.to_string()), "unknown-skill");
     let bad = json!({"type": "request", "id": 0, "skill": "press", "params": {"part": "x"}});
     assert_eq!(code(&mut raw, &bad.to_string()), "malformed");
-    assert_eq!(code(&mut raw, "{\"type\": \"cancel\", \"id\": 99}"), "unknown-id");
+    assert_eq!(
+        code(&mut raw, "{\"type\": \"cancel\", \"id\": 99}"),
+        "unknown-id"
+    );
     // One request runs; a second one meanwhile is refused.
     raw.send(&request_json(5, "switch1"));
     assert_eq!(code(&mut raw, &request_json(6, "switch1")), "in-progress");
     let res = raw.recv_skip_progress();
-    assert_eq!((res["type"].as_str(), res["id"].as_u64()), (Some("result"), Some(5)), "{res}");
+    assert_eq!(
+        (res["type"].as_str(), res["id"].as_u64()),
+        (Some("result"), Some(5)),
+        "{res}"
+    );
     assert_eq!(code(&mut raw, &request_json(5, "switch1")), "stale-id");
     assert_eq!(code(&mut raw, &request_json(3, "switch1")), "stale-id");
     raw.send("{\"type\": \"query\", \"id\": 5}");
     let q = raw.recv();
-    assert_eq!((q["type"].as_str(), q["replay"].as_bool()), (Some("result"), Some(true)), "{q}");
+    assert_eq!(
+        (q["type"].as_str(), q["replay"].as_bool()),
+        (Some("result"), Some(true)),
+        "{q}"
+    );
     assert_eq!(q["outcome"], res["outcome"]);
     raw.send("{\"type\": \"query\", \"id\": 6}");
     assert_eq!(raw.recv()["type"], "unknown");
@@ -609,7 +723,11 @@ fn issue17_malformed_oversized_and_out_of_order_messages_to_the_server() {
     assert_eq!(h.remembered(), 1);
     let ex: Vec<u64> = h.executed().iter().map(|e| e.id).collect();
     assert_eq!(ex, [5, 7], "only the two valid requests ran");
-    assert!(h.max_buffered() <= MAX_MESSAGE_BYTES + 8192, "{}", h.max_buffered());
+    assert!(
+        h.max_buffered() <= MAX_MESSAGE_BYTES + 8192,
+        "{}",
+        h.max_buffered()
+    );
 }
 
 /// A scripted server that answers the first request with garbage, an
@@ -628,16 +746,36 @@ fn issue17_malformed_oversized_and_out_of_order_messages_to_the_client() {
             let v: Value = serde_json::from_str(&line).unwrap();
             match v["type"].as_str() {
                 Some("hello") => {
-                    writeln!(w, "{}", json!({"type": "welcome", "version": 1, "session": "s", "resumed": false})).unwrap();
-                    writeln!(w, "{}", json!({"type": "capabilities", "skills": [{"name": "press"}]})).unwrap();
+                    writeln!(
+                        w,
+                        "{}",
+                        json!({"type": "welcome", "version": 1, "session": "s", "resumed": false})
+                    )
+                    .unwrap();
+                    writeln!(
+                        w,
+                        "{}",
+                        json!({"type": "capabilities", "skills": [{"name": "press"}]})
+                    )
+                    .unwrap();
                 }
                 Some("request") => {
                     let id = v["id"].as_u64().unwrap();
                     writeln!(w, "this is not json").unwrap();
                     writeln!(w, "{}", "y".repeat(MAX_MESSAGE_BYTES + 1)).unwrap();
-                    writeln!(w, "{}", json!({"type": "result", "id": id + 100, "outcome": {"status": "success"}})).unwrap();
+                    writeln!(
+                        w,
+                        "{}",
+                        json!({"type": "result", "id": id + 100, "outcome": {"status": "success"}})
+                    )
+                    .unwrap();
                     writeln!(w, "{}", json!({"type": "warp"})).unwrap();
-                    writeln!(w, "{}", json!({"type": "progress", "id": id, "fraction": 7})).unwrap();
+                    writeln!(
+                        w,
+                        "{}",
+                        json!({"type": "progress", "id": id, "fraction": 7})
+                    )
+                    .unwrap();
                     writeln!(w, "{}", json!({"type": "result", "id": id, "outcome": {"status": "failure", "reason": "the switch is jammed"},
                         "observation": {"states": {"light": {"power": "off"}}}, "duration_s": 1.5})).unwrap();
                 }
@@ -648,9 +786,17 @@ fn issue17_malformed_oversized_and_out_of_order_messages_to_the_client() {
     });
     let mut c = RemoteAdapter::connect(&url(addr), None, quick()).unwrap();
     let o = c.execute(&press("switch1", 1));
-    assert_eq!(o.status, Status::Failure { reason: "the switch is jammed".into() });
+    assert_eq!(
+        o.status,
+        Status::Failure {
+            reason: "the switch is jammed".into()
+        }
+    );
     assert_eq!(o.duration_s, 1.5);
-    assert_eq!(o.observation.states["light"].power, Some(momagraph_graph::OnOff::Off));
+    assert_eq!(
+        o.observation.states["light"].power,
+        Some(momagraph_graph::OnOff::Off)
+    );
     thread::sleep(Duration::from_millis(100));
     let codes: Vec<String> = got
         .lock()
@@ -661,7 +807,16 @@ fn issue17_malformed_oversized_and_out_of_order_messages_to_the_client() {
         .collect();
     let mut codes = codes;
     codes.sort();
-    assert_eq!(codes, ["malformed", "malformed", "too-large", "unknown-id", "unknown-type"]);
+    assert_eq!(
+        codes,
+        [
+            "malformed",
+            "malformed",
+            "too-large",
+            "unknown-id",
+            "unknown-type"
+        ]
+    );
     assert_eq!(c.stats().requests, 1);
 }
 
@@ -730,7 +885,11 @@ mod arbitrary_bytes {
             let mut s = TcpStream::connect(h.addr()).unwrap();
             let _ = s.write_all(&junk);
         }
-        for junk in [&b"\x00\x01\x02"[..], b"{{{{{{{{", b"{\"type\":\"hello\",\"version\":1}\n\xff\n"] {
+        for junk in [
+            &b"\x00\x01\x02"[..],
+            b"{{{{{{{{",
+            b"{\"type\":\"hello\",\"version\":1}\n\xff\n",
+        ] {
             let mut s = TcpStream::connect(h.addr()).unwrap();
             s.write_all(junk).unwrap();
         }
@@ -778,12 +937,21 @@ fn issue17_soak_10000_calls_over_one_connection_none_lost_or_duplicated() {
         // Random small delays: 0 to 200 µs, from a fixed-seed generator.
         pace: Arc::new(move |_| {
             let i = c2.fetch_add(1, Ordering::SeqCst) as u64;
-            let x = i.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let x = i
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             Duration::from_micros((x >> 33) % 200)
         }),
         ..cfg_with_token()
     };
-    let h = serve(local(), Counter { seen: Arc::clone(&seen) }, cfg).unwrap();
+    let h = serve(
+        local(),
+        Counter {
+            seen: Arc::clone(&seen),
+        },
+        cfg,
+    )
+    .unwrap();
     let mut c = connect(h.addr());
     const N: usize = 10_000;
     for n in 1..=N {
@@ -791,17 +959,29 @@ fn issue17_soak_10000_calls_over_one_connection_none_lost_or_duplicated() {
         assert!(o.succeeded(), "call {n}: {:?}", o.status);
         assert_eq!(o.duration_s, n as f64, "call {n} got another call's result");
         if n % 1000 == 0 {
-            assert!(h.remembered() <= 2, "{} outcomes remembered", h.remembered());
+            assert!(
+                h.remembered() <= 2,
+                "{} outcomes remembered",
+                h.remembered()
+            );
         }
     }
     let seen = seen.lock().unwrap().clone();
-    assert_eq!(seen, (1..=N).collect::<Vec<_>>(), "each call ran once, in order");
+    assert_eq!(
+        seen,
+        (1..=N).collect::<Vec<_>>(),
+        "each call ran once, in order"
+    );
     let ids: Vec<u64> = h.executed().iter().map(|e| e.id).collect();
     assert_eq!(ids, (1..=N as u64).collect::<Vec<_>>());
     assert!(h.max_remembered() <= 2, "{}", h.max_remembered());
     assert!(h.max_buffered() < 8192, "{}", h.max_buffered());
     let st = c.stats();
-    assert_eq!((st.requests, st.reconnects, st.resent), (N as u64, 0, 0), "{st:?}");
+    assert_eq!(
+        (st.requests, st.reconnects, st.resent),
+        (N as u64, 0, 0),
+        "{st:?}"
+    );
     assert_eq!(h.sessions_made(), 1);
 }
 
@@ -822,12 +1002,25 @@ fn issue17_every_example_world_runs_through_the_rust_server_as_in_process() {
             };
             let mut sim = Simulator::new(w.clone(), sc);
             let local = run(belief.clone(), "belief", &mut sim, &RunConfig::default()).unwrap();
-            let h = serve(local_listener(), Simulator::new(w.clone(), sc), cfg_with_token()).unwrap();
+            let h = serve(
+                local_listener(),
+                Simulator::new(w.clone(), sc),
+                cfg_with_token(),
+            )
+            .unwrap();
             let mut c = connect(h.addr());
             let remote = run(belief.clone(), "belief", &mut c, &RunConfig::default()).unwrap();
             let name = f.file_name().unwrap().to_string_lossy();
-            assert_eq!(report_value(&remote), report_value(&local), "{name} seed {seed} p={fail_rate}");
-            assert_eq!(to_canonical_json(&remote.belief), to_canonical_json(&local.belief), "{name}");
+            assert_eq!(
+                report_value(&remote),
+                report_value(&local),
+                "{name} seed {seed} p={fail_rate}"
+            );
+            assert_eq!(
+                to_canonical_json(&remote.belief),
+                to_canonical_json(&local.belief),
+                "{name}"
+            );
             if fail_rate == 0.0 {
                 assert!(remote.success, "{name}: {:?}", remote.reason);
             }
@@ -837,7 +1030,10 @@ fn issue17_every_example_world_runs_through_the_rust_server_as_in_process() {
             assert!(ex.iter().all(|e| e.executed));
             let truth = h.shutdown().unwrap();
             if remote.success {
-                assert!(truth.goal_reached(remote.belief.goal.as_deref().unwrap_or_default()), "{name}");
+                assert!(
+                    truth.goal_reached(remote.belief.goal.as_deref().unwrap_or_default()),
+                    "{name}"
+                );
             }
             runs += 1;
         }
@@ -932,8 +1128,15 @@ mod python {
             assert_eq!(report_value(&remote), report_value(&local), "{name}");
             let ex = executed(&py.log);
             let texts: Vec<&str> = ex.iter().map(|e| e["text"].as_str().unwrap()).collect();
-            let planned: Vec<&str> = remote.timeline.iter().map(|t| t.call.text.as_str()).collect();
-            assert_eq!(texts, planned, "{name}: the Python server ran each step once");
+            let planned: Vec<&str> = remote
+                .timeline
+                .iter()
+                .map(|t| t.call.text.as_str())
+                .collect();
+            assert_eq!(
+                texts, planned,
+                "{name}: the Python server ran each step once"
+            );
         }
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -956,13 +1159,26 @@ mod python {
         let huge = "z".repeat(MAX_MESSAGE_BYTES + 5);
         raw.send(&huge);
         assert_eq!(raw.recv()["code"], "too-large");
-        assert_eq!({ raw.send(&request_json(1, "switch1")); raw.recv()["code"].clone() }, "hello-first");
+        assert_eq!(
+            {
+                raw.send(&request_json(1, "switch1"));
+                raw.recv()["code"].clone()
+            },
+            "hello-first"
+        );
         raw.hello(TOKEN);
-        raw.send(&json!({"type": "request", "id": 1, "skill": "press", "params": {"part": 3}}).to_string());
+        raw.send(
+            &json!({"type": "request", "id": 1, "skill": "press", "params": {"part": 3}})
+                .to_string(),
+        );
         assert_eq!(raw.recv()["code"], "bad-params");
         raw.send(&request_json(2, "switch1"));
         let r = raw.recv_skip_progress();
-        assert_eq!((r["type"].as_str(), r["id"].as_u64()), (Some("result"), Some(2)), "{r}");
+        assert_eq!(
+            (r["type"].as_str(), r["id"].as_u64()),
+            (Some("result"), Some(2)),
+            "{r}"
+        );
         raw.send(&request_json(2, "switch1"));
         assert_eq!(raw.recv()["code"], "stale-id");
         raw.send("{\"type\": \"query\", \"id\": 2}");
@@ -971,4 +1187,26 @@ mod python {
         assert_eq!(executed(&py.log).len(), 1);
         let _ = std::fs::remove_dir_all(&dir);
     }
+}
+
+#[test]
+fn issue17_the_protocol_page_and_the_python_server_list_every_skill() {
+    let page = std::fs::read_to_string(root().join("skills/PROTOCOL.md")).unwrap();
+    let py = std::fs::read_to_string(root().join("examples/robot/skill_server.py")).unwrap();
+    let caps = momagraph_skills::remote::wire::q5_capabilities();
+    assert_eq!(caps.len(), 10);
+    for s in &caps {
+        assert!(
+            page.contains(&format!("| `{}` |", s.name)),
+            "PROTOCOL.md lacks {}",
+            s.name
+        );
+        assert!(
+            py.contains(&format!("    \"{}\": (\"{}\"", s.name, s.doc)),
+            "skill_server.py lacks {}",
+            s.name
+        );
+    }
+    assert!(page.contains("1,048,576 bytes") && MAX_MESSAGE_BYTES == 1_048_576);
+    assert!(py.contains("MAX_MESSAGE_BYTES = 1 << 20"));
 }

@@ -69,8 +69,12 @@ pub struct SkillServerArgs {
 pub fn read_token(path: &Path) -> Result<String, Failure> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| {
-        Failure::new(EXIT_BAD_INPUT, "token-file", format!("cannot read the token file: {e}"))
-            .at(name.clone())
+        Failure::new(
+            EXIT_BAD_INPUT,
+            "token-file",
+            format!("cannot read the token file: {e}"),
+        )
+        .at(name.clone())
     })?;
     let token = text.lines().next().unwrap_or("").trim().to_string();
     if token.is_empty() {
@@ -128,10 +132,16 @@ fn serve_world(args: &SkillServerArgs) -> Result<(), Failure> {
         return Err(Failure::usage("--time-scale must be a number ≥ 0"));
     }
     if !(args.idle_timeout.is_finite() && args.idle_timeout > 0.0) {
-        return Err(Failure::usage("--idle-timeout must be a number of seconds > 0"));
+        return Err(Failure::usage(
+            "--idle-timeout must be a number of seconds > 0",
+        ));
     }
     let listener = std::net::TcpListener::bind(&args.bind).map_err(|e| {
-        Failure::new(EXIT_BAD_INPUT, "bind", format!("cannot listen on {}: {e}", args.bind))
+        Failure::new(
+            EXIT_BAD_INPUT,
+            "bind",
+            format!("cannot listen on {}: {e}", args.bind),
+        )
     })?;
     let sim = Simulator::new(
         world,
@@ -162,7 +172,11 @@ fn serve_world(args: &SkillServerArgs) -> Result<(), Failure> {
         print_stdout(&format!("listening on {addr}\n"))
     };
     if printed.is_err() {
-        return Err(Failure::new(EXIT_BAD_INPUT, "output", "cannot write to standard output"));
+        return Err(Failure::new(
+            EXIT_BAD_INPUT,
+            "output",
+            "cannot write to standard output",
+        ));
     }
     loop {
         std::thread::park();

@@ -187,7 +187,9 @@ struct Conn {
 impl Conn {
     fn silent_for(&self) -> Duration {
         let ms = self.last_rx.load(Ordering::SeqCst);
-        self.born.elapsed().saturating_sub(Duration::from_millis(ms))
+        self.born
+            .elapsed()
+            .saturating_sub(Duration::from_millis(ms))
     }
 }
 
@@ -398,7 +400,12 @@ impl RemoteAdapter {
                     )));
                 }
                 Ok(other) => return Err(protocol(format!("{other:?} during the hello"))),
-                Err(e) if matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => {
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                    ) =>
+                {
                     return Err(timeout());
                 }
                 Err(e) => return Err(io_err(e)),
@@ -462,7 +469,9 @@ impl RemoteAdapter {
                     },
                     Ok(Line::TooLong) => Event::Bad(WireError::new(
                         "too-large",
-                        format!("a message is at most {MAX_MESSAGE_BYTES} bytes; the line was discarded"),
+                        format!(
+                            "a message is at most {MAX_MESSAGE_BYTES} bytes; the line was discarded"
+                        ),
                     )),
                     Ok(Line::NotUtf8) => {
                         Event::Bad(WireError::new("not-utf8", "a message must be UTF-8"))
@@ -766,7 +775,10 @@ impl RemoteAdapter {
                         self.note(format!("the server reported {code}: {message}"));
                     }
                     ServerMsg::Welcome { .. } | ServerMsg::Capabilities(_) => {
-                        let e = WireError::new("unexpected", "welcome and capabilities come once, after hello");
+                        let e = WireError::new(
+                            "unexpected",
+                            "welcome and capabilities come once, after hello",
+                        );
                         self.send_error(&e);
                     }
                     _ => {}
@@ -832,12 +844,31 @@ mod tests {
 
     #[test]
     fn robot_addresses() {
-        assert_eq!(parse_robot_address("tcp://127.0.0.1:7000").ok(), Some("127.0.0.1:7000".into()));
-        assert_eq!(parse_robot_address("robot.local:9").ok(), Some("robot.local:9".into()));
-        assert_eq!(parse_robot_address("tcp://[::1]:7000/").ok(), Some("[::1]:7000".into()));
-        for bad in ["http://x:1", "tcp://x", "tcp://:80", "tcp://x:0", "tcp://x:99999", "tcp://x:1/path"] {
+        assert_eq!(
+            parse_robot_address("tcp://127.0.0.1:7000").ok(),
+            Some("127.0.0.1:7000".into())
+        );
+        assert_eq!(
+            parse_robot_address("robot.local:9").ok(),
+            Some("robot.local:9".into())
+        );
+        assert_eq!(
+            parse_robot_address("tcp://[::1]:7000/").ok(),
+            Some("[::1]:7000".into())
+        );
+        for bad in [
+            "http://x:1",
+            "tcp://x",
+            "tcp://:80",
+            "tcp://x:0",
+            "tcp://x:99999",
+            "tcp://x:1/path",
+        ] {
             let e = parse_robot_address(bad).err();
-            assert!(matches!(e, Some(ConnectError::BadAddress { .. })), "{bad}: {e:?}");
+            assert!(
+                matches!(e, Some(ConnectError::BadAddress { .. })),
+                "{bad}: {e:?}"
+            );
         }
     }
 }

@@ -130,11 +130,7 @@ mod tests {
         let got = all(b"a\r\n\n  \nbc\nlast", 10);
         assert_eq!(
             got,
-            vec![
-                Line::Text("a".into()),
-                Line::Text("bc".into()),
-                Line::Eof
-            ]
+            vec![Line::Text("a".into()), Line::Text("bc".into()), Line::Eof]
         );
     }
 
@@ -147,11 +143,17 @@ mod tests {
         assert!(r.buffered() <= 100);
         assert_eq!(r.next_line().ok(), Some(Line::Text("ok".into())));
         // Exactly the limit is fine.
-        assert_eq!(all(b"12345\n123456\n", 5)[..2], [Line::Text("12345".into()), Line::TooLong]);
+        assert_eq!(
+            all(b"12345\n123456\n", 5)[..2],
+            [Line::Text("12345".into()), Line::TooLong]
+        );
     }
 
     #[test]
     fn not_utf8() {
-        assert_eq!(all(b"\xff\xfe\nz\n", 10)[..2], [Line::NotUtf8, Line::Text("z".into())]);
+        assert_eq!(
+            all(b"\xff\xfe\nz\n", 10)[..2],
+            [Line::NotUtf8, Line::Text("z".into())]
+        );
     }
 }

@@ -122,7 +122,7 @@ pub struct ExecRecord {
 
 enum Remembered {
     Running,
-    Done(ResultMsg),
+    Done(Box<ResultMsg>),
 }
 
 struct Session {
@@ -413,7 +413,12 @@ fn connection<A: SkillAdapter + Send + 'static>(
             st.max_buffered = st.max_buffered.max(buffered);
         }
         let reply = match got {
-            Err(e) if matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => {
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                ) =>
+            {
                 if last_rx.elapsed() > shared.cfg.idle_timeout {
                     break format!(
                         "silent for {:.1} s (idle time-out)",
@@ -432,12 +437,10 @@ fn connection<A: SkillAdapter + Send + 'static>(
             Ok(Line::NotUtf8) => Some(error_line("not-utf8", "a message must be UTF-8", None)),
             Ok(Line::Text(s)) => match parse_client(&s) {
                 Err(e) => Some(e.to_line()),
-                Ok(msg) => {
-                    match handle(shared, &mut conn, msg) {
-                        Next::Go => None,
-                        Next::Close => break "closed by the server".to_string(),
-                    }
-                }
+                Ok(msg) => match handle(shared, &mut conn, msg) {
+                    Next::Go => None,
+                    Next::Close => break "closed by the server".to_string(),
+                },
             },
         };
         last_rx = Instant::now();
@@ -472,7 +475,14 @@ fn handle<A: SkillAdapter + Send + 'static>(
     let greeted = conn.client.is_some();
     match msg {
         ClientMsg::Hello { .. } if greeted => {
-            reply(conn, &error_line("already-greeted", "this connection said hello already", None));
+            reply(
+                conn,
+                &error_line(
+                    "already-greeted",
+                    "this connection said hello already",
+                    None,
+                ),
+            );
             Next::Go
         }
         ClientMsg::Hello {
@@ -484,11 +494,17 @@ fn handle<A: SkillAdapter + Send + 'static>(
         ClientMsg::Error { code, message } => {
             let mut st = lock(&shared.state);
             let m: String = message.chars().take(200).collect();
-            shared.log(&mut st, format!("client from {} reported {code}: {m}", conn.peer));
+            shared.log(
+                &mut st,
+                format!("client from {} reported {code}: {m}", conn.peer),
+            );
             Next::Go
         }
         _ if !greeted => {
-            reply(conn, &error_line("hello-first", "the first message must be hello", None));
+            reply(
+                conn,
+                &error_line("hello-first", "the first message must be hello", None),
+            );
             Next::Go
         }
         ClientMsg::Heartbeat { seq } => {
@@ -507,7 +523,11 @@ fn handle<A: SkillAdapter + Send + 'static>(
                     drop(st);
                     reply(
                         conn,
-                        &error_line("unknown-id", &format!("request {id} is not running"), Some(id)),
+                        &error_line(
+                            "unknown-id",
+                            &format!("request {id} is not running"),
+                            Some(id),
+                        ),
                     );
                 }
             }
@@ -520,7 +540,7 @@ fn handle<A: SkillAdapter + Send + 'static>(
                 match s.and_then(|s| s.outcomes.get(&id)) {
                     Some(Remembered::Running) => server_line(&ServerMsg::Running { id }),
                     Some(Remembered::Done(r)) => {
-                        let mut r = r.clone();
+                        let mut r = (**r).clone();
                         r.replay = true;
                         server_line(&ServerMsg::Result(r))
                     }
@@ -557,7 +577,10 @@ fn hello<A: SkillAdapter + Send + 'static>(
     let peer = conn.peer;
     let refuse = |code: &str, why: &str, message: &str| {
         let mut st = lock(&shared.state);
-        shared.log(&mut st, format!("refused client {client:?} from {peer}: {why}"));
+        shared.log(
+            &mut st,
+            format!("refused client {client:?} from {peer}: {why}"),
+        );
         drop(st);
         reply(conn, &error_line(code, message, None));
         Next::Close
@@ -634,7 +657,10 @@ fn hello<A: SkillAdapter + Send + 'static>(
         writer: Arc::clone(&conn.writer),
     });
     let how = if resumable { "resumed" } else { "opened" };
-    shared.log(&mut st, format!("client {client:?} from {peer} {how} session {sid}"));
+    shared.log(
+        &mut st,
+        format!("client {client:?} from {peer} {how} session {sid}"),
+    );
     drop(st);
     conn.client = Some(client);
     let welcome = ServerMsg::Welcome {
@@ -658,7 +684,7 @@ fn request<A: SkillAdapter + Send + 'static>(shared: &Arc<Shared<A>>, conn: &Con
         Err(e) => return refuse(e),
     };
     let mut st = lock(&shared.state);
-    if !st.controller.as_ref().is_some_and(|c| c.conn == conn.id) {
+    if st.controller.as_ref().is_none_or(|c| c.conn != conn.id) {
         drop(st);
         return refuse(WireError::new(
             "busy",
@@ -673,7 +699,10 @@ fn request<A: SkillAdapter + Send + 'static>(shared: &Arc<Shared<A>>, conn: &Con
         drop(st);
         return refuse(WireError::new(
             "stale-id",
-            format!("request ids must increase: {} is not greater than {last}", r.id),
+            format!(
+                "request ids must increase: {} is not greater than {last}",
+                r.id
+            ),
         ));
     }
     if let Some((running, _)) = &st.running {
@@ -685,7 +714,9 @@ fn request<A: SkillAdapter + Send + 'static>(shared: &Arc<Shared<A>>, conn: &Con
         return;
     };
     if let Some(ack) = r.ack {
-        session.outcomes.retain(|id, o| *id > ack || matches!(o, Remembered::Running));
+        session
+            .outcomes
+            .retain(|id, o| *id > ack || matches!(o, Remembered::Running));
     }
     session.last_id = Some(r.id);
     session.outcomes.insert(r.id, Remembered::Running);
@@ -739,7 +770,9 @@ fn work<A: SkillAdapter + Send + 'static>(
         let t = start.elapsed();
         if cancel.load(Ordering::SeqCst) {
             break (
-                WireOutcome::Cancelled("cancelled by the client before the skill took effect".into()),
+                WireOutcome::Cancelled(
+                    "cancelled by the client before the skill took effect".into(),
+                ),
                 Observation::default(),
                 t.as_secs_f64(),
                 false,
@@ -780,7 +813,11 @@ fn work<A: SkillAdapter + Send + 'static>(
                     );
                 }
                 Err(_) => {
-                    to_controller(&error_line("internal", "the skill handler crashed", Some(id)));
+                    to_controller(&error_line(
+                        "internal",
+                        "the skill handler crashed",
+                        Some(id),
+                    ));
                     break (
                         WireOutcome::Failure("internal: the skill handler crashed".into()),
                         Observation::default(),
@@ -831,7 +868,7 @@ fn work<A: SkillAdapter + Send + 'static>(
             executed,
         });
         if let Some(s) = st.session.as_mut().filter(|s| s.id == sid) {
-            s.outcomes.insert(id, Remembered::Done(result));
+            s.outcomes.insert(id, Remembered::Done(Box::new(result)));
         }
         let text = if call.text.is_empty() {
             call.skill.clone()

@@ -292,7 +292,11 @@ pub fn parse_client(text: &str) -> Result<ClientMsg, WireError> {
             ClientMsg::Request(Request {
                 id,
                 skill: f.str("skill").map_err(with_id)?.to_string(),
-                params: f.object("params").map_err(with_id)?.cloned().unwrap_or_default(),
+                params: f
+                    .object("params")
+                    .map_err(with_id)?
+                    .cloned()
+                    .unwrap_or_default(),
                 step,
                 timeout_s: f.secs("timeout_s").map_err(with_id)?,
                 ack: f.opt_u64("ack").map_err(with_id)?,
@@ -585,7 +589,9 @@ pub fn client_line(msg: &ClientMsg) -> String {
             token,
             client,
             resume,
-        } => json!({"type": "hello", "version": version, "token": token, "client": client, "resume": resume}),
+        } => {
+            json!({"type": "hello", "version": version, "token": token, "client": client, "resume": resume})
+        }
         ClientMsg::Request(r) => {
             let s = &r.step;
             json!({"type": "request", "id": r.id, "skill": r.skill, "params": r.params,
@@ -617,18 +623,25 @@ pub fn observation_to_json(o: &Observation) -> Value {
 
 /// Reads nodes and edges (annotation form) through the graph crate's reader;
 /// any field it could not interpret is an error naming it.
-fn read_fragment(nodes: Value, edges: Value, what: &str) -> Result<(Vec<Node>, Vec<Edge>), WireError> {
-    let g = from_value(json!({"task_instruction": "", "nodes": nodes, "edges": edges}))
-        .map_err(|e| {
+fn read_fragment(
+    nodes: Value,
+    edges: Value,
+    what: &str,
+) -> Result<(Vec<Node>, Vec<Edge>), WireError> {
+    let g = from_value(json!({"task_instruction": "", "nodes": nodes, "edges": edges})).map_err(
+        |e| {
             let d = e.diagnostics();
             let first = d
                 .first()
                 .map(|d| format!("{}: {}", d.path, d.message))
                 .unwrap_or_else(|| e.to_string());
             malformed(format!("{what}: {first}"))
-        })?;
+        },
+    )?;
     if let Some((path, problems)) = g.uninterpreted.iter().next() {
-        let why = problems.first().map_or("cannot be read", |d| d.message.as_str());
+        let why = problems
+            .first()
+            .map_or("cannot be read", |d| d.message.as_str());
         return Err(malformed(format!("{what}: {path}: {why}")));
     }
     Ok((g.nodes, g.edges))
@@ -691,18 +704,34 @@ enum Kind {
     Dir,
 }
 
+/// A parameter: name, kind, required.
+type Param = (&'static str, Kind, bool);
+
 /// The Q5 primitives and their parameters: one table drives the
-/// capabilities message, request checking and PROTOCOL.md.
-const SKILLS: &[(&str, &str, &[(&str, Kind, bool)])] = &[
+/// capabilities message and request checking (PROTOCOL.md and the Python
+/// server's SCHEMAS copy it).
+const SKILLS: &[(&str, &str, &[Param])] = &[
     (
         "navigate",
         "move the base to a place",
         &[("place", Kind::Str, true), ("pose", Kind::Pose, false)],
     ),
-    ("reach", "move the hand to a pose", &[("pose", Kind::Pose, true)]),
-    ("grasp", "grasp a part or portable object", &[("part", Kind::Str, true)]),
+    (
+        "reach",
+        "move the hand to a pose",
+        &[("pose", Kind::Pose, true)],
+    ),
+    (
+        "grasp",
+        "grasp a part or portable object",
+        &[("part", Kind::Str, true)],
+    ),
     ("release", "open the hand", &[]),
-    ("press", "press a button, switch or remote key", &[("part", Kind::Str, true)]),
+    (
+        "press",
+        "press a button, switch or remote key",
+        &[("part", Kind::Str, true)],
+    ),
     (
         "rotate",
         "rotate a knob or handle",
@@ -713,7 +742,11 @@ const SKILLS: &[(&str, &str, &[(&str, Kind, bool)])] = &[
         ],
     ),
     ("pull", "pull a handle", &[("part", Kind::Str, true)]),
-    ("push", "push a handle or door", &[("part", Kind::Str, true)]),
+    (
+        "push",
+        "push a handle or door",
+        &[("part", Kind::Str, true)],
+    ),
     (
         "insert",
         "insert the held plug into a socket",
