@@ -52,6 +52,10 @@ impl Drop for Server {
 
 impl Server {
     fn start(world: &str, token_file: &Path) -> Server {
+        Server::start_with(world, token_file, &[])
+    }
+
+    fn start_with(world: &str, token_file: &Path, extra: &[&str]) -> Server {
         let mut child = Command::new(env!("CARGO_BIN_EXE_momagraph"))
             .args([
                 "skill-server",
@@ -60,6 +64,7 @@ impl Server {
                 "--bind",
                 "127.0.0.1:0",
             ])
+            .args(extra)
             .arg("--token-file")
             .arg(token_file)
             .stdout(Stdio::piped())
@@ -238,4 +243,43 @@ fn issue17_skill_server_usage_errors() {
     ]);
     assert_eq!(code, 1);
     assert!(err.contains("cannot connect"), "{err}");
+}
+
+#[cfg(unix)]
+#[test]
+fn issue17_ctrl_c_cancels_the_running_skill_and_the_run_stops_safely() {
+    let tok = token_file("ctrlc", "ctrl-c-token-5150");
+    // Skills take twice their simulated time: the first one runs for seconds.
+    let server = Server::start_with(WORLD, &tok, &["--time-scale", "2"]);
+    let url = format!("tcp://{}", server.addr);
+    let child = Command::new(env!("CARGO_BIN_EXE_momagraph"))
+        .args(["run", &p(BELIEF), "--robot", &url, "--json", "--token-file"])
+        .arg(&tok)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    server.log_with("opened session", 1);
+    std::thread::sleep(Duration::from_millis(500));
+    let killed = Command::new("kill")
+        .args(["-s", "INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let out = child.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["status"], "safe-stop", "{v}");
+    assert!(v["reason"].as_str().unwrap().contains("cancelled"), "{v}");
+    assert_eq!(v["timeline"][0]["outcome"]["status"], "cancelled", "{v}");
+    let log = server.log_with(": cancelled", 1);
+    let ran: Vec<&String> = log.iter().filter(|l| l.contains("request ")).collect();
+    assert_eq!(ran.len(), 1, "{log:#?}");
+    assert!(ran[0].ends_with(": cancelled"), "{log:#?}");
 }

@@ -26,10 +26,17 @@ pub use wire::{MAX_MESSAGE_BYTES, MAX_REMEMBERED, PROTOCOL_VERSION, WireError};
 
 /// Sets `flag` when the process gets Ctrl-C (SIGINT), so that a
 /// [`RemoteAdapter`] with [`RemoteConfig::interrupt`] cancels its running
-/// skill and the executor stops safely. A second Ctrl-C is left to the
-/// handler too (the client gives up waiting after its cancel grace).
+/// skill and the executor stops safely with its report. A second Ctrl-C
+/// ends the process at once (exit status 130); the robot's server still
+/// remembers the outcome of the request.
 pub fn cancel_on_ctrl_c(
     flag: std::sync::Arc<std::sync::atomic::AtomicBool>,
 ) -> Result<(), ctrlc::Error> {
-    ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst))
+    ctrlc::set_handler(move || {
+        if flag.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            eprintln!("interrupted again: stopping without waiting for the robot");
+            std::process::exit(130);
+        }
+        eprintln!("interrupted: cancelling the running skill (Ctrl-C again to quit at once)");
+    })
 }
