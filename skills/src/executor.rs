@@ -20,7 +20,10 @@
 //! `max_retries` failed attempts on one, an unsolvable belief, or the action
 //! budget spent end the run with a safe stop whose report says why. Every
 //! step is kept in a timeline: skill call, outcome, observation, graph
-//! update, divergence and re-plan.
+//! update, divergence and re-plan. A status that leaves the robot's state
+//! unknown (a remote robot's lost connection whose outcome could not be
+//! learned, an unreachable robot, a cancel: [`Status::stop_reason`]) stops
+//! the run safely at once, without updating the graph from it.
 
 use std::time::{Duration, Instant};
 
@@ -543,6 +546,9 @@ impl Loop<'_> {
     ) -> Option<Stop> {
         let touched = call.touched();
         let outcome = adapter.execute(call);
+        if let Some(why) = outcome.status.stop_reason() {
+            return Some(self.stop_unknown(call, &outcome, why));
+        }
         self.actions += 1;
         self.time += outcome.duration_s;
         let target = call
@@ -689,6 +695,30 @@ impl Loop<'_> {
             replan: None,
         });
         stop
+    }
+}
+
+impl Loop<'_> {
+    /// A step whose outcome leaves the robot's state unknown (connection
+    /// lost, cancelled, unreachable): no graph update, a safe stop.
+    fn stop_unknown(&mut self, call: &SkillCall, outcome: &crate::Outcome, why: String) -> Stop {
+        // A skill that may have run counts as a call made.
+        let sent = !matches!(outcome.status, Status::Unreachable { .. });
+        if sent {
+            self.actions += 1;
+        }
+        self.time += outcome.duration_s;
+        self.timeline.push(TimelineEntry {
+            step: self.actions + usize::from(!sent),
+            call: call.clone(),
+            outcome: outcome.status.clone(),
+            duration_s: outcome.duration_s,
+            observation: ObservationSummary::default(),
+            update: Vec::new(),
+            divergence: vec![why.clone()],
+            replan: None,
+        });
+        Stop::Safe(format!("stopped at {}: {why}", call.text))
     }
 }
 
