@@ -21,6 +21,7 @@
 //! only the model (and diagnostics).
 
 pub mod diagnostic;
+pub mod generate;
 pub mod geometry;
 pub mod json;
 pub mod model;

@@ -19,6 +19,7 @@ mod strenum;
 
 mod adl;
 mod categories;
+pub mod focus;
 pub mod goal;
 pub mod ground;
 pub(crate) mod knowledge;
@@ -38,6 +39,7 @@ use momagraph_graph::TaskGraph;
 
 use crate::pddl::{Domain, Problem};
 
+pub use focus::FocusReport;
 pub use goal::GoalError;
 pub use knowledge::{KnowledgeError, Skill};
 pub use rules::DOMAIN_NAME;
@@ -55,6 +57,15 @@ pub struct CompileOptions {
     pub default_distance_dm: u32,
     /// Run [`verify()`] on the result (on by default).
     pub verify: bool,
+    /// Compile only what the goal needs ([`focus`]; on by default). A
+    /// focused task that fails verification is compiled whole instead.
+    pub focus: bool,
+    /// Nodes the task keeps as objects, seeds of the focus (what the robot
+    /// holds when re-planning). Ids the graph lacks are ignored.
+    pub keep: Vec<String>,
+    /// Nodes at the robot's place: the task keeps a place for them, seeds
+    /// of the focus (where the robot stands when re-planning).
+    pub stand: Vec<String>,
 }
 
 impl Default for CompileOptions {
@@ -63,6 +74,9 @@ impl Default for CompileOptions {
             action_costs: None,
             default_distance_dm: 30,
             verify: true,
+            focus: true,
+            keep: Vec::new(),
+            stand: Vec::new(),
         }
     }
 }
@@ -78,6 +92,8 @@ pub struct Compiled {
     pub trace: Trace,
     /// The verification report (`None` when verification was switched off).
     pub report: Option<VerifyReport>,
+    /// What the task focus left out (`None`: the whole graph was compiled).
+    pub focus: Option<FocusReport>,
 }
 
 /// A graph that cannot be compiled.
@@ -117,19 +133,37 @@ pub fn compile(graph: &TaskGraph) -> Result<Compiled, CompileError> {
     compile_with(graph, &CompileOptions::default())
 }
 
-/// Compiles a graph with `opts`.
+/// Compiles a graph with `opts`. A focused task that fails verification
+/// is compiled again without the focus, so that the error (or the task) is
+/// the whole graph's.
 pub fn compile_with(graph: &TaskGraph, opts: &CompileOptions) -> Result<Compiled, CompileError> {
-    let (domain, problem, trace) = rules::build(graph, opts)?;
+    let (domain, problem, trace, focus) = rules::build(graph, opts)?;
+    let focused = focus.as_ref().is_some_and(FocusReport::left_out_anything);
     let mut c = Compiled {
         domain,
         problem,
         trace,
         report: None,
+        focus,
     };
     if opts.verify {
-        c.report = Some(verify(&c)?);
+        match verify(&c) {
+            Ok(r) => c.report = Some(r),
+            Err(_) if focused => return compile_with(graph, &opts.unfocused()),
+            Err(e) => return Err(e.into()),
+        }
     }
     Ok(c)
+}
+
+impl CompileOptions {
+    /// These options with the task focus off: the whole graph.
+    pub fn unfocused(&self) -> CompileOptions {
+        CompileOptions {
+            focus: false,
+            ..self.clone()
+        }
+    }
 }
 
 impl Compiled {

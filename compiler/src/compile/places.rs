@@ -166,6 +166,31 @@ pub fn distance_dm(a: Option<[f64; 3]>, b: Option<[f64; 3]>, default_dm: u32) ->
     }
 }
 
+/// Travel cost in decimetres between two places of a task: the floor
+/// distance ([`distance_dm`]), except that a trip between two places with
+/// known positions costs at most `2 * default_dm` when `detour` (the whole
+/// task has a place of unknown position, `default_dm` from everywhere, so
+/// that going through it is a way of that length).
+///
+/// These costs are the shortest-path costs of the direct distances over the
+/// whole task's places, so they satisfy the triangle inequality: a direct
+/// trip never costs more than a trip through another place. The floor
+/// distance does (`ceil` is subadditive and every trip costs at least 1);
+/// a trip through an unknown place costs `2 * default_dm`, which bounds
+/// every known-to-known trip when `detour`; and a trip from or to an
+/// unknown place costs `default_dm`, the least any trip through a third
+/// place to or from it can cost. The task focus relies on this
+/// (`compile::focus`): dropping the places a plan only passes through
+/// never makes it cheaper.
+pub fn travel_dm(a: Option<[f64; 3]>, b: Option<[f64; 3]>, default_dm: u32, detour: bool) -> u32 {
+    let d = distance_dm(a, b, default_dm);
+    if detour && a.is_some() && b.is_some() {
+        d.min(default_dm.saturating_mul(2))
+    } else {
+        d
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -201,6 +226,32 @@ mod tests {
             .map(|(i, n)| (n.id.as_str(), i))
             .collect();
         partition(graph, &index).component
+    }
+
+    #[test]
+    fn travel_costs_satisfy_the_triangle_inequality() {
+        let pts: Vec<Option<[f64; 3]>> = vec![
+            Some([0.0, 0.0, 0.0]),
+            Some([0.04, 0.0, 0.0]),
+            Some([3.33, 1.17, 0.0]),
+            Some([12.0, -7.5, 1.0]),
+            Some([0.05, 0.03, 0.0]),
+            None,
+        ];
+        for detour in [false, true] {
+            // Without an unknown place no detour bound applies.
+            let pts = if detour { &pts[..] } else { &pts[..5] };
+            for a in pts {
+                for b in pts {
+                    for c in pts {
+                        let d = |x, y| travel_dm(x, y, 30, detour);
+                        assert!(d(*a, *c) <= d(*a, *b) + d(*b, *c), "{a:?} {b:?} {c:?}");
+                    }
+                }
+            }
+        }
+        assert_eq!(travel_dm(Some([0.0; 3]), Some([12.0, 0.0, 0.0]), 30, true), 60);
+        assert_eq!(travel_dm(Some([0.0; 3]), Some([12.0, 0.0, 0.0]), 30, false), 120);
     }
 
     #[test]

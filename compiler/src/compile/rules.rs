@@ -5,7 +5,9 @@
 use indexmap::IndexSet;
 use momagraph_graph::TaskGraph;
 
+use super::focus::{self, FocusReport};
 use super::goal::{self, GoalInput};
+use super::places;
 use super::phases::{
     Cx, costs, declare, edges, filling, fluents, init, levels, objects, pairings, placement, power,
     schemas,
@@ -24,11 +26,12 @@ pub const DOMAIN_NAME: &str = "momagraph-household";
 /// `1 + round(10 (1 - c))` instead of 1.
 pub const HYPOTHESIS_PENALTY: f64 = 10.0;
 
+/// A compiled task before verification, with what the task focus left out
+/// (`None` when the focus was off).
+pub type Built = (Domain, Problem, Trace, Option<FocusReport>);
+
 /// Compiles a graph (without verification).
-pub fn build(
-    graph: &TaskGraph,
-    opts: &CompileOptions,
-) -> Result<(Domain, Problem, Trace), CompileError> {
+pub fn build(graph: &TaskGraph, opts: &CompileOptions) -> Result<Built, CompileError> {
     let cx = Cx::new(graph, opts)?;
     let edges = edges::classify(&cx);
     let fluents = fluents::collect(&edges.uses);
@@ -41,10 +44,45 @@ pub fn build(
         index: &cx.index,
     })?;
     let fills = filling::fills(&mut goal);
+    // The task focus: only the edges the goal's functional closure needs
+    // (`compile::focus`); with the focus off, every used edge.
+    let ids = |v: &[String]| -> Vec<usize> {
+        v.iter()
+            .filter_map(|id| cx.index.get(id.as_str()).copied())
+            .collect()
+    };
+    let (keep, stand) = (ids(&opts.keep), ids(&opts.stand));
+    let seeds: Vec<usize> = keep.iter().chain(&stand).copied().collect();
+    let (edges, whole_object, relevant, focus_report) = if opts.focus {
+        let f = focus::focus(graph, edges, &goal, &fills, &seeds);
+        (f.edges, f.whole_object, f.relevant, Some(f.report))
+    } else {
+        let w = focus::whole_objects(graph, &edges, &goal);
+        (edges, w, vec![true; graph.nodes.len()], None)
+    };
+    let fluents = fluents::collect(&edges.uses);
     let start_needs = pairings::start_needs(graph, &edges, &goal);
     let levels = levels::levels(graph, &goal);
-    let objs = objects::select(graph, &edges.uses, &goal);
-    let placement = placement::place(&cx, &objs, &levels);
+    let part = places::partition(graph, &cx.index);
+    let objs = {
+        let kept = objects::select_with(graph, &edges.uses, &goal, &keep);
+        // Where the robot stands keeps its place: the first such node of a
+        // component without an object becomes one.
+        let mut extra = keep.clone();
+        let mut has_object: rustc_hash::FxHashSet<usize> =
+            kept.nodes().map(|i| part.component[i]).collect();
+        for &i in &stand {
+            if has_object.insert(part.component[i]) {
+                extra.push(i);
+            }
+        }
+        if extra.len() > keep.len() {
+            objects::select_with(graph, &edges.uses, &goal, &extra)
+        } else {
+            kept
+        }
+    };
+    let placement = placement::place_with(&cx, &objs, &levels, part);
     let costs = costs::costs(&cx, &edges.uses);
     let selection = schemas::select(&cx, &edges, &goal, &levels);
     let chains = power::chains(&edges.uses, &fluents);
@@ -78,7 +116,13 @@ pub fn build(
         },
     );
     let (objects, trace_objects) = declare::objects(&cx, &objs, &placement, &levels);
-    let (numeric, numeric_trace) = costs::numeric_init(&cx, &costs, &edges.uses, &objs, &placement);
+    // A place of the whole task with unknown position makes every trip
+    // between known places cost at most two default trips.
+    let detour = (0..graph.nodes.len()).any(|i| {
+        whole_object[i] && placement.part.position[placement.part.component[i]].is_none()
+    });
+    let (numeric, numeric_trace) =
+        costs::numeric_init(&cx, &costs, &edges.uses, &objs, &placement, detour);
     init.elems.extend(numeric);
     init.trace.extend(numeric_trace);
     let goal_atoms = declare::goal_atoms(&goal, &objs, &placement);
@@ -128,6 +172,17 @@ pub fn build(
     };
 
     let mut notes = placement.notes;
+    if let Some(r) = focus_report.as_ref().filter(|r| r.left_out_anything()) {
+        notes.push(r.line());
+    }
+    let mut omitted = objs.omitted;
+    for o in &mut omitted {
+        if let Some(&i) = cx.index.get(o.node.as_str()) {
+            if whole_object[i] && !relevant[i] {
+                o.reason = focus::LEFT_OUT_NODE.into();
+            }
+        }
+    }
     for u in &edges.uses {
         if let Some(n) = &u.note {
             notes.push(format!("edge {}: {n}", graph.edges[u.edge].relation_id));
@@ -169,9 +224,9 @@ pub fn build(
             .map(|e| e.relation_id.clone())
             .collect(),
         unused_edges: edges.unused,
-        omitted_nodes: objs.omitted,
+        omitted_nodes: omitted,
         unknown_labels: cx.unknown_labels(),
         notes,
     };
-    Ok((domain, problem, trace))
+    Ok((domain, problem, trace, focus_report))
 }

@@ -67,13 +67,16 @@ pub(crate) fn edge_cost(cx: &Cx<'_>, u: &Use) -> (f64, String) {
 }
 
 /// The numeric init facts of a task with costs, with their trace entries:
-/// `(= (total-cost) 0)`, the edge costs, the distances between places.
+/// `(= (total-cost) 0)`, the edge costs, the travel costs between places
+/// ([`places::travel_dm`]; `detour`: the whole task has a place of unknown
+/// position).
 pub(crate) fn numeric_init(
     cx: &Cx<'_>,
     costs: &Costs,
     uses: &[Use],
     objs: &Objects,
     placement: &Placement,
+    detour: bool,
 ) -> (Vec<InitElem>, Vec<TraceFact>) {
     let mut elems = Vec::new();
     let mut trace = Vec::new();
@@ -123,7 +126,7 @@ pub(crate) fn numeric_init(
             if p == q {
                 continue;
             }
-            let d = places::distance_dm(*pp, *qp, default_dm);
+            let d = places::travel_dm(*pp, *qp, default_dm, detour);
             let f = FunctionTerm {
                 function: Name::new("distance"),
                 args: vec![
@@ -132,7 +135,11 @@ pub(crate) fn numeric_init(
                 ],
             };
             let detail = if pp.is_some() && qp.is_some() {
-                "floor distance between place centres, decimetres".to_string()
+                if d < places::distance_dm(*pp, *qp, default_dm) {
+                    format!("through a place of unknown position: 2 x {default_dm} dm")
+                } else {
+                    "floor distance between place centres, decimetres".to_string()
+                }
             } else {
                 format!("no boxes: default distance {default_dm} dm")
             };

@@ -60,16 +60,19 @@ pub(crate) fn objects(
         }),
     });
     let part = &placement.part;
+    // Every node of a component stands at its place, objects or not.
+    let mut members_of: rustc_hash::FxHashMap<usize, Vec<String>> = Default::default();
+    for (i, n) in graph.nodes.iter().enumerate() {
+        if placement.place_of_comp.contains_key(&part.component[i]) {
+            members_of
+                .entry(part.component[i])
+                .or_default()
+                .push(n.id.clone());
+        }
+    }
     for (c, pname) in &placement.place_of_comp {
         objects.push(Typed::new(pname.clone(), named("place")));
-        // Every node of the component stands there, objects or not.
-        let members: Vec<String> = graph
-            .nodes
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| part.component[*i] == *c)
-            .map(|(_, n)| n.id.clone())
-            .collect();
+        let members = members_of.remove(c).unwrap_or_default();
         trace.push(TraceObject {
             name: pname.clone(),
             pddl_type: ObjectType::Place,

@@ -35,9 +35,24 @@ impl Objects {
 }
 
 /// Picks and names the objects.
+#[cfg(test)]
 pub(crate) fn select(graph: &TaskGraph, uses: &[Use], goal: &GoalPlan) -> Objects {
+    select_with(graph, uses, goal, &[])
+}
+
+/// Picks and names the objects, `extra` among them (what the robot holds,
+/// where it stands).
+pub(crate) fn select_with(
+    graph: &TaskGraph,
+    uses: &[Use],
+    goal: &GoalPlan,
+    extra: &[usize],
+) -> Objects {
     let n = graph.nodes.len();
     let mut is_object = vec![false; n];
+    for &i in extra {
+        is_object[i] = true;
+    }
     for u in uses {
         // The touched part is named in the trace, not an object.
         is_object[u.trigger] = true;

@@ -7,7 +7,7 @@ use indexmap::IndexMap;
 use momagraph_graph::NodeKind;
 
 use super::super::names::{self, NameTable};
-use super::super::places::{self, Partition};
+use super::super::places::Partition;
 use super::Cx;
 use super::levels::Levels;
 use super::objects::Objects;
@@ -46,9 +46,24 @@ impl Placement {
 }
 
 /// Partitions the nodes into places and names the places and levels.
+#[cfg(test)]
 pub(crate) fn place(cx: &Cx<'_>, objs: &Objects, levels: &Levels) -> Placement {
+    place_with(
+        cx,
+        objs,
+        levels,
+        super::super::places::partition(cx.graph, &cx.index),
+    )
+}
+
+/// Names the places of partition `part` that hold an object, and the levels.
+pub(crate) fn place_with(
+    cx: &Cx<'_>,
+    objs: &Objects,
+    levels: &Levels,
+    part: Partition,
+) -> Placement {
     let graph = cx.graph;
-    let part = places::partition(graph, &cx.index);
     let mut place_names = NameTable::new();
     for (_, pddl) in objs.names.iter() {
         place_names.reserve(pddl);

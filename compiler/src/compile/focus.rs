@@ -1,0 +1,314 @@
+//! Task focus: before the schemas, objects, places and facts are built,
+//! keep only the functional edges that can matter to the goal, so a task on
+//! a whole house compiles to the few rooms the goal is in.
+//!
+//! # What is kept
+//!
+//! The *relevant nodes* `R` are the least set that holds
+//!
+//! 1. every node a goal atom names (after filling added `(filled D)`), and
+//!    every node the options ask to keep (what the robot holds, where it
+//!    stands: [`super::CompileOptions::keep`]);
+//! 2. for every used edge `u` whose target is in `R`: its trigger and the
+//!    part the hand touches (the trigger of a lamp's switch, the outlet of a
+//!    `power_by` edge, the remote of a TV, the handle of a door);
+//! 3. for every device in `R`: the portable and the target of every
+//!    `pair_with` edge that ends at the device or at one of its parts (the
+//!    pairings its start needs).
+//!
+//! The focused task uses exactly the used edges whose target is in `R`;
+//! the others are listed in the trace's `unused_edges` with the reason.
+//! Objects are then chosen as always (the ends of the kept edges and the
+//! goal's nodes), so they are `R`; the place partition is computed on the
+//! whole graph (a chain of `close` links through a left-out node still
+//! joins two places), and only the places that hold a kept object exist.
+//! Travel costs between those places are the whole task's
+//! ([`super::places::travel_dm`]).
+//!
+//! # Why nothing left out changes the optimal plan
+//!
+//! Let `T` be the whole task and `F` the focused one. Every fact of `F`
+//! is about the robot, a node in `R` or a place of `F`, and for a node
+//! `n` in `R` *every* used edge that ends at `n` is kept (rule 2), so the
+//! fluents of `n`, its init facts and the static facts of the edges into
+//! it are the same in `F` and `T`.
+//!
+//! *A plan of `F` is a plan of `T` with the same cost.* Each action of `F`
+//! is an action of `T` with the same preconditions, effects and cost (the
+//! same edges, places and distances); by induction on the plan, `T`'s
+//! state restricted to `F`'s facts equals `F`'s state, so every step is
+//! applicable in `T` and the goal (over `R`) holds at the end. Hence
+//! `opt(T) <= opt(F)`, and `T` is solvable when `F` is.
+//!
+//! *An optimal plan `P` of `T` gives a plan of `F` that costs no more.*
+//! Drop from `P` every step that `F` lacks: steps of left-out edges, and
+//! the pick-up, put-down and use of portables outside `R`. A left-out
+//! edge's target is outside `R` (rule 2 read backwards), so its steps
+//! change only fluents of nodes outside `R`, which no kept precondition
+//! and no goal atom reads (a kept start needs only pairings kept by rule
+//! 3). The one shared resource is the hand: between the pick-up of a
+//! portable `x` outside `R` and its release the hand is not free and holds
+//! `x`, so no kept step that needs a free hand or a kept held object
+//! happens there; dropping the interval leaves the hand free, which no kept
+//! step forbids (preconditions are positive). Every run of consecutive
+//! navigations that is left is replaced by one navigation from its first
+//! place to its last place (nothing when they are equal); both are places
+//! of `F` (the robot starts at `start`, and every kept step stands at the
+//! place of a node in `R`), and travel costs satisfy the triangle
+//! inequality ([`super::places::travel_dm`]), so the one step costs no
+//! more than the run. The result is a plan of `F` that costs at most
+//! `cost(P)`: `opt(F) <= opt(T)`, and `F` is solvable when `T` is.
+//!
+//! So `opt(F) = opt(T)` and both are solvable or neither. The compiler
+//! still falls back to the whole graph when the focused task fails
+//! verification, and the pipeline does when the planner proves the focused
+//! task unsolvable, so an unsolvable verdict is always the whole graph's.
+//!
+//! # Cost
+//!
+//! One pass over the used edges to index them by target, then a worklist
+//! over `R`: linear in the graph. The focused task grows with the goal's
+//! closure, not with the house.
+
+use momagraph_graph::TaskGraph;
+
+use super::goal::GoalPlan;
+use super::phases::edges::{Edges, Group};
+use super::trace::UnusedEdge;
+
+/// What the task focus left out: the numbers, for the trace, the summary
+/// and the pipeline's fallback.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct FocusReport {
+    /// Nodes in the graph.
+    pub nodes: usize,
+    /// Relevant nodes (the goal's functional closure).
+    pub relevant: usize,
+    /// Used edges of the whole graph.
+    pub uses: usize,
+    /// Used edges kept.
+    pub kept_uses: usize,
+    /// Nodes that the whole task has as objects and the focus left out.
+    pub left_out_objects: usize,
+}
+
+impl FocusReport {
+    /// Whether anything was left out (a whole-graph compilation differs).
+    pub fn left_out_anything(&self) -> bool {
+        self.kept_uses < self.uses || self.left_out_objects > 0
+    }
+
+    /// One line for people.
+    pub fn line(&self) -> String {
+        format!(
+            "task focus: {} of {} nodes relevant to the goal; {} of {} used edges kept, {} objects of the whole task left out (edges: unused_edges, nodes: omitted_nodes)",
+            self.relevant,
+            self.nodes,
+            self.kept_uses,
+            self.uses,
+            self.left_out_objects
+        )
+    }
+}
+
+/// The focus phase's result.
+#[derive(Debug, Clone)]
+pub(crate) struct Focused {
+    /// The kept edges (in graph order) and the unused ones, the left-out
+    /// ones among them with the reason.
+    pub edges: Edges,
+    /// Whether each node is relevant.
+    pub relevant: Vec<bool>,
+    /// Whether each node is an object of the whole task (an end of a used
+    /// edge or a goal node).
+    pub whole_object: Vec<bool>,
+    /// The numbers.
+    pub report: FocusReport,
+}
+
+/// Focuses `edges` on what the goal needs, seeded with the goal, the
+/// filled drains' water outlets (`fills`) and `keep`.
+pub(crate) fn focus(
+    graph: &TaskGraph,
+    edges: Edges,
+    goal: &GoalPlan,
+    fills: &[(usize, usize)],
+    keep: &[usize],
+) -> Focused {
+    let n = graph.nodes.len();
+    let uses_total = edges.uses.len();
+    // Used edges by target; pairings also by the whole of their target.
+    let mut into: Vec<Vec<usize>> = vec![Vec::new(); n];
+    let mut pairs_into_whole: Vec<Vec<usize>> = vec![Vec::new(); n];
+    let mut whole_index: rustc_hash::FxHashMap<&str, usize> = rustc_hash::FxHashMap::default();
+    for (i, nd) in graph.nodes.iter().enumerate() {
+        whole_index.insert(nd.id.as_str(), i);
+    }
+    let mut whole_object = vec![false; n];
+    for (k, u) in edges.uses.iter().enumerate() {
+        into[u.target].push(k);
+        whole_object[u.trigger] = true;
+        whole_object[u.target] = true;
+        if u.group == Group::Pair {
+            if let Some(&w) = graph.nodes[u.target]
+                .part_of
+                .as_deref()
+                .and_then(|w| whole_index.get(w))
+            {
+                pairs_into_whole[w].push(k);
+            }
+        }
+    }
+    let mut relevant = vec![false; n];
+    let mut work: Vec<usize> = Vec::new();
+    let add = |i: usize, relevant: &mut Vec<bool>, work: &mut Vec<usize>| {
+        if !relevant[i] {
+            relevant[i] = true;
+            work.push(i);
+        }
+    };
+    for a in &goal.atoms {
+        for &i in &a.args {
+            whole_object[i] = true;
+            add(i, &mut relevant, &mut work);
+        }
+    }
+    for &(w, d) in fills {
+        add(w, &mut relevant, &mut work);
+        add(d, &mut relevant, &mut work);
+    }
+    for &i in keep {
+        add(i, &mut relevant, &mut work);
+    }
+    let mut kept = vec![false; uses_total];
+    while let Some(i) = work.pop() {
+        for &k in into[i].iter().chain(&pairs_into_whole[i]) {
+            kept[k] = true;
+            let u = &edges.uses[k];
+            add(u.trigger, &mut relevant, &mut work);
+            add(u.target, &mut relevant, &mut work);
+            if let Some(t) = u.touched {
+                add(t, &mut relevant, &mut work);
+            }
+        }
+    }
+    let Edges { uses, mut unused } = edges;
+    let mut kept_uses = Vec::with_capacity(uses.len());
+    for (k, u) in uses.into_iter().enumerate() {
+        if kept[k] {
+            kept_uses.push(u);
+        } else {
+            let e = &graph.edges[u.edge];
+            unused.push(UnusedEdge {
+                edge: e.relation_id.clone(),
+                relation: u.rel.as_str().into(),
+                reason: format!(
+                    "outside the task focus: {} is no goal node, and no trigger, part, power or pairing chain leads from the goal to it",
+                    graph.nodes[u.target].id
+                ),
+            });
+        }
+    }
+    let left_out_objects = (0..n).filter(|&i| whole_object[i] && !relevant[i]).count();
+    let report = FocusReport {
+        nodes: n,
+        relevant: relevant.iter().filter(|&&r| r).count(),
+        uses: uses_total,
+        kept_uses: kept_uses.len(),
+        left_out_objects,
+    };
+    Focused {
+        edges: Edges {
+            uses: kept_uses,
+            unused,
+        },
+        relevant,
+        whole_object,
+        report,
+    }
+}
+
+/// Whether each node is an object of the whole task: an end of a used
+/// edge or a goal node.
+pub(crate) fn whole_objects(graph: &TaskGraph, edges: &Edges, goal: &GoalPlan) -> Vec<bool> {
+    let mut w = vec![false; graph.nodes.len()];
+    for u in &edges.uses {
+        w[u.trigger] = true;
+        w[u.target] = true;
+    }
+    for a in &goal.atoms {
+        for &i in &a.args {
+            w[i] = true;
+        }
+    }
+    w
+}
+
+/// The reason recorded for a node of the whole task the focus left out.
+pub(crate) const LEFT_OUT_NODE: &str =
+    "outside the task focus: not in the goal's functional closure (triggers, parts, power chains, pairings)";
+
+#[cfg(test)]
+mod tests {
+    use super::super::phases::testing::{self, STRIP};
+    use super::super::phases::{Cx, edges};
+    use super::*;
+
+    /// The strip graph plus a TV (`lamp2`) with its own switch that the
+    /// goal does not name.
+    fn two_lamps() -> TaskGraph {
+        let mut g = testing::graph(STRIP);
+        let extra = testing::graph(
+            r#"{"task_instruction": "x",
+              "nodes": [{"id": "lamp2", "label": "tv", "state": {"power": "off"}},
+                        {"id": "switch2", "label": "switch", "kind": "part", "part_of": "lamp2"}],
+              "edges": [{"relation_id": "e9", "functional_relationship": "control",
+                         "object1": {"id": "switch2", "label": "switch"}, "object2": {"id": "lamp2", "label": "tv"},
+                         "spatial_relations": ["touching"], "is_touching": true}]}"#,
+        );
+        g.nodes.extend(extra.nodes);
+        g.edges.extend(extra.edges);
+        g
+    }
+
+    #[test]
+    fn the_power_chain_of_the_goal_is_kept_and_the_other_lamp_left_out() {
+        let g = two_lamps();
+        let cx = Cx::new(&g, testing::opts()).unwrap();
+        let e = edges::classify(&cx);
+        let goal = testing::derived_goal(&cx, &e);
+        let f = focus(&g, e, &goal, &[], &[]);
+        let ids = |v: &[bool]| -> Vec<String> {
+            (0..v.len()).filter(|&i| v[i]).map(|i| cx.id(i)).collect()
+        };
+        // The lamp, its switch, the strip that powers it, the strip's
+        // switch and the wall outlet behind the strip.
+        assert_eq!(
+            ids(&f.relevant),
+            ["lamp", "lamp_switch", "strip", "strip_switch", "wall"]
+        );
+        assert_eq!(f.report.kept_uses, 4);
+        assert_eq!(f.report.uses, 5);
+        assert_eq!(f.report.left_out_objects, 2);
+        assert!(f.report.left_out_anything());
+        let left: Vec<&UnusedEdge> = f
+            .edges
+            .unused
+            .iter()
+            .filter(|u| u.reason.starts_with("outside the task focus"))
+            .collect();
+        assert_eq!(left.len(), 1);
+        assert_eq!(left[0].edge, "e9");
+    }
+
+    #[test]
+    fn a_kept_node_pulls_in_its_triggers() {
+        let g = two_lamps();
+        let cx = Cx::new(&g, testing::opts()).unwrap();
+        let e = edges::classify(&cx);
+        let goal = testing::derived_goal(&cx, &e);
+        let f = focus(&g, e, &goal, &[], &[cx.index["lamp2"]]);
+        assert_eq!(f.report.kept_uses, 5);
+        assert!(!f.report.left_out_anything());
+    }
+}
