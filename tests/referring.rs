@@ -71,7 +71,7 @@ fn each_referring_graph_grounds_to_exactly_the_expected_nodes() {
             continue;
         }
         plans += 1;
-        let p = match prepared {
+        let mut p = match prepared {
             Ok(p) => p,
             Err(e) => {
                 let why = match &e {

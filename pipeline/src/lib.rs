@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use momagraph_compiler::compile::{
-    Compiled, MapBackError, ObjectType, StepMeaning, compile, map_back,
+    CompileOptions, Compiled, MapBackError, ObjectType, StepMeaning, compile_with, map_back,
 };
 use momagraph_graph::TaskGraph;
 use momagraph_graph::json::{load_graph, parse_graph};
@@ -119,6 +119,8 @@ pub struct Prepared {
     pub warnings: Vec<Diagnostic>,
     /// The compiled task: domain, problem, trace, verification report.
     pub compiled: Compiled,
+    /// The options it was compiled with.
+    pub options: CompileOptions,
 }
 
 /// Reads the graph file at `path` and prepares it.
@@ -144,8 +146,19 @@ pub fn prepare_text(text: &str, source_name: &str) -> Result<Prepared, PipelineE
     }
 }
 
-/// Validates a graph, then compiles and verifies it.
+/// Validates a graph, then compiles (focused on the goal) and verifies it.
 pub fn prepare(graph: TaskGraph, source_name: &str) -> Result<Prepared, PipelineError> {
+    prepare_with(graph, source_name, CompileOptions::default())
+}
+
+/// [`prepare`] with compile options (an executor's re-plan keeps what the
+/// robot holds and where it stands: [`CompileOptions::keep`],
+/// [`CompileOptions::stand`]).
+pub fn prepare_with(
+    graph: TaskGraph,
+    source_name: &str,
+    options: CompileOptions,
+) -> Result<Prepared, PipelineError> {
     let diagnostics = validate(&graph);
     if has_errors(&diagnostics) {
         return Err(PipelineError::Invalid {
@@ -153,7 +166,7 @@ pub fn prepare(graph: TaskGraph, source_name: &str) -> Result<Prepared, Pipeline
             diagnostics,
         });
     }
-    let compiled = compile(&graph).map_err(|error| PipelineError::Compile {
+    let compiled = compile_with(&graph, &options).map_err(|error| PipelineError::Compile {
         source_name: source_name.to_string(),
         error,
     })?;
@@ -162,6 +175,7 @@ pub fn prepare(graph: TaskGraph, source_name: &str) -> Result<Prepared, Pipeline
         graph,
         warnings: diagnostics,
         compiled,
+        options,
     })
 }
 
@@ -211,9 +225,56 @@ impl Solution {
 }
 
 impl Prepared {
-    /// Plans for the compiled task with `config` within `limits`, validates
-    /// the plan and explains each step on the graph.
-    pub fn solve(&self, config: &SearchConfig, limits: Limits) -> Result<Solution, PipelineError> {
+    /// Whether the compiled task leaves out part of the graph (the task
+    /// focus, `momagraph_compiler::compile::focus`).
+    pub fn is_focused(&self) -> bool {
+        self.compiled
+            .focus
+            .as_ref()
+            .is_some_and(|f| f.left_out_anything())
+    }
+
+    /// Compiles the whole graph instead of the focused task; `false` (and
+    /// nothing changed) when the task was the whole graph already.
+    pub fn unfocus(&mut self) -> Result<bool, PipelineError> {
+        if !self.is_focused() {
+            return Ok(false);
+        }
+        let options = self.options.unfocused();
+        self.compiled =
+            compile_with(&self.graph, &options).map_err(|error| PipelineError::Compile {
+                source_name: self.source_name.clone(),
+                error,
+            })?;
+        self.options = options;
+        Ok(true)
+    }
+
+    /// Plans with `config` within `limits`, validates the plan and explains
+    /// each step on the graph. When the planner proves a focused task
+    /// unsolvable, the whole graph is compiled ([`Prepared::unfocus`]) and
+    /// planned for, so an unsolvable verdict is always the whole graph's;
+    /// `self.compiled` is then the whole graph's task, the one the
+    /// solution is for. (By the focus's proof the verdict stays the same.)
+    pub fn solve(
+        &mut self,
+        config: &SearchConfig,
+        limits: Limits,
+    ) -> Result<Solution, PipelineError> {
+        let solution = self.solve_as_compiled(config, limits)?;
+        if matches!(solution, Solution::Unsolvable { .. }) && self.unfocus()? {
+            return self.solve_as_compiled(config, limits);
+        }
+        Ok(solution)
+    }
+
+    /// Plans for the compiled task as it is (no fallback to the whole
+    /// graph), validates the plan and explains each step on the graph.
+    pub fn solve_as_compiled(
+        &self,
+        config: &SearchConfig,
+        limits: Limits,
+    ) -> Result<Solution, PipelineError> {
         let c = &self.compiled;
         let mut solution = solve_pddl(&c.domain, &c.problem, config, limits, &self.source_name)?;
         if let Solution::Solved(s) = &mut solution {
@@ -330,7 +391,7 @@ mod tests {
 
     #[test]
     fn a_prepared_graph_solves_to_a_validated_explained_plan() {
-        let p = prepare_text(FRIDGE, "fridge.json").unwrap();
+        let mut p = prepare_text(FRIDGE, "fridge.json").unwrap();
         let Solution::Solved(s) = p.solve(default_search(), Limits::default()).unwrap() else {
             panic!("not solved");
         };

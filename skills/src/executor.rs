@@ -29,7 +29,10 @@ use momagraph_compiler::compile::{ObjectType, Trace};
 use momagraph_compiler::pddl::{Atom, InitElem, Name, Term};
 use momagraph_graph::update::{Change, Executed, Observation, is_missing, state_fields, update};
 use momagraph_graph::{GoalSpec, NodeState, OnOff, OpenClosed, TaskGraph};
-use momagraph_pipeline::{PipelineError, Prepared, Solution, Solved, explain_plan, prepare};
+use momagraph_compiler::compile::CompileOptions;
+use momagraph_pipeline::{
+    PipelineError, Prepared, Solution, Solved, explain_plan, prepare, prepare_with,
+};
 use momagraph_planner::task::FactName;
 use momagraph_planner::{Limits, Outcome, Session, default_search, validate_plan};
 
@@ -241,6 +244,22 @@ fn carry_robot(p: &mut Prepared, robot: &Robot) {
     }
 }
 
+/// Solves the carried task; when the planner proves a focused task
+/// unsolvable, compiles the whole graph, carries the robot over again and
+/// solves that, so a safe stop for "no plan" is the whole graph's verdict.
+fn solve_carried(
+    prepared: &mut Prepared,
+    robot: &Robot,
+    cfg: &RunConfig,
+) -> Result<Solution, PipelineError> {
+    let solution = prepared.solve_as_compiled(default_search(), limits(cfg))?;
+    if matches!(solution, Solution::Unsolvable { .. }) && prepared.unfocus()? {
+        carry_robot(prepared, robot);
+        return prepared.solve_as_compiled(default_search(), limits(cfg));
+    }
+    Ok(solution)
+}
+
 struct Loop<'a> {
     cfg: &'a RunConfig,
     belief: TaskGraph,
@@ -426,7 +445,13 @@ impl Loop<'_> {
         let mut session: Option<(Session, Prepared)> = None;
         loop {
             let started = Instant::now();
-            let mut prepared = match prepare(self.belief.clone(), source_name) {
+            // The task focus keeps what the robot holds and where it stands.
+            let options = CompileOptions {
+                keep: self.robot.holding.iter().cloned().collect(),
+                stand: self.robot.at.clone(),
+                ..CompileOptions::default()
+            };
+            let mut prepared = match prepare_with(self.belief.clone(), source_name, options) {
                 Ok(p) => p,
                 Err(e) => {
                     return Ok(Stop::Safe(format!(
@@ -444,7 +469,7 @@ impl Loop<'_> {
             let used_session = through_session.is_some();
             let solved = match through_session {
                 Some(s) => s,
-                None => match prepared.solve(default_search(), limits(self.cfg)) {
+                None => match solve_carried(&mut prepared, &self.robot, self.cfg) {
                     Ok(Solution::Solved(s)) => s,
                     Ok(Solution::Unsolvable { .. }) => {
                         return Ok(Stop::Safe(

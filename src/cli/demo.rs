@@ -241,7 +241,7 @@ fn plan_graph(
     time_limit: f64,
     entry: &mut Value,
 ) -> Result<String, String> {
-    let prepared = prepare(g, name).map_err(|e| {
+    let mut prepared = prepare(g, name).map_err(|e| {
         let mut msg = format!("cannot compile {name}");
         if let Some(c) = std::error::Error::source(&e) {
             msg.push_str(&format!(": {c}"));

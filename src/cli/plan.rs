@@ -182,7 +182,7 @@ fn execute(args: &PlanArgs) -> Result<u8, Failure> {
         Some(name) => find_search(name).map_err(|e| Failure::usage(e.to_string()))?,
         None => default_search(),
     };
-    let input = read_task(args)?;
+    let mut input = read_task(args)?;
     let parse_s = start.elapsed().as_secs_f64();
     if args.show_pddl && !args.json {
         let text = match &input.prepared {
@@ -218,6 +218,15 @@ fn execute(args: &PlanArgs) -> Result<u8, Failure> {
         })
     }
     .map_err(|e| failure(&e))?;
+    // A focused task proven unsolvable: the verdict is the whole graph's.
+    if let (Solution::Unsolvable { .. }, Some(p)) = (&solution, &mut input.prepared) {
+        if p.unfocus().map_err(|e| failure(&e))? {
+            input.domain = p.compiled.domain.clone();
+            input.problem = p.compiled.problem.clone();
+            solution = solve_pddl(&input.domain, &input.problem, config, limits, &input.name)
+                .map_err(|e| failure(&e))?;
+        }
+    }
     if let (Solution::Solved(s), Some(p)) = (&mut solution, &input.prepared) {
         s.steps =
             momagraph::pipeline::explain_plan(&p.compiled, &s.plan).map_err(|e| failure(&e))?;
