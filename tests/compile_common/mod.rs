@@ -2,7 +2,7 @@
 //! planner's `astar-lmcut`, and an independent replay of a plan on the
 //! lifted PDDL (it shares no code with the compiler's or the planner's
 //! grounders).
-#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
+#![allow(dead_code, unused_imports, clippy::unwrap_used, clippy::expect_used)]
 
 use momagraph::compiler::compile::Compiled;
 use momagraph::planner::{Limits, Outcome, find_search, plan};

@@ -1,0 +1,247 @@
+//! The task focus (issue 20) on generated houses small enough for the whole
+//! task: the focused task's optimal cost (the planner's `astar-lmcut`) is
+//! the whole task's, solvability is the same, and rooms far from the goal
+//! change neither the focused task nor its plan.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod compile_common;
+
+use compile_common::{optimal_plan, replay};
+use momagraph::compiler::compile::{CompileOptions, Compiled, compile_with};
+use momagraph::graph::generate::{House, house, node_id};
+use momagraph::graph::{GoalSpec, NodeState, OnOff, OpenClosed, TaskGraph};
+use momagraph::pipeline::{Solution, prepare};
+use momagraph::planner::{Limits, default_search};
+use proptest::prelude::*;
+
+/// The goal states a test can ask of a room's things.
+fn goal_spec(r: usize, k: usize) -> GoalSpec {
+    let power = |on| NodeState {
+        power: Some(if on { OnOff::On } else { OnOff::Off }),
+        ..NodeState::default()
+    };
+    let door = |open| NodeState {
+        door: Some(if open {
+            OpenClosed::Open
+        } else {
+            OpenClosed::Closed
+        }),
+        ..NodeState::default()
+    };
+    let (what, state) = match k % 8 {
+        0 => ("floor_lamp", power(true)),
+        1 => ("tv", power(true)),
+        2 => ("cabinet", door(true)),
+        3 => ("window", door(false)),
+        4 => ("door", door(true)),
+        5 => ("ceiling_lamp", power(true)),
+        6 => ("ceiling_lamp", power(false)),
+        _ => ("window", door(true)),
+    };
+    GoalSpec {
+        node: node_id(r, what),
+        state,
+    }
+}
+
+/// A small house with a goal of `picks` (room, thing) pairs; the boxes of
+/// the nodes in `unboxed` (indices modulo the node count) are dropped, so
+/// some places have no position; `cut` drops the remote's edge of room 0.
+fn small_house(
+    rooms: usize,
+    seed: u64,
+    picks: &[(usize, usize)],
+    unboxed: &[usize],
+    cut: bool,
+) -> TaskGraph {
+    let spec = House {
+        rooms,
+        columns: Some(2),
+        goal_rooms: vec![],
+        seed,
+    };
+    let mut g = house(&spec);
+    let mut goal: Vec<GoalSpec> = Vec::new();
+    for &(r, k) in picks {
+        let s = goal_spec(r % rooms, k);
+        if !goal.iter().any(|x| x.node == s.node) {
+            goal.push(s);
+        }
+    }
+    g.goal = Some(goal);
+    let n = g.nodes.len();
+    for &i in unboxed {
+        g.nodes[i % n].bbox = None;
+    }
+    if cut {
+        let remote = node_id(0, "remote");
+        g.edges
+            .retain(|e| !(e.object1.id == remote && e.functional.is_some()));
+    }
+    g
+}
+
+fn whole() -> CompileOptions {
+    CompileOptions {
+        focus: false,
+        ..CompileOptions::default()
+    }
+}
+
+/// The optimal cost, `None` when unsolvable, `Err` when the compiler
+/// refuses the task (with the error's text).
+fn optimum(c: &Result<Compiled, String>) -> Result<Option<f64>, String> {
+    match c {
+        Ok(c) => Ok(optimal_plan(c).map(|f| {
+            let cost = replay(&c.domain, &c.problem, &f.steps).expect("the plan replays");
+            assert_eq!(cost, f.cost, "replayed cost equals the search's");
+            f.cost
+        })),
+        Err(e) => Err(e.clone()),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn the_focused_task_has_the_whole_tasks_optimal_cost_and_solvability(
+        rooms in 1usize..=3,
+        seed in 0u64..1000,
+        picks in prop::collection::vec((0usize..3, 0usize..8), 1..=3),
+        unboxed in prop::collection::vec(0usize..200, 0..=3),
+        cut in prop::bool::weighted(0.2),
+    ) {
+        let g = small_house(rooms, seed, &picks, &unboxed, cut);
+        let focused = compile_with(&g, &CompileOptions::default()).map_err(|e| e.to_string());
+        let full = compile_with(&g, &whole()).map_err(|e| e.to_string());
+        if let Ok(f) = &focused {
+            // Something was left out unless the goal's closure is the task.
+            if let Ok(w) = &full {
+                prop_assert!(f.problem.init.len() <= w.problem.init.len());
+            }
+        }
+        let (a, b) = (optimum(&focused), optimum(&full));
+        match (&a, &b) {
+            (Ok(x), Ok(y)) => prop_assert_eq!(x, y, "focused vs whole optimal cost"),
+            (Err(_), Err(_)) => {}
+            _ => prop_assert!(false, "focused {a:?}, whole {b:?}"),
+        }
+    }
+
+    #[test]
+    fn rooms_far_from_the_goal_change_neither_the_task_nor_the_plan(
+        rooms in 1usize..=2,
+        more in 1usize..=6,
+        seed in 0u64..1000,
+        picks in prop::collection::vec((0usize..2, 0usize..8), 1..=3),
+    ) {
+        let picks: Vec<(usize, usize)> = picks.into_iter().map(|(r, k)| (r % rooms, k)).collect();
+        let mut near = small_house(rooms, seed, &picks, &[], false);
+        let mut far = small_house(rooms + more, seed, &picks, &[], false);
+        near.subgraph_id = None;
+        far.subgraph_id = None;
+        let (a, b) = match (compile_with(&near, &CompileOptions::default()),
+                            compile_with(&far, &CompileOptions::default())) {
+            (Ok(a), Ok(b)) => (a, b),
+            (Err(x), Err(y)) => {
+                prop_assert_eq!(x.to_string(), y.to_string());
+                return Ok(());
+            }
+            (x, y) => {
+                prop_assert!(false, "near {:?}, far {:?}", x.err(), y.err());
+                unreachable!()
+            }
+        };
+        prop_assert_eq!(&a.domain, &b.domain);
+        prop_assert_eq!(&a.problem, &b.problem);
+        let (pa, pb) = (optimal_plan(&a), optimal_plan(&b));
+        prop_assert_eq!(pa, pb);
+    }
+}
+
+#[test]
+fn the_trace_says_what_the_focus_left_out_and_why() {
+    let g = house(&House::new(4, 1));
+    let c = compile_with(&g, &CompileOptions::default()).unwrap();
+    let f = c.focus.as_ref().unwrap();
+    assert!(f.left_out_anything());
+    assert_eq!(f.nodes, g.nodes.len());
+    // The goal room's floor lamp (switch, outlet), TV (remote), cabinet
+    // (handle): 7 nodes, 4 edges.
+    assert_eq!((f.relevant, f.kept_uses), (7, 4), "{f:?}");
+    assert!(c.trace.notes.iter().any(|n| n.starts_with("task focus:")));
+    let left: Vec<_> = c
+        .trace
+        .unused_edges
+        .iter()
+        .filter(|u| u.reason.starts_with("outside the task focus"))
+        .collect();
+    assert_eq!(left.len(), f.uses - f.kept_uses);
+    let tv0 = node_id(0, "tv");
+    assert!(
+        c.trace
+            .omitted_nodes
+            .iter()
+            .any(|o| o.node == tv0 && o.reason.starts_with("outside the task focus")),
+        "{:?}",
+        c.trace.omitted_nodes.iter().find(|o| o.node == tv0)
+    );
+    // The whole graph keeps every edge.
+    let w = compile_with(&g, &whole()).unwrap();
+    assert!(w.focus.is_none());
+    assert!(
+        !w.trace
+            .unused_edges
+            .iter()
+            .any(|u| u.reason.starts_with("outside the task focus"))
+    );
+}
+
+#[test]
+fn an_unsolvable_focused_task_is_proven_unsolvable_on_the_whole_graph() {
+    // The TV of room 0 must be on and off at once: no focused plan; the
+    // pipeline then compiles and searches the whole graph (one room, so
+    // that the exhaustive search of its states stays small).
+    let mut g = house(&House::new(1, 1));
+    let cab = node_id(0, "cabinet");
+    let tv = node_id(0, "tv");
+    g.goal = Some(vec![
+        GoalSpec {
+            node: tv.clone(),
+            state: NodeState {
+                power: Some(OnOff::On),
+                ..NodeState::default()
+            },
+        },
+        GoalSpec {
+            node: tv,
+            state: NodeState {
+                power: Some(OnOff::Off),
+                ..NodeState::default()
+            },
+        },
+        GoalSpec {
+            node: cab,
+            state: NodeState {
+                door: Some(OpenClosed::Open),
+                ..NodeState::default()
+            },
+        },
+    ]);
+    let mut p = match prepare(g, "contradiction") {
+        Ok(p) => p,
+        // The compiler may refuse a contradictory goal outright; then there
+        // is no focused verdict to fall back from.
+        Err(e) => {
+            assert_eq!(e.code(), "compile", "{e}");
+            return;
+        }
+    };
+    assert!(p.is_focused());
+    let s = p.solve(default_search(), Limits::default()).unwrap();
+    assert!(matches!(s, Solution::Unsolvable { .. }), "{s:?}");
+    assert!(!p.is_focused(), "the verdict is the whole graph's");
+    assert!(p.compiled.focus.is_none());
+}
