@@ -5,6 +5,14 @@
 //! and without verification (round trip, static checks, traceability,
 //! relaxed reachability). Target: compile < 100 ms (release).
 //!
+//! Every node has a box (issue 20): an area's nodes lie within reach of one
+//! another, areas 6 m apart on a square grid, so the task has travel costs
+//! and one place per area. The compiler focuses the task on the goal
+//! (`compile::focus`); the bench also times the whole graph's compilation
+//! (focus off: one place per area, all-pairs travel costs) and the plan
+//! step (`Prepared::solve`: default search, plan validation, step
+//! explanations) on the focused task.
+//!
 //! The peer, measured in the same run when the pinned venv exists, is Fast
 //! Downward's translator (`fast-downward.py --translate`) on the PDDL we
 //! emit: the ratio says how our whole graph → verified PDDL step compares
@@ -24,8 +32,10 @@ use std::time::{Duration, Instant};
 mod venv;
 
 use momagraph::compiler::compile::{CompileOptions, compile_with, verify};
+use momagraph::pipeline::{Solution, prepare};
+use momagraph::planner::{Limits, default_search};
 use momagraph::graph::model::{
-    Edge, Extra, FunctionalRelation, GoalSpec, Node, NodeKind, NodeRef, NodeState, OnOff,
+    BBox, Edge, Extra, FunctionalRelation, GoalSpec, Node, NodeKind, NodeRef, NodeState, OnOff,
     OpenClosed, SpatialRelation, TaskGraph,
 };
 
@@ -178,6 +188,29 @@ fn generate() -> TaskGraph {
         node: n.to_string(),
         state,
     };
+    // Boxes: the k-th node of an area at a small offset from the area's
+    // origin (all within reach), areas on a grid 6 m apart.
+    let cols = (1..).find(|c| c * c >= areas()).unwrap_or(1);
+    let mut slot = vec![0usize; areas()];
+    for nd in &mut nodes {
+        let a: usize = nd
+            .id
+            .trim_start_matches(|c: char| c.is_ascii_alphabetic() || c == '_')
+            .split('_')
+            .next()
+            .and_then(|x| x.parse().ok())
+            .expect("area number in the id");
+        let k = slot[a];
+        slot[a] += 1;
+        nd.bbox = Some(BBox {
+            center: [
+                (a % cols) as f64 * 6.0 + (k % 5) as f64 * 0.3,
+                (a / cols) as f64 * 6.0 + (k / 5) as f64 * 0.3,
+                0.5,
+            ],
+            size: [0.2, 0.2, 0.2],
+        });
+    }
     TaskGraph {
         task_instruction: "Turn on a lamp, the TV and a toaster, open a cabinet.".into(),
         action_type: None,
@@ -306,6 +339,49 @@ fn main() {
     );
     show("compile + verify:", t_full, cpu_full, "");
     show("verify alone:", t_verify, cpu_verify, "");
+    if let Some(f) = &c.focus {
+        println!("{}", f.line());
+    }
+    // The whole graph: one round (its all-pairs travel costs are the cost
+    // the focus avoids).
+    let whole = CompileOptions {
+        verify: false,
+        ..CompileOptions::default().unfocused()
+    };
+    let t = Instant::now();
+    let w = compile_with(&g, &whole).expect("compiles whole");
+    let t_whole = t.elapsed();
+    println!(
+        "compile, whole graph (focus off): {:.1} ms, {} objects, {} init facts ({:.0}x the focused compile)",
+        ms(t_whole),
+        w.problem.objects.len(),
+        w.problem.init.len(),
+        t_whole.as_secs_f64() / t_compile.as_secs_f64()
+    );
+    drop(w);
+    // Plan step on the focused task.
+    let mut prepared = prepare(g.clone(), "compile_large").expect("prepares");
+    let (t_plan, _) = measure(&|| {
+        let Solution::Solved(s) = prepared
+            .solve_as_compiled(default_search(), Limits::default())
+            .expect("solves")
+        else {
+            panic!("no plan");
+        };
+        std::hint::black_box(s);
+    });
+    let Solution::Solved(s) = prepared
+        .solve(default_search(), Limits::default())
+        .expect("solves")
+    else {
+        panic!("no plan");
+    };
+    println!(
+        "plan + validate + explain (focused task): {:.1} ms (median of {rounds}); {} steps, cost {}",
+        ms(t_plan),
+        s.plan.steps.len(),
+        s.cost
+    );
 
     // Peer: Fast Downward's translator on the emitted PDDL.
     let fd = venv::venv_dir().and_then(|v| venv::fast_downward_in(&v));

@@ -53,6 +53,13 @@ fn median(mut v: Vec<Duration>) -> Duration {
     v[v.len() / 2]
 }
 
+/// CPU time of the calling thread (Linux: `/proc/thread-self/schedstat`).
+fn thread_cpu() -> Option<Duration> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(Duration::from_nanos(ns))
+}
+
 /// Peak resident memory of this process since the last [`reset_peak`], MB.
 fn peak_mb() -> Option<f64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -88,6 +95,9 @@ fn end_to_end(g: TaskGraph, opts: &CompileOptions) -> (Prepared, f64, usize, Dur
 
 struct Timed {
     total: Duration,
+    /// CPU time of the thread (the wall time also counts waits for a core
+    /// on a shared machine).
+    cpu: Option<Duration>,
     prepare: Duration,
     cost: f64,
     steps: usize,
@@ -96,18 +106,23 @@ struct Timed {
 
 fn timed(g: &TaskGraph, opts: &CompileOptions, rounds: usize) -> Timed {
     let mut total = Vec::new();
+    let mut cpu = Vec::new();
     let mut prep = Vec::new();
     let mut last = None;
     for _ in 0..rounds {
         let g = g.clone();
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), thread_cpu());
         let (p, cost, steps, t_prep) = end_to_end(g, opts);
         total.push(t.elapsed());
+        if let (Some(a), Some(b)) = (c, thread_cpu()) {
+            cpu.push(b.saturating_sub(a));
+        }
         prep.push(t_prep);
         last = Some((p, cost, steps));
     }
     let (prepared, cost, steps) = last.expect("at least one round");
     Timed {
+        cpu: (cpu.len() == rounds).then(|| median(cpu)),
         total: median(total),
         prepare: median(prep),
         cost,
@@ -134,8 +149,9 @@ fn describe(what: &str, g: &TaskGraph, t: &Timed, rounds: usize, target: &str) {
         t.cost
     );
     println!(
-        "  end to end {:.1} ms (validate+compile+verify {:.1} ms, plan+validate {:.1} ms), medians of {rounds}{target}",
+        "  end to end {:.1} ms wall{} (validate+compile+verify {:.1} ms, plan+validate+explain {:.1} ms), medians of {rounds}{target}",
         ms(t.total),
+        t.cpu.map_or(String::new(), |c| format!(", {:.1} ms CPU", ms(c))),
         ms(t.prepare),
         ms(t.total.saturating_sub(t.prepare))
     );
@@ -188,12 +204,23 @@ fn main() {
         spec.seed = spec3.seed;
         let g = house(&spec);
         let t = timed(&g, &opts, rounds.min(3));
+        let ratio = match (t.cpu, t3.cpu) {
+            (Some(a), Some(b)) => format!("{:.2}x CPU", a.as_secs_f64() / b.as_secs_f64()),
+            _ => format!("{:.2}x wall", t.total.as_secs_f64() / t3.total.as_secs_f64()),
+        };
         println!(
-            "growth: {} rooms ({} nodes): end to end {:.1} ms ({:.2}x the {rooms}-room house), plan cost {}",
+            "growth: {} rooms ({} nodes, {:.2}x): end to end {:.1} ms wall ({ratio} the {rooms}-room house's), {} places, plan cost {}",
             spec.rooms,
             g.nodes.len(),
+            g.nodes.len() as f64 / g3.nodes.len() as f64,
             ms(t.total),
-            t.total.as_secs_f64() / t3.total.as_secs_f64(),
+            t.prepared
+                .compiled
+                .trace
+                .objects
+                .iter()
+                .filter(|o| o.pddl_type == momagraph::compiler::compile::ObjectType::Place)
+                .count(),
             t.cost
         );
     }

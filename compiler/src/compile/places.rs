@@ -3,7 +3,7 @@
 //! connected components of those links); `far` keeps places apart.
 
 use momagraph_graph::geometry::surface_gap;
-use momagraph_graph::{SpatialRelation, TaskGraph};
+use momagraph_graph::{BBox, SpatialRelation, TaskGraph};
 use rustc_hash::FxHashMap;
 
 /// Boxes whose gap is at most this many metres are within reach of one
@@ -84,35 +84,21 @@ pub fn partition(graph: &TaskGraph, index: &FxHashMap<&str, usize>) -> Partition
             why.push((a, format!("edge {} (close/touching)", e.relation_id)));
         }
     }
-    // Boxes within reach, by a sweep along x; explicit `far` pairs excluded.
+    // Boxes within reach; explicit `far` pairs excluded.
     let far_set: rustc_hash::FxHashSet<(usize, usize)> = far_pairs
         .iter()
         .flat_map(|(a, b, _)| [(*a, *b), (*b, *a)])
         .collect();
-    let mut boxed: Vec<(usize, &momagraph_graph::BBox)> = graph
-        .nodes
-        .iter()
-        .enumerate()
-        .filter_map(|(i, nd)| nd.bbox.as_ref().map(|b| (i, b)))
-        .collect();
-    let lo = |b: &momagraph_graph::BBox| b.center[0] - b.size[0] / 2.0;
-    let hi = |b: &momagraph_graph::BBox| b.center[0] + b.size[0] / 2.0;
-    boxed.sort_by(|x, y| lo(x.1).total_cmp(&lo(y.1)).then(x.0.cmp(&y.0)));
-    for (k, &(i, bi)) in boxed.iter().enumerate() {
-        for &(j, bj) in &boxed[k + 1..] {
-            if lo(bj) > hi(bi) + REACH_M {
-                break;
-            }
-            if !far_set.contains(&(i, j)) && surface_gap(bi, bj) <= REACH_M {
-                dsu.union(i, j);
-                why.push((
-                    i,
-                    format!(
-                        "boxes of {} and {} within {REACH_M} m",
-                        graph.nodes[i].id, graph.nodes[j].id
-                    ),
-                ));
-            }
+    for (i, j) in boxes_within_reach(graph) {
+        if !far_set.contains(&(i, j)) {
+            dsu.union(i, j);
+            why.push((
+                i,
+                format!(
+                    "boxes of {} and {} within {REACH_M} m",
+                    graph.nodes[i].id, graph.nodes[j].id
+                ),
+            ));
         }
     }
     let mut dense: FxHashMap<usize, usize> = FxHashMap::default();
@@ -152,6 +138,95 @@ pub fn partition(graph: &TaskGraph, index: &FxHashMap<&str, usize>) -> Partition
         far_conflicts,
         position,
     }
+}
+
+/// Side of the cells of the grid that finds boxes within reach, metres.
+const CELL_M: f64 = 2.0;
+
+/// Most cells one box may cover before the grid gives way to the sweep.
+const MAX_CELLS: i64 = 4096;
+
+/// The pairs of nodes whose boxes are within [`REACH_M`], each once as
+/// `(i, j)` with `i` the box that starts first along x (ties: the lower
+/// index), in order of `i` then `j` along x.
+///
+/// Boxes go into the cells of a grid over the floor that their extent,
+/// grown by half the reach, covers; two boxes within reach share a cell
+/// (the gap along each axis is at most the whole gap), and each pair is
+/// checked in the first cell both cover. On a house that is linear in the
+/// boxes (a sweep along x alone meets every box of the same column of
+/// rooms). A box over more than [`MAX_CELLS`] cells (huge or far-flung
+/// coordinates) sends all boxes to the sweep.
+fn boxes_within_reach(graph: &TaskGraph) -> Vec<(usize, usize)> {
+    let lo = |b: &BBox, d: usize| b.center[d] - b.size[d] / 2.0;
+    let hi = |b: &BBox, d: usize| b.center[d] + b.size[d] / 2.0;
+    let mut boxed: Vec<(usize, &BBox)> = graph
+        .nodes
+        .iter()
+        .enumerate()
+        .filter_map(|(i, nd)| nd.bbox.as_ref().map(|b| (i, b)))
+        .collect();
+    boxed.sort_by(|x, y| lo(x.1, 0).total_cmp(&lo(y.1, 0)).then(x.0.cmp(&y.0)));
+    let cells = |b: &BBox| -> Option<[i64; 4]> {
+        let c = |v: f64| (v / CELL_M).floor();
+        let r = [
+            c(lo(b, 0) - REACH_M / 2.0),
+            c(hi(b, 0) + REACH_M / 2.0),
+            c(lo(b, 1) - REACH_M / 2.0),
+            c(hi(b, 1) + REACH_M / 2.0),
+        ];
+        if r.iter().any(|v| !v.is_finite() || v.abs() > 1e12) {
+            return None;
+        }
+        let r = r.map(|v| v as i64);
+        let n = (r[1] - r[0] + 1).max(0) * (r[3] - r[2] + 1).max(0);
+        (n <= MAX_CELLS).then_some(r)
+    };
+    let ranges: Option<Vec<[i64; 4]>> = boxed.iter().map(|(_, b)| cells(b)).collect();
+    let mut pairs: Vec<(usize, usize)> = Vec::new();
+    match ranges {
+        Some(ranges) => {
+            let mut grid: FxHashMap<(i64, i64), Vec<usize>> = FxHashMap::default();
+            for (k, r) in ranges.iter().enumerate() {
+                for x in r[0]..=r[1] {
+                    for y in r[2]..=r[3] {
+                        grid.entry((x, y)).or_default().push(k);
+                    }
+                }
+            }
+            for (&(x, y), members) in &grid {
+                for (m, &a) in members.iter().enumerate() {
+                    for &b in &members[m + 1..] {
+                        let (ra, rb) = (ranges[a], ranges[b]);
+                        // Only in the first cell both cover.
+                        if (ra[0].max(rb[0]), ra[2].max(rb[2])) != (x, y) {
+                            continue;
+                        }
+                        if surface_gap(boxed[a].1, boxed[b].1) <= REACH_M {
+                            pairs.push((a.min(b), a.max(b)));
+                        }
+                    }
+                }
+            }
+            pairs.sort_unstable();
+        }
+        None => {
+            for (k, &(_, bi)) in boxed.iter().enumerate() {
+                for (m, &(_, bj)) in boxed.iter().enumerate().skip(k + 1) {
+                    if lo(bj, 0) > hi(bi, 0) + REACH_M {
+                        break;
+                    }
+                    if surface_gap(bi, bj) <= REACH_M {
+                        pairs.push((k, m));
+                    }
+                }
+            }
+        }
+    }
+    pairs
+        .into_iter()
+        .map(|(a, b)| (boxed[a].0, boxed[b].0))
+        .collect()
 }
 
 /// Travel cost in decimetres between two positions (at least 1), over the
@@ -226,6 +301,47 @@ mod tests {
             .map(|(i, n)| (n.id.as_str(), i))
             .collect();
         partition(graph, &index).component
+    }
+
+    #[test]
+    fn the_grid_finds_the_pairs_within_reach_that_all_pairs_find() {
+        // Scattered boxes of mixed sizes; a brute-force check of every pair.
+        let mut state = 7u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as f64 / (1u64 << 31) as f64
+        };
+        let mut g = TaskGraph::default();
+        for i in 0..300 {
+            let mut n = node(&format!("n{i}"), next() * 30.0);
+            let b = n.bbox.as_mut().unwrap();
+            b.center[1] = next() * 30.0;
+            b.size = [0.1 + next() * 2.5, 0.1 + next() * 2.5, 0.5];
+            g.nodes.push(n);
+        }
+        let mut want = Vec::new();
+        for i in 0..g.nodes.len() {
+            for j in 0..g.nodes.len() {
+                let (a, b) = (g.nodes[i].bbox.as_ref().unwrap(), g.nodes[j].bbox.as_ref().unwrap());
+                if i != j && surface_gap(a, b) <= REACH_M {
+                    want.push((i.min(j), i.max(j)));
+                }
+            }
+        }
+        want.sort_unstable();
+        want.dedup();
+        let mut got: Vec<(usize, usize)> = boxes_within_reach(&g)
+            .into_iter()
+            .map(|(i, j)| (i.min(j), i.max(j)))
+            .collect();
+        let n_got = got.len();
+        got.sort_unstable();
+        got.dedup();
+        assert_eq!(n_got, got.len(), "each pair once");
+        assert!(!want.is_empty());
+        assert_eq!(got, want);
     }
 
     #[test]
