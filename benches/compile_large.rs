@@ -32,12 +32,12 @@ use std::time::{Duration, Instant};
 mod venv;
 
 use momagraph::compiler::compile::{CompileOptions, compile_with, verify};
-use momagraph::pipeline::{Solution, prepare};
-use momagraph::planner::{Limits, default_search};
 use momagraph::graph::model::{
     BBox, Edge, Extra, FunctionalRelation, GoalSpec, Node, NodeKind, NodeRef, NodeState, OnOff,
     OpenClosed, SpatialRelation, TaskGraph,
 };
+use momagraph::pipeline::{Solution, prepare};
+use momagraph::planner::{Limits, default_search};
 
 const AREAS: usize = 500;
 

@@ -86,7 +86,10 @@ fn end_to_end(g: TaskGraph, opts: &CompileOptions) -> (Prepared, f64, usize, Dur
     let t = Instant::now();
     let mut p = prepare_with(g, "house", opts.clone()).expect("prepares");
     let t_prep = t.elapsed();
-    let Solution::Solved(s) = p.solve(default_search(), Limits::default()).expect("solves") else {
+    let Solution::Solved(s) = p
+        .solve(default_search(), Limits::default())
+        .expect("solves")
+    else {
         panic!("no plan");
     };
     assert_eq!(s.steps.len(), s.plan.steps.len());
@@ -151,7 +154,8 @@ fn describe(what: &str, g: &TaskGraph, t: &Timed, rounds: usize, target: &str) {
     println!(
         "  end to end {:.1} ms wall{} (validate+compile+verify {:.1} ms, plan+validate+explain {:.1} ms), medians of {rounds}{target}",
         ms(t.total),
-        t.cpu.map_or(String::new(), |c| format!(", {:.1} ms CPU", ms(c))),
+        t.cpu
+            .map_or(String::new(), |c| format!(", {:.1} ms CPU", ms(c))),
         ms(t.prepare),
         ms(t.total.saturating_sub(t.prepare))
     );
@@ -206,7 +210,10 @@ fn main() {
         let t = timed(&g, &opts, rounds.min(3));
         let ratio = match (t.cpu, t3.cpu) {
             (Some(a), Some(b)) => format!("{:.2}x CPU", a.as_secs_f64() / b.as_secs_f64()),
-            _ => format!("{:.2}x wall", t.total.as_secs_f64() / t3.total.as_secs_f64()),
+            _ => format!(
+                "{:.2}x wall",
+                t.total.as_secs_f64() / t3.total.as_secs_f64()
+            ),
         };
         println!(
             "growth: {} rooms ({} nodes, {:.2}x): end to end {:.1} ms wall ({ratio} the {rooms}-room house's), {} places, plan cost {}",

@@ -74,10 +74,7 @@ impl House {
     /// The origin (south-west corner) of room `r`, metres.
     pub fn origin(&self, r: usize) -> [f64; 2] {
         let c = self.columns().max(1);
-        [
-            (r % c) as f64 * ROOM_PITCH_M,
-            (r / c) as f64 * ROOM_PITCH_M,
-        ]
+        [(r % c) as f64 * ROOM_PITCH_M, (r / c) as f64 * ROOM_PITCH_M]
     }
 }
 
@@ -242,50 +239,212 @@ fn room(house: &House, r: usize, nodes: &mut Vec<Node>, edges: &mut Vec<Edge>) {
     let small = [0.05, 0.05, 0.05];
     let def = NodeState::default;
     let on = rng.coin();
-    rm.node("ceiling_lamp", "lamp", None, power(on), [2.5, 2.5, 2.6], [0.4, 0.4, 0.2]);
-    rm.node("ceiling_switch", "switch", Some("ceiling_lamp"), def(), [0.7, 2.5, 1.2], small);
-    rm.edge(Some(Control), "ceiling_switch", "ceiling_lamp", vec![], false);
+    rm.node(
+        "ceiling_lamp",
+        "lamp",
+        None,
+        power(on),
+        [2.5, 2.5, 2.6],
+        [0.4, 0.4, 0.2],
+    );
+    rm.node(
+        "ceiling_switch",
+        "switch",
+        Some("ceiling_lamp"),
+        def(),
+        [0.7, 2.5, 1.2],
+        small,
+    );
+    rm.edge(
+        Some(Control),
+        "ceiling_switch",
+        "ceiling_lamp",
+        vec![],
+        false,
+    );
 
     let plugged = rng.coin();
     let mut st = power(false);
     st.plugged = Some(plugged);
-    rm.node("floor_lamp", "lamp", None, st, [0.8, 0.8, 0.8], [0.3, 0.3, 1.6]);
-    rm.node("floor_switch", "switch", Some("floor_lamp"), def(), [0.8, 0.8, 1.2], small);
-    rm.node("outlet", "outlet", None, def(), [0.7, 1.3, 0.3], [0.02, 0.08, 0.12]);
-    rm.edge(Some(Control), "floor_switch", "floor_lamp", vec![Touching], true);
+    rm.node(
+        "floor_lamp",
+        "lamp",
+        None,
+        st,
+        [0.8, 0.8, 0.8],
+        [0.3, 0.3, 1.6],
+    );
+    rm.node(
+        "floor_switch",
+        "switch",
+        Some("floor_lamp"),
+        def(),
+        [0.8, 0.8, 1.2],
+        small,
+    );
+    rm.node(
+        "outlet",
+        "outlet",
+        None,
+        def(),
+        [0.7, 1.3, 0.3],
+        [0.02, 0.08, 0.12],
+    );
+    rm.edge(
+        Some(Control),
+        "floor_switch",
+        "floor_lamp",
+        vec![Touching],
+        true,
+    );
     rm.edge(Some(PowerBy), "outlet", "floor_lamp", vec![Close], false);
 
-    rm.node("tv", "tv", None, power(false), [4.3, 2.5, 1.0], [0.1, 1.2, 0.7]);
-    rm.node("coffee_table", "table", None, def(), [2.8, 1.3, 0.25], [1.0, 0.6, 0.5]);
-    rm.node("remote", "remote", None, def(), [2.8, 1.3, 0.52], [0.15, 0.05, 0.03]);
-    rm.node("sofa", "sofa", None, def(), [2.8, 0.75, 0.4], [1.6, 0.6, 0.8]);
+    rm.node(
+        "tv",
+        "tv",
+        None,
+        power(false),
+        [4.3, 2.5, 1.0],
+        [0.1, 1.2, 0.7],
+    );
+    rm.node(
+        "coffee_table",
+        "table",
+        None,
+        def(),
+        [2.8, 1.3, 0.25],
+        [1.0, 0.6, 0.5],
+    );
+    rm.node(
+        "remote",
+        "remote",
+        None,
+        def(),
+        [2.8, 1.3, 0.52],
+        [0.15, 0.05, 0.03],
+    );
+    rm.node(
+        "sofa",
+        "sofa",
+        None,
+        def(),
+        [2.8, 0.75, 0.4],
+        [1.6, 0.6, 0.8],
+    );
     rm.edge(Some(Control), "remote", "tv", vec![InFrontOf], false);
-    rm.edge(None, "remote", "coffee_table", vec![HigherThan, Touching], true);
+    rm.edge(
+        None,
+        "remote",
+        "coffee_table",
+        vec![HigherThan, Touching],
+        true,
+    );
     rm.edge(None, "sofa", "coffee_table", vec![Close], false);
 
     let open = rng.coin();
-    rm.node("cabinet", "cabinet", None, door(open && r % 3 == 0), [4.3, 4.3, 0.5], [0.6, 0.5, 1.0]);
-    rm.node("cabinet_handle", "handle", Some("cabinet"), def(), [4.0, 4.3, 0.7], small);
-    rm.edge(Some(OpenOrClose), "cabinet_handle", "cabinet", vec![Touching], true);
+    rm.node(
+        "cabinet",
+        "cabinet",
+        None,
+        door(open && r % 3 == 0),
+        [4.3, 4.3, 0.5],
+        [0.6, 0.5, 1.0],
+    );
+    rm.node(
+        "cabinet_handle",
+        "handle",
+        Some("cabinet"),
+        def(),
+        [4.0, 4.3, 0.7],
+        small,
+    );
+    rm.edge(
+        Some(OpenOrClose),
+        "cabinet_handle",
+        "cabinet",
+        vec![Touching],
+        true,
+    );
 
     let open = rng.coin();
-    rm.node("window", "window", None, door(open), [2.5, 4.4, 1.5], [1.0, 0.05, 1.0]);
-    rm.node("window_handle", "handle", Some("window"), def(), [2.9, 4.38, 1.2], small);
-    rm.edge(Some(OpenOrClose), "window_handle", "window", vec![Touching], true);
+    rm.node(
+        "window",
+        "window",
+        None,
+        door(open),
+        [2.5, 4.4, 1.5],
+        [1.0, 0.05, 1.0],
+    );
+    rm.node(
+        "window_handle",
+        "handle",
+        Some("window"),
+        def(),
+        [2.9, 4.38, 1.2],
+        small,
+    );
+    rm.edge(
+        Some(OpenOrClose),
+        "window_handle",
+        "window",
+        vec![Touching],
+        true,
+    );
 
-    rm.node("door", "door", None, door(rng.coin()), [4.4, 0.9, 1.0], [0.05, 0.8, 2.0]);
-    rm.node("door_handle", "handle", Some("door"), def(), [4.37, 1.2, 1.0], small);
-    rm.edge(Some(OpenOrClose), "door_handle", "door", vec![Touching], true);
+    rm.node(
+        "door",
+        "door",
+        None,
+        door(rng.coin()),
+        [4.4, 0.9, 1.0],
+        [0.05, 0.8, 2.0],
+    );
+    rm.node(
+        "door_handle",
+        "handle",
+        Some("door"),
+        def(),
+        [4.37, 1.2, 1.0],
+        small,
+    );
+    rm.edge(
+        Some(OpenOrClose),
+        "door_handle",
+        "door",
+        vec![Touching],
+        true,
+    );
 
-    rm.node("heater", "heater", None, power(false), [0.8, 4.2, 0.4], [0.6, 0.2, 0.6]);
-    rm.node("heater_knob", "knob", Some("heater"), def(), [1.0, 4.1, 0.6], small);
+    rm.node(
+        "heater",
+        "heater",
+        None,
+        power(false),
+        [0.8, 4.2, 0.4],
+        [0.6, 0.2, 0.6],
+    );
+    rm.node(
+        "heater_knob",
+        "knob",
+        Some("heater"),
+        def(),
+        [1.0, 4.1, 0.6],
+        small,
+    );
     rm.edge(Some(Adjust), "heater_knob", "heater", vec![Touching], true);
     rm.edge(None, "heater", "tv", vec![Far], false);
 
     for (k, spot) in SPOTS.iter().enumerate() {
         let label = CLUTTER[(rng.next() % CLUTTER.len() as u64) as usize];
         let at = [spot[0] + rng.jitter(0.1), spot[1] + rng.jitter(0.1), 0.3];
-        rm.node(&format!("{label}{k}"), label, None, def(), at, [0.3, 0.3, 0.6]);
+        rm.node(
+            &format!("{label}{k}"),
+            label,
+            None,
+            def(),
+            at,
+            [0.3, 0.3, 0.6],
+        );
     }
 }
 

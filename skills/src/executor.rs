@@ -25,11 +25,11 @@
 use std::time::{Duration, Instant};
 
 use indexmap::IndexMap;
+use momagraph_compiler::compile::CompileOptions;
 use momagraph_compiler::compile::{ObjectType, Trace};
 use momagraph_compiler::pddl::{Atom, InitElem, Name, Term};
 use momagraph_graph::update::{Change, Executed, Observation, is_missing, state_fields, update};
 use momagraph_graph::{GoalSpec, NodeState, OnOff, OpenClosed, TaskGraph};
-use momagraph_compiler::compile::CompileOptions;
 use momagraph_pipeline::{
     PipelineError, Prepared, Solution, Solved, explain_plan, prepare, prepare_with,
 };

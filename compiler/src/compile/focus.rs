@@ -102,11 +102,7 @@ impl FocusReport {
     pub fn line(&self) -> String {
         format!(
             "task focus: {} of {} nodes relevant to the goal; {} of {} used edges kept, {} objects of the whole task left out (edges: unused_edges, nodes: omitted_nodes)",
-            self.relevant,
-            self.nodes,
-            self.kept_uses,
-            self.uses,
-            self.left_out_objects
+            self.relevant, self.nodes, self.kept_uses, self.uses, self.left_out_objects
         )
     }
 }
@@ -245,8 +241,7 @@ pub(crate) fn whole_objects(graph: &TaskGraph, edges: &Edges, goal: &GoalPlan) -
 }
 
 /// The reason recorded for a node of the whole task the focus left out.
-pub(crate) const LEFT_OUT_NODE: &str =
-    "outside the task focus: not in the goal's functional closure (triggers, parts, power chains, pairings)";
+pub(crate) const LEFT_OUT_NODE: &str = "outside the task focus: not in the goal's functional closure (triggers, parts, power chains, pairings)";
 
 #[cfg(test)]
 mod tests {

@@ -46,12 +46,43 @@ pub struct Partition {
     /// Component id (dense, in order of first node) of each node.
     pub component: Vec<usize>,
     /// Why two nodes share a place: for each component, the edges and
-    /// links that merged it.
-    pub reasons: Vec<Vec<String>>,
+    /// links that merged it ([`Partition::reasons`] in words).
+    pub links: Vec<Vec<Link>>,
     /// `far` edges whose two ends ended up in one place (relation ids).
     pub far_conflicts: Vec<String>,
     /// Centre of each component (mean of its members' box centres).
     pub position: Vec<Option<[f64; 3]>>,
+}
+
+/// A link that puts two nodes at one place.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Link {
+    /// Node `.0` is part of node `.1`.
+    PartOf(usize, usize),
+    /// Edge `.0` (by index) is close or touching.
+    Edge(usize),
+    /// The boxes of two nodes are within reach.
+    Boxes(usize, usize),
+}
+
+impl Partition {
+    /// Why the nodes of component `c` share a place, in words (only the
+    /// places a task has are described, so the words are made on demand).
+    pub fn reasons(&self, c: usize, graph: &TaskGraph) -> Vec<String> {
+        let id = |i: usize| graph.nodes[i].id.as_str();
+        self.links[c]
+            .iter()
+            .map(|l| match *l {
+                Link::PartOf(i, w) => format!("{} is part of {}", id(i), id(w)),
+                Link::Edge(e) => {
+                    format!("edge {} (close/touching)", graph.edges[e].relation_id)
+                }
+                Link::Boxes(i, j) => {
+                    format!("boxes of {} and {} within {REACH_M} m", id(i), id(j))
+                }
+            })
+            .collect()
+    }
 }
 
 /// Partitions the nodes of `graph` into places. `index` maps node ids to
@@ -59,15 +90,15 @@ pub struct Partition {
 pub fn partition(graph: &TaskGraph, index: &FxHashMap<&str, usize>) -> Partition {
     let n = graph.nodes.len();
     let mut dsu = Dsu::new(n);
-    let mut why: Vec<(usize, String)> = Vec::new();
+    let mut why: Vec<(usize, Link)> = Vec::new();
     for (i, node) in graph.nodes.iter().enumerate() {
         if let Some(w) = node.part_of.as_deref().and_then(|w| index.get(w)) {
             dsu.union(i, *w);
-            why.push((i, format!("{} is part of {}", node.id, graph.nodes[*w].id)));
+            why.push((i, Link::PartOf(i, *w)));
         }
     }
     let mut far_pairs: Vec<(usize, usize, String)> = Vec::new();
-    for e in &graph.edges {
+    for (ei, e) in graph.edges.iter().enumerate() {
         let (Some(&a), Some(&b)) = (
             index.get(e.object1.id.as_str()),
             index.get(e.object2.id.as_str()),
@@ -81,7 +112,7 @@ pub fn partition(graph: &TaskGraph, index: &FxHashMap<&str, usize>) -> Partition
             far_pairs.push((a, b, e.relation_id.clone()));
         } else if near {
             dsu.union(a, b);
-            why.push((a, format!("edge {} (close/touching)", e.relation_id)));
+            why.push((a, Link::Edge(ei)));
         }
     }
     // Boxes within reach; explicit `far` pairs excluded.
@@ -92,13 +123,7 @@ pub fn partition(graph: &TaskGraph, index: &FxHashMap<&str, usize>) -> Partition
     for (i, j) in boxes_within_reach(graph) {
         if !far_set.contains(&(i, j)) {
             dsu.union(i, j);
-            why.push((
-                i,
-                format!(
-                    "boxes of {} and {} within {REACH_M} m",
-                    graph.nodes[i].id, graph.nodes[j].id
-                ),
-            ));
+            why.push((i, Link::Boxes(i, j)));
         }
     }
     let mut dense: FxHashMap<usize, usize> = FxHashMap::default();
@@ -109,9 +134,9 @@ pub fn partition(graph: &TaskGraph, index: &FxHashMap<&str, usize>) -> Partition
         component.push(*dense.entry(r).or_insert(next));
     }
     let k = dense.len();
-    let mut reasons = vec![Vec::new(); k];
+    let mut links = vec![Vec::new(); k];
     for (i, r) in why {
-        reasons[component[i]].push(r);
+        links[component[i]].push(r);
     }
     let far_conflicts = far_pairs
         .into_iter()
@@ -134,7 +159,7 @@ pub fn partition(graph: &TaskGraph, index: &FxHashMap<&str, usize>) -> Partition
         .collect();
     Partition {
         component,
-        reasons,
+        links,
         far_conflicts,
         position,
     }
@@ -324,7 +349,10 @@ mod tests {
         let mut want = Vec::new();
         for i in 0..g.nodes.len() {
             for j in 0..g.nodes.len() {
-                let (a, b) = (g.nodes[i].bbox.as_ref().unwrap(), g.nodes[j].bbox.as_ref().unwrap());
+                let (a, b) = (
+                    g.nodes[i].bbox.as_ref().unwrap(),
+                    g.nodes[j].bbox.as_ref().unwrap(),
+                );
                 if i != j && surface_gap(a, b) <= REACH_M {
                     want.push((i.min(j), i.max(j)));
                 }
@@ -366,8 +394,14 @@ mod tests {
                 }
             }
         }
-        assert_eq!(travel_dm(Some([0.0; 3]), Some([12.0, 0.0, 0.0]), 30, true), 60);
-        assert_eq!(travel_dm(Some([0.0; 3]), Some([12.0, 0.0, 0.0]), 30, false), 120);
+        assert_eq!(
+            travel_dm(Some([0.0; 3]), Some([12.0, 0.0, 0.0]), 30, true),
+            60
+        );
+        assert_eq!(
+            travel_dm(Some([0.0; 3]), Some([12.0, 0.0, 0.0]), 30, false),
+            120
+        );
     }
 
     #[test]

@@ -7,11 +7,11 @@ use momagraph_graph::TaskGraph;
 
 use super::focus::{self, FocusReport};
 use super::goal::{self, GoalInput};
-use super::places;
 use super::phases::{
     Cx, costs, declare, edges, filling, fluents, init, levels, objects, pairings, placement, power,
     schemas,
 };
+use super::places;
 use super::trace::{GoalTrace, NameEntry, Trace};
 use super::{CompileError, CompileOptions};
 use crate::pddl::{
@@ -118,9 +118,8 @@ pub fn build(graph: &TaskGraph, opts: &CompileOptions) -> Result<Built, CompileE
     let (objects, trace_objects) = declare::objects(&cx, &objs, &placement, &levels);
     // A place of the whole task with unknown position makes every trip
     // between known places cost at most two default trips.
-    let detour = (0..graph.nodes.len()).any(|i| {
-        whole_object[i] && placement.part.position[placement.part.component[i]].is_none()
-    });
+    let detour = (0..graph.nodes.len())
+        .any(|i| whole_object[i] && placement.part.position[placement.part.component[i]].is_none());
     let (numeric, numeric_trace) =
         costs::numeric_init(&cx, &costs, &edges.uses, &objs, &placement, detour);
     init.elems.extend(numeric);

@@ -80,7 +80,7 @@ pub(crate) fn objects(
             label: None,
             categories: vec![],
             place_of: members,
-            place_reasons: part.reasons[*c].clone(),
+            place_reasons: part.reasons(*c, graph),
             pose: part.position[*c].map(|p| Pose {
                 center: p,
                 size: [0.0; 3],

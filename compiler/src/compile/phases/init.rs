@@ -131,10 +131,10 @@ fn located(cx: &Cx<'_>, inp: &InitInput<'_>, b: &mut InitBuilder) {
             let why = why_of
                 .entry(c)
                 .or_insert_with(|| {
-                    if part.reasons[c].is_empty() {
+                    if part.links[c].is_empty() {
                         "its own place (no close or touching link)".to_string()
                     } else {
-                        part.reasons[c].join("; ")
+                        part.reasons(c, cx.graph).join("; ")
                     }
                 })
                 .clone();
