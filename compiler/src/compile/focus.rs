@@ -25,7 +25,7 @@
 //! Travel costs between those places are the whole task's
 //! ([`super::places::travel_dm`]).
 //!
-//! # Why nothing left out changes the optimal plan
+//! # Why nothing left out changes the optimal plan (one case aside)
 //!
 //! Let `T` be the whole task and `F` the focused one. Every fact of `F`
 //! is about the robot, a node in `R` or a place of `F`, and for a node
@@ -59,7 +59,22 @@
 //! more than the run. The result is a plan of `F` that costs at most
 //! `cost(P)`: `opt(F) <= opt(T)`, and `F` is solvable when `T` is.
 //!
-//! So `opt(F) = opt(T)` and both are solvable or neither. The compiler
+//! *The one case this does not cover: a portable of `R` left at a place
+//! outside `F`.* `put-down` works at any place, so an optimal plan of `T`
+//! may carry a kept portable (a remote, a cup to pair) to a place `q`
+//! that holds no kept object, leave it there to free the hand, and fetch
+//! it from `q` later, because `q` lies on the robot's way. `F` has no such
+//! `q`; leaving the portable at a place of `F` instead keeps the plan valid
+//! but may cost more, since the robot must come back for it there. (A
+//! portable left behind for good is no case: it is put down at the last
+//! place of `F` the robot stood at instead.) So, exactly: solvability is
+//! always the same, `opt(T) <= opt(F)` always, and `opt(F) = opt(T)` when
+//! no optimal plan of `T` uses a place outside `F` as such a depot; on the
+//! generated houses of `tests/focus.rs` and on every example the costs
+//! were equal. Keeping every place of `T` as a possible depot would make
+//! the travel costs quadratic again.
+//!
+//! So, depots aside, `opt(F) = opt(T)`, and both are solvable or neither. The compiler
 //! still falls back to the whole graph when the focused task fails
 //! verification, and the pipeline does when the planner proves the focused
 //! task unsolvable, so an unsolvable verdict is always the whole graph's.
