@@ -23,7 +23,7 @@
 //! whole graph (a chain of `close` links through a left-out node still
 //! joins two places), and only the places that hold a kept object exist.
 //! Travel costs between those places are the whole task's
-//! ([`super::places::travel_dm`]).
+//! (`places::travel_dm`).
 //!
 //! # Why nothing left out changes the optimal plan (one case aside)
 //!
@@ -55,7 +55,7 @@
 //! place to its last place (nothing when they are equal); both are places
 //! of `F` (the robot starts at `start`, and every kept step stands at the
 //! place of a node in `R`), and travel costs satisfy the triangle
-//! inequality ([`super::places::travel_dm`]), so the one step costs no
+//! inequality (`places::travel_dm`), so the one step costs no
 //! more than the run. The result is a plan of `F` that costs at most
 //! `cost(P)`: `opt(F) <= opt(T)`, and `F` is solvable when `T` is.
 //!
