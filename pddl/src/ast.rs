@@ -154,11 +154,13 @@ pub enum Requirement {
     Adl,
     /// `:action-costs`
     ActionCosts,
+    /// `:derived-predicates` (PDDL 2.2 axioms)
+    DerivedPredicates,
 }
 
 impl Requirement {
     /// All supported requirement flags, in canonical order.
-    pub const ALL: [Requirement; 11] = [
+    pub const ALL: [Requirement; 12] = [
         Requirement::Strips,
         Requirement::Typing,
         Requirement::NegativePreconditions,
@@ -170,6 +172,7 @@ impl Requirement {
         Requirement::ConditionalEffects,
         Requirement::Adl,
         Requirement::ActionCosts,
+        Requirement::DerivedPredicates,
     ];
 
     /// The keyword as written in PDDL, with its leading colon.
@@ -186,6 +189,7 @@ impl Requirement {
             Requirement::ConditionalEffects => ":conditional-effects",
             Requirement::Adl => ":adl",
             Requirement::ActionCosts => ":action-costs",
+            Requirement::DerivedPredicates => ":derived-predicates",
         }
     }
 
@@ -364,6 +368,22 @@ pub struct Action {
     pub effect: Option<Effect>,
 }
 
+/// A derived-predicate rule (PDDL 2.2 axiom): `(:derived (p ?x - t ...) body)`.
+///
+/// The head atom holds in a state exactly when some rule for its predicate
+/// has a true body; a predicate with rules is derived and appears in no
+/// effect and no `:init`. Variables of the body that are not in the head
+/// must be quantified.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axiom {
+    /// The derived predicate.
+    pub predicate: Name,
+    /// The head's typed variables (names without `?`).
+    pub params: Vec<Typed>,
+    /// The rule's body.
+    pub body: Formula,
+}
+
 /// A PDDL domain.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Domain {
@@ -379,8 +399,17 @@ pub struct Domain {
     pub predicates: Vec<PredicateDecl>,
     /// `:functions`.
     pub functions: Vec<FunctionDecl>,
+    /// `:derived` rules in source order.
+    pub axioms: Vec<Axiom>,
     /// `:action` schemas in source order.
     pub actions: Vec<Action>,
+}
+
+impl Domain {
+    /// Whether `predicate` is derived (the head of some `:derived` rule).
+    pub fn is_derived(&self, predicate: &Name) -> bool {
+        self.axioms.iter().any(|a| &a.predicate == predicate)
+    }
 }
 
 /// A ground numeric fact in `:init`: `(= (f o...) v)`.
@@ -474,5 +503,9 @@ mod tests {
         }
         assert_eq!(Requirement::from_keyword(":ADL"), Some(Requirement::Adl));
         assert_eq!(Requirement::from_keyword(":durative-actions"), None);
+        assert_eq!(
+            Requirement::from_keyword(":Derived-Predicates"),
+            Some(Requirement::DerivedPredicates)
+        );
     }
 }

@@ -2,7 +2,9 @@
 //! functions, constants and objects; arity and argument type mismatches;
 //! duplicate declarations; unbound variables; unused action parameters
 //! (warning); requirements used but not declared (warning); a problem whose
-//! `:domain` does not match.
+//! `:domain` does not match; derived predicates (`:derived` rules) that
+//! are undeclared, changed by an effect, given in `:init`, or not
+//! stratified (a cycle through a negation, named by its predicates).
 //!
 //! Type compatibility: an argument whose type is a subtype of the parameter
 //! type is fine. In a schema (action or goal), an argument whose type merely
@@ -663,6 +665,194 @@ fn collect_effect_vars<'a>(e: &'a Effect, out: &mut Set<&'a Name>) {
     }
 }
 
+/// Atoms of `f` with their polarity (`true` = positive), `imply`'s
+/// antecedent and `not` flipping it.
+fn atoms_with_polarity<'a>(f: &'a Formula, pos: bool, out: &mut Vec<(&'a Atom, bool)>) {
+    match f {
+        Formula::Atom(a) => out.push((a, pos)),
+        Formula::Eq(..) => {}
+        Formula::Not(g) => atoms_with_polarity(g, !pos, out),
+        Formula::And(gs) | Formula::Or(gs) => {
+            gs.iter().for_each(|g| atoms_with_polarity(g, pos, out))
+        }
+        Formula::Imply(a, b) => {
+            atoms_with_polarity(a, !pos, out);
+            atoms_with_polarity(b, pos, out);
+        }
+        Formula::Exists(_, g) | Formula::Forall(_, g) => atoms_with_polarity(g, pos, out),
+    }
+}
+
+/// The stratum of every derived predicate of `d` (in order of first rule):
+/// a predicate's stratum is at least that of each derived predicate in its
+/// rules' bodies, and greater than that of each one it uses negated. `Err`
+/// names the predicates of a cycle through a negation (sorted), which has no
+/// stratification.
+pub fn derived_strata(d: &Domain) -> Result<Vec<(Name, usize)>, Vec<Name>> {
+    let mut preds: Vec<&Name> = Vec::new();
+    for a in &d.axioms {
+        if !preds.contains(&&a.predicate) {
+            preds.push(&a.predicate);
+        }
+    }
+    let index = |n: &Name| preds.iter().position(|p| *p == n);
+    // (head, body predicate, negated)
+    let mut edges: Vec<(usize, usize, bool)> = Vec::new();
+    for a in &d.axioms {
+        let Some(h) = index(&a.predicate) else {
+            continue;
+        };
+        let mut atoms = Vec::new();
+        atoms_with_polarity(&a.body, true, &mut atoms);
+        for (atom, pos) in atoms {
+            if let Some(q) = index(&atom.predicate) {
+                edges.push((h, q, !pos));
+            }
+        }
+    }
+    let n = preds.len();
+    let mut reach = vec![vec![false; n]; n];
+    for &(h, q, _) in &edges {
+        reach[h][q] = true;
+    }
+    for k in 0..n {
+        for i in 0..n {
+            if reach[i][k] {
+                for j in 0..n {
+                    if reach[k][j] {
+                        reach[i][j] = true;
+                    }
+                }
+            }
+        }
+    }
+    if let Some(&(h, q, _)) = edges
+        .iter()
+        .find(|&&(h, q, neg)| neg && (h == q || reach[q][h]))
+    {
+        let mut cycle: Vec<Name> = (0..n)
+            .filter(|&r| r == h || r == q || (reach[h][r] && reach[r][h]))
+            .map(|r| preds[r].clone())
+            .collect();
+        cycle.sort();
+        return Err(cycle);
+    }
+    let mut stratum = vec![0usize; n];
+    loop {
+        let mut changed = false;
+        for &(h, q, neg) in &edges {
+            let want = stratum[q] + usize::from(neg);
+            if stratum[h] < want {
+                stratum[h] = want;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    Ok(preds.into_iter().cloned().zip(stratum).collect())
+}
+
+/// Checks the `:derived` rules of `d`.
+fn check_axioms(d: &Domain, env: &Env<'_>, used: &mut Used, out: &mut Vec<Diagnostic>) {
+    for ax in &d.axioms {
+        used.note(
+            Requirement::DerivedPredicates,
+            ax.predicate.span,
+            "`:derived`",
+        );
+        let owner = format!("derived predicate `{}`", ax.predicate);
+        env.check_params(&ax.params, &owner, out);
+        let mut scope: Vec<(&Name, &Type)> = Vec::new();
+        for p in &ax.params {
+            env.note_typing(&p.ty, p.name.span, used);
+            scope.push((&p.name, &p.ty));
+        }
+        match env.predicates.get(&ax.predicate) {
+            None => out.push(Diagnostic::error(
+                ax.predicate.span,
+                format!(
+                    "`:derived` rule for undeclared predicate `{}` (declare it in `:predicates`)",
+                    ax.predicate
+                ),
+            )),
+            Some(decl) if decl.params.len() != ax.params.len() => out.push(Diagnostic::error(
+                ax.predicate.span,
+                format!(
+                    "`:derived` rule for `{}` has {} parameter{}, but the predicate takes {}",
+                    ax.predicate,
+                    ax.params.len(),
+                    if ax.params.len() == 1 { "" } else { "s" },
+                    decl.params.len()
+                ),
+            )),
+            Some(decl) => {
+                for (p, q) in ax.params.iter().zip(&decl.params) {
+                    if !env.types.overlaps(&p.ty, &q.ty) {
+                        out.push(Diagnostic::error(
+                            p.name.span,
+                            format!(
+                                "parameter `?{}` of the `:derived` rule for `{}` has type `{}`, \
+                                 which never matches the predicate's `{}`",
+                                p.name,
+                                ax.predicate,
+                                p.ty,
+                                q.ty
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        let at = (ax.predicate.span, owner.as_str());
+        env.check_formula(&ax.body, &mut scope, at, used, out);
+    }
+    for a in &d.actions {
+        if let Some(e) = &a.effect {
+            let mut atoms = Vec::new();
+            effect_atoms(e, &mut atoms);
+            for atom in atoms {
+                if d.is_derived(&atom.predicate) {
+                    out.push(Diagnostic::error(
+                        atom.predicate.span,
+                        format!(
+                            "action `{}` changes derived predicate `{}`; derived predicates \
+                             are computed by their `:derived` rules and appear in no effect",
+                            a.name, atom.predicate
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    if let Err(cycle) = derived_strata(d) {
+        let names: Vec<String> = cycle.iter().map(|n| format!("`{n}`")).collect();
+        let at = d
+            .axioms
+            .iter()
+            .find(|a| a.predicate == cycle[0])
+            .map_or(d.name.span, |a| a.predicate.span);
+        out.push(Diagnostic::error(
+            at,
+            format!(
+                "derived predicates are not stratified: {} depend on each other through a \
+                 negation, so their rules have no defined meaning",
+                names.join(", ")
+            ),
+        ));
+    }
+}
+
+fn effect_atoms<'a>(e: &'a Effect, out: &mut Vec<&'a Atom>) {
+    match e {
+        Effect::Add(a) | Effect::Del(a) => out.push(a),
+        Effect::And(es) => es.iter().for_each(|e| effect_atoms(e, out)),
+        Effect::Forall(_, e) | Effect::When(_, e) => effect_atoms(e, out),
+        Effect::Increase(..) => {}
+    }
+}
+
 /// Static checks of a domain on its own.
 pub fn check_domain(d: &Domain) -> Vec<Diagnostic> {
     let mut out = Vec::new();
@@ -725,6 +915,7 @@ pub fn check_domain(d: &Domain) -> Vec<Diagnostic> {
             }
         }
     }
+    check_axioms(d, &env, &mut used, &mut out);
     requirement_warnings(&d.requirements, &used, &mut out);
     out
 }
@@ -770,6 +961,16 @@ pub fn check_problem(p: &Problem, d: &Domain) -> Vec<Diagnostic> {
         match e {
             InitElem::Atom(a) => {
                 env.check_atom(a, &[], true, &mut out);
+                if d.is_derived(&a.predicate) {
+                    out.push(Diagnostic::error(
+                        a.predicate.span,
+                        format!(
+                            "initial fact `{a}` is of derived predicate `{}`, which its \
+                             `:derived` rules compute in every state",
+                            a.predicate
+                        ),
+                    ));
+                }
                 if !facts.insert(a) {
                     out.push(Diagnostic::warning(
                         a.predicate.span,

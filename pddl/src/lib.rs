@@ -26,7 +26,7 @@ mod round_trip;
 pub mod validate;
 
 pub use ast::*;
-pub use check::{Diagnostic, Severity, check_domain, check_problem, has_errors};
+pub use check::{Diagnostic, Severity, check_domain, check_problem, derived_strata, has_errors};
 pub use error::{ParseError, ParseErrorKind};
 pub use parse::{
     MAX_DEPTH, PddlFile, RESERVED_WORDS, parse_bytes, parse_domain, parse_file, parse_problem,

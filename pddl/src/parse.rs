@@ -7,7 +7,8 @@
 //! domain      ::= "(" "define" "(" "domain" NAME ")" dsection* ")"
 //! dsection    ::= "(" ":requirements" REQ* ")" | "(" ":types" typed(NAME) ")"
 //!               | "(" ":constants" typed(NAME) ")" | "(" ":predicates" ("(" NAME typed(VAR) ")")* ")"
-//!               | "(" ":functions" fdecls ")" | action
+//!               | "(" ":functions" fdecls ")" | derived | action
+//! derived     ::= "(" ":derived" "(" NAME typed(VAR) ")" gd ")"
 //! action      ::= "(" ":action" NAME [":parameters" "(" typed(VAR) ")"]
 //!                 [":precondition" gd] [":effect" effect] ")"
 //! gd          ::= "(" "and" gd* ")" | "(" "or" gd* ")" | "(" "not" gd ")" | "(" "imply" gd gd ")"
@@ -614,6 +615,7 @@ impl<'a> Cx<'a> {
             constants: Vec::new(),
             predicates: Vec::new(),
             functions: Vec::new(),
+            axioms: Vec::new(),
             actions: Vec::new(),
         };
         let mut seen: Vec<&'static str> = Vec::new();
@@ -632,6 +634,7 @@ impl<'a> Cx<'a> {
                 .find(|s| s.eq_ignore_ascii_case(w));
             if let Some(s) = section
                 && s != ":action"
+                && s != ":derived"
             {
                 if seen.contains(&s) {
                     return fail_msg(at, format!("duplicate `{s}` section"));
@@ -665,6 +668,11 @@ impl<'a> Cx<'a> {
                     d.functions = f;
                     r
                 }
+                Some(":derived") => {
+                    let (r, a) = self.axiom(rest)?;
+                    d.axioms.push(a);
+                    r
+                }
                 Some(_) => {
                     let (r, a) = self.action(rest)?;
                     d.actions.push(a);
@@ -673,8 +681,6 @@ impl<'a> Cx<'a> {
                 None => {
                     let feature = if w.eq_ignore_ascii_case(":durative-action") {
                         Some("durative actions")
-                    } else if w.eq_ignore_ascii_case(":derived") {
-                        Some("derived predicates (`:derived`)")
                     } else if w.eq_ignore_ascii_case(":constraints") {
                         Some("constraints")
                     } else if w.eq_ignore_ascii_case(":process") || w.eq_ignore_ascii_case(":event")
@@ -688,7 +694,7 @@ impl<'a> Cx<'a> {
                         None => fail(
                             at,
                             "a domain section (`:requirements`, `:types`, `:constants`, \
-                             `:predicates`, `:functions` or `:action`)",
+                             `:predicates`, `:functions`, `:derived` or `:action`)",
                         ),
                     };
                 }
@@ -739,6 +745,32 @@ impl<'a> Cx<'a> {
             out.push(FunctionDecl { name, params });
             i = r;
         }
+    }
+
+    /// `"(" NAME typed(VAR) ")" gd` after `:derived`.
+    fn axiom(&self, i: &'a str) -> Res<'a, Axiom> {
+        let (r, _) = open(i)?;
+        let (r, predicate) = self.name(r, "a derived predicate name")?;
+        let label = predicate.clone();
+        frame(
+            (|r| {
+                let (r, params) = self.typed_list(r, true)?;
+                let (r, _) = close(r)?;
+                let (r, body) = self.formula(r, 0)?;
+                Ok((ws(r), (params, body)))
+            })(r),
+            || format!("(:derived ({label} ...))"),
+        )
+        .map(|(r, (params, body))| {
+            (
+                r,
+                Axiom {
+                    predicate,
+                    params,
+                    body,
+                },
+            )
+        })
     }
 
     fn action(&self, i: &'a str) -> Res<'a, Action> {
@@ -1155,12 +1187,13 @@ impl<'a> Cx<'a> {
     }
 }
 
-const DOMAIN_SECTIONS: [&str; 6] = [
+const DOMAIN_SECTIONS: [&str; 7] = [
     ":requirements",
     ":types",
     ":constants",
     ":predicates",
     ":functions",
+    ":derived",
     ":action",
 ];
 
@@ -1185,7 +1218,7 @@ fn empty_list(i: &str) -> Res<'_, ()> {
 }
 
 fn unsupported_requirement(w: &str) -> Option<&'static str> {
-    const TABLE: [(&str, &str); 11] = [
+    const TABLE: [(&str, &str); 10] = [
         (
             ":durative-actions",
             "durative actions (`:durative-actions`)",
@@ -1201,10 +1234,6 @@ fn unsupported_requirement(w: &str) -> Option<&'static str> {
             "numeric fluents beyond action costs (`:fluents`)",
         ),
         (":object-fluents", "object fluents"),
-        (
-            ":derived-predicates",
-            "derived predicates (`:derived-predicates`)",
-        ),
         (":preferences", "preferences"),
         (":constraints", "constraints"),
         (":timed-initial-literals", "timed initial literals"),

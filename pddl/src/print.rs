@@ -366,6 +366,29 @@ impl Display for FunctionDecl {
     }
 }
 
+impl Axiom {
+    fn write(&self, out: &mut String, indent: usize) {
+        push_indent(out, indent);
+        let _ = write!(out, "(:derived ({}", self.predicate);
+        if !self.params.is_empty() {
+            let _ = write!(out, " {}", TypedVars(&self.params));
+        }
+        out.push(')');
+        out.push('\n');
+        push_indent(out, indent + 2);
+        layout(&self.body, out, indent + 2);
+        out.push(')');
+    }
+}
+
+impl Display for Axiom {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let mut s = String::new();
+        self.write(&mut s, 0);
+        f.write_str(&s)
+    }
+}
+
 impl Action {
     fn write(&self, out: &mut String, indent: usize) {
         push_indent(out, indent);
@@ -446,6 +469,10 @@ impl Display for Domain {
                 let _ = write!(out, "\n    {p}");
             }
             out.push(')');
+        }
+        for a in &self.axioms {
+            out.push_str("\n\n");
+            a.write(&mut out, 2);
         }
         for a in &self.actions {
             out.push_str("\n\n");

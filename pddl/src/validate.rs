@@ -15,6 +15,11 @@
 //!   atom both deleted and added stays true;
 //! - `(increase f v)` adds `v` (a number or a fluent looked up in the state
 //!   before the action) to `f`; an undefined `total-cost` counts as 0;
+//! - derived predicates (`:derived` rules, PDDL 2.2) are recomputed in
+//!   every state from its basic atoms, stratum by stratum (a naive
+//!   fixpoint over every binding of each rule's head, with `not` read as
+//!   negation as failure on the lower strata); atoms of derived predicates
+//!   in `:init` or in effects are ignored;
 //! - the plan's cost is the increase of the `:metric` expression (FD's "plan
 //!   cost"); without a metric the task is unit cost and the cost is the
 //!   number of steps, even when the domain has `increase` effects (as in
@@ -142,6 +147,12 @@ pub enum ValidationError {
         /// The ground fluent, in PDDL.
         fluent: String,
     },
+    /// The derived predicates depend on each other through a negation.
+    #[error("derived predicates are not stratified: {predicates} depend on each other through a negation")]
+    NotStratified {
+        /// The predicates of the cycle, comma-separated.
+        predicates: String,
+    },
     /// A formula uses a variable that no parameter or quantifier binds.
     #[error("{context}: variable ?{variable} is not bound")]
     UnboundVariable {
@@ -175,6 +186,11 @@ pub struct Validator<'t> {
     by_type: FxHashMap<String, Vec<ObjId>>,
     init_atoms: FxHashSet<Key>,
     init_fluents: FxHashMap<Key, f64>,
+    /// Symbol ids of derived predicates.
+    derived: FxHashSet<u32>,
+    /// The `:derived` rules grouped by stratum, lowest first; `Err` names
+    /// the predicates of a cycle through a negation.
+    strata: Result<Vec<Vec<&'t crate::Axiom>>, String>,
 }
 
 type ObjId = u32;
@@ -212,6 +228,8 @@ impl<'t> Validator<'t> {
             by_type: FxHashMap::default(),
             init_atoms: FxHashSet::default(),
             init_fluents: FxHashMap::default(),
+            derived: FxHashSet::default(),
+            strata: Ok(Vec::new()),
         };
         let parents = type_parents(&domain.types);
         for t in domain.constants.iter().chain(&problem.objects) {
@@ -242,6 +260,28 @@ impl<'t> Validator<'t> {
                 v.intern_effect(e);
             }
         }
+        for ax in &domain.axioms {
+            let id = v.intern_symbol(&ax.predicate);
+            v.derived.insert(id);
+            v.intern_formula(&ax.body);
+        }
+        v.strata = match crate::derived_strata(domain) {
+            Ok(levels) => {
+                let top = levels.iter().map(|(_, s)| *s).max().map_or(0, |m| m + 1);
+                let mut strata = vec![Vec::new(); top];
+                for ax in &domain.axioms {
+                    if let Some((_, s)) = levels.iter().find(|(n, _)| *n == ax.predicate) {
+                        strata[*s].push(ax);
+                    }
+                }
+                Ok(strata)
+            }
+            Err(cycle) => Err(cycle
+                .iter()
+                .map(|n| n.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")),
+        };
         v.intern_formula(&problem.goal);
         if let Some(m) = &problem.metric {
             v.intern_num(&m.expr);
@@ -336,12 +376,53 @@ impl<'t> Validator<'t> {
         }
     }
 
+    /// Recomputes the derived atoms of `atoms` from its basic atoms.
+    fn settle(&self, atoms: &mut FxHashSet<Key>) -> Result<(), ValidationError> {
+        if self.derived.is_empty() {
+            return Ok(());
+        }
+        let strata = self
+            .strata
+            .as_ref()
+            .map_err(|p| ValidationError::NotStratified {
+                predicates: p.clone(),
+            })?;
+        atoms.retain(|k| !self.derived.contains(&k[0]));
+        for rules in strata {
+            loop {
+                let mut changed = false;
+                for ax in rules {
+                    let mut heads = Vec::new();
+                    let mut env: Vec<Binding<'t>> = Vec::new();
+                    let context = format!("derived predicate {}", ax.predicate);
+                    let head = head_terms(ax);
+                    self.bindings(&ax.params, &mut env, &mut |env| {
+                        let key = self.ground_key(&ax.predicate, &head, env)?;
+                        if !atoms.contains(&key) && self.eval(&ax.body, env, atoms)? {
+                            heads.push(key);
+                        }
+                        Ok(true)
+                    })
+                    .map_err(|e| self.eval_error(e, &context, 0, ""))?;
+                    for k in heads {
+                        changed |= atoms.insert(k);
+                    }
+                }
+                if !changed {
+                    break;
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Validates a plan from the problem's initial state.
     pub fn validate(&self, plan: &Plan) -> Result<ValidPlan, ValidationError> {
         let mut state = State {
             atoms: self.init_atoms.clone(),
             fluents: self.init_fluents.clone(),
         };
+        self.settle(&mut state.atoms)?;
         let metric_key = self.metric_key();
         let metric_start = metric_key
             .as_ref()
@@ -474,6 +555,7 @@ impl<'t> Validator<'t> {
         for a in changes.adds {
             state.atoms.insert(a);
         }
+        self.settle(&mut state.atoms)?;
         let total_cost = self.symbols.get_index_of("total-cost");
         for (key, delta) in changes.increases {
             match state.fluents.get_mut(&key) {
@@ -808,6 +890,11 @@ struct Changes {
 }
 
 /// Type key → its declared supertypes' keys.
+/// The head of a `:derived` rule as terms (its variables).
+fn head_terms(ax: &crate::Axiom) -> Vec<Term> {
+    ax.params.iter().map(|p| Term::Var(p.name.clone())).collect()
+}
+
 fn type_parents(types: &[Typed]) -> FxHashMap<String, Vec<String>> {
     let mut parents: FxHashMap<String, Vec<String>> = FxHashMap::default();
     for t in types {
@@ -900,6 +987,7 @@ mod tests {
             constants: vec![typed("depot", "place")],
             predicates: Vec::new(),
             functions: Vec::new(),
+            axioms: Vec::new(),
             actions,
         }
     }

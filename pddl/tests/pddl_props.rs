@@ -138,17 +138,28 @@ fn domain() -> impl Strategy<Value = Domain> {
             (name(), typed_list(3)).prop_map(|(name, params)| FunctionDecl { name, params }),
             0..3,
         ),
+        prop::collection::vec(
+            (name(), typed_list(3), formula()).prop_map(|(predicate, params, body)| Axiom {
+                predicate,
+                params,
+                body,
+            }),
+            0..3,
+        ),
         prop::collection::vec(action(), 0..4),
     )
         .prop_map(
-            |(name, requirements, types, constants, predicates, functions, actions)| Domain {
-                name,
-                requirements,
-                types,
-                constants,
-                predicates,
-                functions,
-                actions,
+            |(name, requirements, types, constants, predicates, functions, axioms, actions)| {
+                Domain {
+                    name,
+                    requirements,
+                    types,
+                    constants,
+                    predicates,
+                    functions,
+                    axioms,
+                    actions,
+                }
             },
         )
 }
@@ -255,6 +266,7 @@ proptest! {
             constants: vec![],
             predicates: vec![],
             functions: vec![],
+            axioms: vec![],
             actions: vec![Action {
                 name: Name::new("a"),
                 params: vec![],

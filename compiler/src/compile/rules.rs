@@ -102,6 +102,7 @@ pub fn build(
         constants: vec![Typed::new("robot", Type::Named(Name::new("agent")))],
         predicates,
         functions,
+        axioms: Vec::new(),
         actions: schemas.actions,
     };
     let problem_name = super::names::sanitize(

@@ -1,4 +1,6 @@
-; expect: 4:4 unsupported: derived predicates (`:derived`)
+; expect: 5:14 derived predicates are not stratified: `a`, `b` depend on each other through a negation
 (define (domain blocks)
-  (:predicates (on ?x ?y) (above ?x ?y))
-  (:derived (above ?x ?y) (on ?x ?y)))
+  (:requirements :derived-predicates :negative-preconditions)
+  (:predicates (on ?x ?y) (a ?x) (b ?x))
+  (:derived (a ?x) (not (b ?x)))
+  (:derived (b ?x) (a ?x)))
