@@ -29,7 +29,7 @@ fn goal_order(task: &Task, plan: &[OpId]) -> Vec<FactId> {
         .collect();
     let mut next = Vec::new();
     for (i, &o) in plan.iter().enumerate() {
-        apply(task.op(o), &state, &mut next);
+        apply(task, task.op(o), &state, &mut next);
         std::mem::swap(&mut state, &mut next);
         for (k, &g) in task.goal.pos.iter().enumerate() {
             let now = test(&state, g);
@@ -150,7 +150,7 @@ fn stages(
             return None;
         };
         for &o in &segment {
-            apply(task.op(o), &state, &mut next);
+            apply(task, task.op(o), &state, &mut next);
             std::mem::swap(&mut state, &mut next);
         }
         out.extend(segment);

@@ -11,6 +11,16 @@
 //! ground operators. Disjunctions are split into alternatives (one operator
 //! per disjunct of the ground, simplified precondition); quantifiers are
 //! expanded over their typed domains; conditional effects stay conditional.
+//!
+//! `:derived` rules take part in the fixpoint as schemas whose effect is
+//! their head, so derived facts are relaxed-reachable like any other. Each
+//! reachable head binding becomes ground axioms: one per disjunct of its
+//! simplified body when there are few, else one per conjunct of a Tseitin
+//! split in which every disjunction nested in a conjunction gets a fresh
+//! derived fact of the same layer (linear in the body's size; PSR's bodies
+//! would otherwise multiply out). Layers are the predicates' strata
+//! ([`momagraph_pddl::derived_strata`]); a cycle through a negation is an
+//! error naming its predicates.
 
 use indexmap::IndexMap;
 use momagraph_pddl::{Domain, InitElem, Name, Problem};
@@ -19,7 +29,7 @@ use rustc_hash::{FxHashMap, FxHashSet};
 use crate::error::PlannerError;
 use crate::normalize::{Arg, LAction, LAtom, LCost, LEffect, LForm, Normalizer, Symbols};
 use crate::plan::PlanStep;
-use crate::task::{CondEffect, Condition, FactId, FactName, Operator, Task};
+use crate::task::{Axiom, Axioms, CondEffect, Condition, FactId, FactName, Operator, Task};
 
 const UNBOUND: u32 = u32::MAX;
 /// The most disjuncts one ground precondition may expand to.
@@ -125,6 +135,8 @@ impl FactStore {
 
 struct Schema {
     action: LAction,
+    /// The layer of a `:derived` rule's head; `None` for an action.
+    axiom_layer: Option<u32>,
     core: Vec<LAtom>,
     seen: FxHashSet<Key>,
     bindings: Vec<Key>,
@@ -627,10 +639,39 @@ pub fn ground_with(
         flatten_core(&la.pre, &mut core);
         schemas.push(Schema {
             action: la,
+            axiom_layer: None,
             core,
             seen: FxHashSet::default(),
             bindings: Vec::new(),
         });
+    }
+    if !domain.axioms.is_empty() {
+        let strata = momagraph_pddl::derived_strata(domain).map_err(|cycle| {
+            let names: Vec<&str> = cycle.iter().map(|n| n.as_str()).collect();
+            PlannerError::Unsupported(format!(
+                "derived predicates that are not stratified: {} depend on each other through a negation",
+                names.join(", ")
+            ))
+        })?;
+        // Negation as failure over derived facts is not monotone in the
+        // objects: focused grounding could derive what the full task does not.
+        universal = true;
+        for ax in &domain.axioms {
+            let la = crate::normalize::normalize_axiom(&mut sym, ax)?;
+            let layer = strata
+                .iter()
+                .find(|(n, _)| *n == ax.predicate)
+                .map_or(0, |(_, k)| *k as u32);
+            let mut core = Vec::new();
+            flatten_core(&la.pre, &mut core);
+            schemas.push(Schema {
+                action: la,
+                axiom_layer: Some(layer),
+                core,
+                seen: FxHashSet::default(),
+                bindings: Vec::new(),
+            });
+        }
     }
     let (goal, goal_universal) = {
         let (mut n, _) = Normalizer::new(&mut sym, &[])?;
@@ -644,6 +685,8 @@ pub fn ground_with(
     let mut queue: Vec<u32> = Vec::new();
     for e in &problem.init {
         match e {
+            // Derived atoms are computed in every state, never given.
+            InitElem::Atom(a) if domain.is_derived(&a.predicate) => {}
             InitElem::Atom(a) => {
                 let p = *sym.predicate_ids.get(&a.predicate).ok_or_else(|| {
                     PlannerError::Undeclared {
@@ -777,6 +820,11 @@ pub fn ground_with(
     let has_metric = problem.metric.is_some();
     let mut ops: Vec<Operator> = Vec::new();
     let mut nbind = 0;
+    let mut axioms: Vec<Axiom> = Vec::new();
+    let mut aux = Aux {
+        next: store.fluents.len() as u32,
+        names: Vec::new(),
+    };
     for s in &schemas {
         let mut b = vec![UNBOUND; s.action.num_slots.max(1)];
         for args in &s.bindings {
@@ -784,6 +832,19 @@ pub fn ground_with(
             nbind += 1;
             b[..args.len()].copy_from_slice(args);
             let pre = inst.ground(&s.action.pre, &mut b);
+            if let Some(layer) = s.axiom_layer {
+                let LEffect::Add(head) = &s.action.eff else {
+                    continue;
+                };
+                let Some(id) = store.get(&key_of(head, &b)) else {
+                    continue;
+                };
+                let head = store.fluent_id[id as usize];
+                if head != UNBOUND {
+                    axiom_rules(head, &pre, layer, &mut aux, &mut axioms);
+                }
+                continue;
+            }
             let alts = clean(dnf(&pre)?);
             if alts.is_empty() {
                 continue;
@@ -874,10 +935,17 @@ pub fn ground_with(
             }
         })
         .collect();
+    for k in 0..aux.names.len() {
+        facts.push(FactName {
+            predicate: Name::new(format!("__derived-{k}")),
+            args: Vec::new(),
+        });
+    }
     let init: Vec<FactId> = problem
         .init
         .iter()
         .filter_map(|e| match e {
+            InitElem::Atom(a) if domain.is_derived(&a.predicate) => None,
             InitElem::Atom(a) => {
                 let p = *sym.predicate_ids.get(&a.predicate)?;
                 let mut k = vec![p];
@@ -937,6 +1005,7 @@ pub fn ground_with(
     };
     Ok(Grounded {
         task: Task {
+            axioms: Axioms::new(facts.len(), axioms),
             facts,
             ops,
             init,
@@ -946,6 +1015,83 @@ pub fn ground_with(
         stats,
         universal_conditions: universal,
     })
+}
+
+/// Fresh derived facts for disjunctions inside axiom bodies.
+struct Aux {
+    next: u32,
+    names: Vec<u32>,
+}
+
+impl Aux {
+    fn fresh(&mut self) -> u32 {
+        let id = self.next;
+        self.next += 1;
+        self.names.push(id);
+        id
+    }
+}
+
+/// How many disjuncts `f`'s DNF has (saturating at `cap + 1`).
+fn dnf_size(f: &GF, cap: usize) -> usize {
+    match f {
+        GF::True | GF::Lit(..) => 1,
+        GF::False => 0,
+        GF::Or(fs) => fs
+            .iter()
+            .map(|g| dnf_size(g, cap))
+            .fold(0, |a, b| (a + b).min(cap + 1)),
+        GF::And(fs) => fs
+            .iter()
+            .map(|g| dnf_size(g, cap))
+            .fold(1, |a, b| (a * b).min(cap + 1)),
+    }
+}
+
+/// Disjunctions an axiom body may expand to before it is split with fresh facts.
+const AXIOM_DNF: usize = 16;
+
+/// Ground axioms making `head` true when the ground formula `body` holds.
+fn axiom_rules(head: u32, body: &GF, layer: u32, aux: &mut Aux, out: &mut Vec<Axiom>) {
+    let rule = |lits: &[(u32, bool)]| Axiom {
+        head: FactId(head),
+        body: to_condition(lits),
+        layer,
+    };
+    if dnf_size(body, AXIOM_DNF) <= AXIOM_DNF
+        && let Ok(alts) = dnf(body)
+    {
+        for alt in clean(alts) {
+            out.push(rule(&alt));
+        }
+        return;
+    }
+    match body {
+        GF::False => {}
+        GF::True => out.push(rule(&[])),
+        GF::Lit(f, p) => out.push(rule(&[(*f, *p)])),
+        GF::Or(fs) => {
+            for g in fs {
+                axiom_rules(head, g, layer, aux, out);
+            }
+        }
+        GF::And(fs) => {
+            let mut lits = Vec::new();
+            for g in fs {
+                match g {
+                    GF::Lit(f, p) => lits.push((*f, *p)),
+                    GF::True => {}
+                    GF::False => return,
+                    _ => {
+                        let a = aux.fresh();
+                        axiom_rules(a, g, layer, aux, out);
+                        lits.push((a, true));
+                    }
+                }
+            }
+            out.push(rule(&lits));
+        }
+    }
 }
 
 /// Makes sure the binding array is large enough for the goal's quantifiers.

@@ -213,6 +213,12 @@ impl Symbols {
                 s.mark_fluents(e);
             }
         }
+        // Derived predicates change with the facts their rules read.
+        for ax in &domain.axioms {
+            if let Some(&p) = s.predicate_ids.get(&ax.predicate) {
+                s.is_static[p as usize] = false;
+            }
+        }
         Ok(s)
     }
 
@@ -508,6 +514,27 @@ impl<'a> Normalizer<'a> {
             .collect::<Result<_, _>>()?;
         Ok((f as u32, args))
     }
+}
+
+/// Normalizes a `:derived` rule as a schema whose parameters are the head's
+/// variables, precondition the body and effect the head atom (grounding
+/// treats it as an action for relaxed reachability).
+pub fn normalize_axiom(sym: &mut Symbols, a: &momagraph_pddl::Axiom) -> Result<LAction, PlannerError> {
+    let head = Atom {
+        predicate: a.predicate.clone(),
+        args: a.params.iter().map(|p| Term::Var(p.name.clone())).collect(),
+    };
+    let (mut n, params) = Normalizer::new(sym, &a.params)?;
+    let pre = n.formula(&a.body, true)?;
+    let eff = LEffect::Add(n.atom(&head)?);
+    let num_slots = n.num_slots();
+    Ok(LAction {
+        name: a.predicate.clone(),
+        params,
+        num_slots,
+        pre,
+        eff,
+    })
 }
 
 /// Normalizes an action schema.

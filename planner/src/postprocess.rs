@@ -83,10 +83,7 @@ fn expired(deadline: Option<Instant>) -> bool {
 }
 
 fn run(task: &Task, ops: &[OpId], skip_from: usize) -> Option<Vec<OpId>> {
-    let mut state = vec![false; task.num_facts()];
-    for &f in &task.init {
-        state[f.index()] = true;
-    }
+    let mut state = task.initial_bools();
     let mut kept = Vec::with_capacity(ops.len());
     for (i, &o) in ops.iter().enumerate() {
         if i == skip_from {
@@ -138,7 +135,7 @@ pub fn shortcut(task: &Task, plan: &[OpId], depth: usize, deadline: Option<Insta
         let mut traj = vec![initial_state(task)];
         for &o in &cur {
             let mut s = Vec::new();
-            apply(task.op(o), &traj[traj.len() - 1], &mut s);
+            apply(task, task.op(o), &traj[traj.len() - 1], &mut s);
             traj.push(s);
         }
         let mut last: FxHashMap<&[u64], usize> = FxHashMap::default();
@@ -166,7 +163,7 @@ pub fn shortcut(task: &Task, plan: &[OpId], depth: usize, deadline: Option<Insta
                     }
                     succ.applicable(task, s, &mut ops);
                     for &o in &ops {
-                        apply(task.op(o), s, &mut next);
+                        apply(task, task.op(o), s, &mut next);
                         let mut p = path.clone();
                         p.push(o);
                         if let Some(&j) = last.get(next.as_slice())

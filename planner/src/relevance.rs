@@ -16,8 +16,13 @@
 //! shortened plan is a plan, and it is no more expensive. Optimal cost and
 //! solvability are therefore unchanged. Facts with no literal in `L` are
 //! removed together with all effects on them.
+//!
+//! Axioms: a derived fact with a literal in `L` makes every axiom with that
+//! head relevant and both polarities of its body's atoms (the derived
+//! fact's value is a function of them), so every kept derived fact has the
+//! same value in both runs too.
 
-use crate::task::{CondEffect, Condition, FactId, Operator, Task};
+use crate::task::{Axiom, Axioms, CondEffect, Condition, FactId, Operator, Task};
 
 /// What relevance analysis removed. Serializes as the
 /// `relevant_operators` of `plan --json`'s `statistics` (the counts before
@@ -113,12 +118,35 @@ pub fn reachable_ops(task: &Task, keep: &[bool], init: &[FactId]) -> Vec<bool> {
             fire(i, &mut reached, &mut queue, &mut ops);
         }
     }
+    // Axioms fire like operators, adding their heads.
+    let rules = task.axioms.rules();
+    let mut ax_missing: Vec<u32> = rules.iter().map(|r| r.body.pos.len() as u32).collect();
+    let mut ax_of: Vec<Vec<u32>> = vec![Vec::new(); if rules.is_empty() { 0 } else { nf }];
+    for (k, r) in rules.iter().enumerate() {
+        for f in &r.body.pos {
+            ax_of[f.index()].push(k as u32);
+        }
+        if r.body.pos.is_empty() && !reached[r.head.index()] {
+            reached[r.head.index()] = true;
+            queue.push(r.head);
+        }
+    }
     while let Some(f) = queue.pop() {
         for &o in &pre_of[f.index()] {
             let o = o as usize;
             missing[o] -= 1;
             if missing[o] == 0 {
                 fire(o, &mut reached, &mut queue, &mut ops);
+            }
+        }
+        if let Some(ks) = ax_of.get(f.index()) {
+            for &k in ks {
+                let k = k as usize;
+                ax_missing[k] -= 1;
+                if ax_missing[k] == 0 && !reached[rules[k].head.index()] {
+                    reached[rules[k].head.index()] = true;
+                    queue.push(rules[k].head);
+                }
             }
         }
     }
@@ -177,6 +205,12 @@ pub fn prune_subset(
         queue: Vec::new(),
     };
     let mut relevant = vec![false; task.num_ops()];
+    let rules = task.axioms.rules();
+    let mut rules_of: Vec<Vec<u32>> = vec![Vec::new(); if rules.is_empty() { 0 } else { nf }];
+    for (k, r) in rules.iter().enumerate() {
+        rules_of[r.head.index()].push(k as u32);
+    }
+    let mut relevant_rule = vec![false; rules.len()];
     for &g in &task.goal.pos {
         m.mark(g, true);
     }
@@ -185,6 +219,14 @@ pub fn prune_subset(
     }
     while let Some((f, positive)) = m.queue.pop() {
         let f = FactId(f);
+        if let Some(ks) = rules_of.get(f.index()) {
+            for &k in ks {
+                if !relevant_rule[k as usize] {
+                    relevant_rule[k as usize] = true;
+                    m.mark_condition_both(&rules[k as usize].body);
+                }
+            }
+        }
         let achievers = if positive {
             &adders[f.index()]
         } else {
@@ -255,7 +297,18 @@ pub fn prune_subset(
             artificial: o.artificial,
         })
         .collect();
+    let axioms: Vec<Axiom> = rules
+        .iter()
+        .zip(&relevant_rule)
+        .filter(|(_, r)| **r)
+        .map(|(a, _)| Axiom {
+            head: FactId(new_id[a.head.index()]),
+            body: map_cond(&a.body),
+            layer: a.layer,
+        })
+        .collect();
     let out = Task {
+        axioms: Axioms::new(old_of.len(), axioms),
         facts: old_of
             .iter()
             .map(|f| task.facts[f.index()].clone())

@@ -46,10 +46,7 @@ impl Session {
         config: &'static SearchConfig,
     ) -> Result<Session, PlannerError> {
         let g = ground(domain, problem)?;
-        let mut state = vec![false; g.task.num_facts()];
-        for f in &g.task.init {
-            state[f.index()] = true;
-        }
+        let state = g.task.initial_bools();
         let op_objects = op_objects(domain, problem, &g.task);
         Ok(Session {
             domain: domain.clone(),
@@ -186,7 +183,11 @@ impl Session {
             InitElem::Atom(a) => !fluent.contains(&a.predicate),
             InitElem::Numeric(_) => true,
         });
-        for f in facts {
+        // Derived facts (and the grounder's helper facts for them) are
+        // computed from the others, never given.
+        for f in facts.iter().filter(|f| {
+            !self.domain.is_derived(&f.predicate) && !f.predicate.as_str().starts_with("__derived-")
+        }) {
             p.init.push(InitElem::Atom(Atom {
                 predicate: f.predicate.clone(),
                 args: f.args.iter().cloned().map(Term::Const).collect(),
@@ -198,10 +199,7 @@ impl Session {
     fn reground(&mut self, facts: &[FactName]) -> Result<(), PlannerError> {
         let p = self.problem_with(facts);
         let g = ground(&self.domain, &p)?;
-        let mut state = vec![false; g.task.num_facts()];
-        for f in &g.task.init {
-            state[f.index()] = true;
-        }
+        let state = g.task.initial_bools();
         for f in facts {
             if g.task.find_fact(f).is_none() {
                 return Err(PlannerError::UnknownFact(f.to_string()));

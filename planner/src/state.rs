@@ -60,6 +60,7 @@ pub fn initial_state(task: &Task) -> Vec<u64> {
     for &f in &task.init {
         set(&mut s, f);
     }
+    task.axioms.evaluate(&mut s);
     s
 }
 
@@ -69,8 +70,17 @@ pub fn applicable(op: &Operator, state: &[u64]) -> bool {
     op.pre.pos.iter().all(|&f| test(state, f)) && op.pre.neg.iter().all(|&f| !test(state, f))
 }
 
-/// Applies an operator to `state`, writing the successor into `out`.
-pub fn apply(op: &Operator, state: &[u64], out: &mut Vec<u64>) {
+/// Applies an operator of `task` to `state`, writing the successor into
+/// `out`; the task's derived facts are recomputed in it.
+#[inline]
+pub fn apply(task: &Task, op: &Operator, state: &[u64], out: &mut Vec<u64>) {
+    apply_effects(op, state, out);
+    task.axioms.evaluate(out);
+}
+
+/// Applies an operator's effects to `state`, writing the result into `out`
+/// (derived facts are left as they were: see [`apply`]).
+pub fn apply_effects(op: &Operator, state: &[u64], out: &mut Vec<u64>) {
     out.clear();
     out.extend_from_slice(state);
     for &d in &op.del {

@@ -100,6 +100,191 @@ pub struct Operator {
     pub artificial: bool,
 }
 
+/// A ground axiom (derived-predicate rule): `head` is true in a state when
+/// `body` holds there. Axioms cost nothing and never print as plan steps.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Axiom {
+    /// The derived fact.
+    pub head: FactId,
+    /// The body; its negative literals are basic facts or derived facts of
+    /// a lower layer.
+    pub body: Condition,
+    /// The evaluation layer (the stratum of the head's predicate): positive
+    /// body facts that are derived have this layer or a lower one.
+    pub layer: u32,
+}
+
+/// Bit access to a state, packed or as booleans.
+trait Bits {
+    fn get(&self, f: FactId) -> bool;
+    fn put(&mut self, f: FactId, v: bool);
+}
+
+impl Bits for [u64] {
+    #[inline]
+    fn get(&self, f: FactId) -> bool {
+        crate::state::test(self, f)
+    }
+    #[inline]
+    fn put(&mut self, f: FactId, v: bool) {
+        if v {
+            crate::state::set(self, f)
+        } else {
+            crate::state::clear(self, f)
+        }
+    }
+}
+
+impl Bits for [bool] {
+    #[inline]
+    fn get(&self, f: FactId) -> bool {
+        self[f.index()]
+    }
+    #[inline]
+    fn put(&mut self, f: FactId, v: bool) {
+        self[f.index()] = v;
+    }
+}
+
+/// The axioms of a task with their evaluation order, as in Fast Downward's
+/// axiom evaluator: derived facts are recomputed from the basic facts of a
+/// state, layer by layer; within a layer a counter per rule counts its
+/// positive same-layer body facts not yet derived, and `not` is negation as
+/// failure on facts of lower layers, which are final by then.
+#[derive(Debug, Clone, Default)]
+pub struct Axioms {
+    /// The rules, sorted by layer.
+    rules: Vec<Axiom>,
+    /// Rules of layer `k`: `layer_start[k]..layer_start[k + 1]`.
+    layer_start: Vec<usize>,
+    /// Derived facts (heads), sorted.
+    derived: Vec<FactId>,
+    /// Per rule, the body literals fixed before its layer starts.
+    fixed: Vec<Condition>,
+    /// Per rule, its positive same-layer body facts.
+    pending: Vec<u32>,
+    /// Per fact, the rules with it as a positive same-layer body fact.
+    trigger: Vec<Vec<u32>>,
+}
+
+impl Axioms {
+    /// Indexes `rules` for a task of `num_facts` facts.
+    pub fn new(num_facts: usize, mut rules: Vec<Axiom>) -> Self {
+        rules.sort_by_key(|r| r.layer);
+        for r in &mut rules {
+            r.body.pos.sort_unstable();
+            r.body.pos.dedup();
+            r.body.neg.sort_unstable();
+            r.body.neg.dedup();
+        }
+        let mut layer_of = vec![u32::MAX; num_facts];
+        for r in &rules {
+            layer_of[r.head.index()] = r.layer;
+        }
+        let mut derived: Vec<FactId> = rules.iter().map(|r| r.head).collect();
+        derived.sort_unstable();
+        derived.dedup();
+        let top = rules.last().map_or(0, |r| r.layer as usize + 1);
+        let mut layer_start = vec![0; top + 1];
+        for k in 0..=top {
+            layer_start[k] = rules.partition_point(|r| (r.layer as usize) < k);
+        }
+        let mut fixed = Vec::with_capacity(rules.len());
+        let mut pending = Vec::with_capacity(rules.len());
+        let mut trigger = vec![Vec::new(); num_facts];
+        for (i, r) in rules.iter().enumerate() {
+            let mut c = Condition {
+                pos: Vec::new(),
+                neg: r.body.neg.clone(),
+            };
+            let mut n = 0;
+            for &f in &r.body.pos {
+                if layer_of[f.index()] == r.layer {
+                    trigger[f.index()].push(i as u32);
+                    n += 1;
+                } else {
+                    c.pos.push(f);
+                }
+            }
+            fixed.push(c);
+            pending.push(n);
+        }
+        Axioms {
+            rules,
+            layer_start,
+            derived,
+            fixed,
+            pending,
+            trigger,
+        }
+    }
+
+    /// The rules, sorted by layer.
+    pub fn rules(&self) -> &[Axiom] {
+        &self.rules
+    }
+
+    /// Whether the task has no axioms.
+    pub fn is_empty(&self) -> bool {
+        self.rules.is_empty()
+    }
+
+    /// The derived facts (heads of rules), sorted.
+    pub fn derived(&self) -> &[FactId] {
+        &self.derived
+    }
+
+    /// Recomputes the derived facts of a packed state from its basic facts.
+    #[inline]
+    pub fn evaluate(&self, state: &mut [u64]) {
+        if !self.rules.is_empty() {
+            self.run(state);
+        }
+    }
+
+    /// Recomputes the derived facts of a state given as booleans.
+    pub fn evaluate_bools(&self, state: &mut [bool]) {
+        if !self.rules.is_empty() {
+            self.run(state);
+        }
+    }
+
+    fn run<B: Bits + ?Sized>(&self, s: &mut B) {
+        for &d in &self.derived {
+            s.put(d, false);
+        }
+        let mut count = self.pending.clone();
+        let mut queue: Vec<FactId> = Vec::new();
+        for k in 0..self.layer_start.len().saturating_sub(1) {
+            for i in self.layer_start[k]..self.layer_start[k + 1] {
+                let c = &self.fixed[i];
+                if c.pos.iter().all(|&f| s.get(f)) && c.neg.iter().all(|&f| !s.get(f)) {
+                    if count[i] == 0 {
+                        queue.push(self.rules[i].head);
+                    }
+                } else {
+                    count[i] = u32::MAX;
+                }
+            }
+            while let Some(f) = queue.pop() {
+                if s.get(f) {
+                    continue;
+                }
+                s.put(f, true);
+                for &r in &self.trigger[f.index()] {
+                    let r = r as usize;
+                    if count[r] != u32::MAX {
+                        count[r] -= 1;
+                        if count[r] == 0 {
+                            queue.push(self.rules[r].head);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// A ground planning task.
 #[derive(Debug, Clone)]
 pub struct Task {
@@ -113,6 +298,9 @@ pub struct Task {
     pub goal: Condition,
     /// Whether every operator costs 1 (no `:metric`, or all costs 1).
     pub unit_cost: bool,
+    /// The axioms (derived predicates); empty for most tasks. `init` holds
+    /// basic facts only: [`crate::state::initial_state`] derives the rest.
+    pub axioms: Axioms,
 }
 
 impl Task {
@@ -157,8 +345,23 @@ impl Task {
         ops.iter().map(|&o| self.op(o).cost).sum()
     }
 
+    /// Whether the task has derived predicates (axioms).
+    pub fn has_axioms(&self) -> bool {
+        !self.axioms.is_empty()
+    }
+
+    /// The initial state as booleans, derived facts included.
+    pub fn initial_bools(&self) -> Vec<bool> {
+        let mut state = vec![false; self.num_facts()];
+        for &f in &self.init {
+            state[f.index()] = true;
+        }
+        self.axioms.evaluate_bools(&mut state);
+        state
+    }
+
     /// Applies `op` to a state given as a boolean vector (for simulation and
-    /// tests; the search uses packed states).
+    /// tests; the search uses packed states); derived facts are recomputed.
     pub fn apply_to_bools(&self, op: OpId, state: &mut [bool]) {
         let o = self.op(op);
         let before: Vec<bool> = state.to_vec();
@@ -183,15 +386,13 @@ impl Task {
                 state[a.index()] = true;
             }
         }
+        self.axioms.evaluate_bools(state);
     }
 
     /// Simulates an operator sequence from the initial state; `Err(i)` names
     /// the first step whose precondition fails, `Err(len)` a missed goal.
     pub fn simulate(&self, ops: &[OpId]) -> Result<(), usize> {
-        let mut state = vec![false; self.num_facts()];
-        for &f in &self.init {
-            state[f.index()] = true;
-        }
+        let mut state = self.initial_bools();
         for (i, &o) in ops.iter().enumerate() {
             if !self.op(o).pre.holds(|f| state[f.index()]) {
                 return Err(i);

@@ -96,6 +96,7 @@ fn to_pddl(t: &GenTask) -> (Domain, Problem) {
         } else {
             Vec::new()
         },
+        axioms: Vec::new(),
         actions,
     };
     let mut init: Vec<InitElem> = t.init.iter().map(|&f| InitElem::Atom(atom(f))).collect();

@@ -335,7 +335,9 @@ impl LandmarkGraph {
                 let mut achievers: Vec<OpId> = m
                     .iter()
                     .flat_map(|&f| adders[f as usize].iter())
-                    .map(|&oi| OpId(rt.ops[oi as usize].op))
+                    .map(|&oi| rt.ops[oi as usize].op)
+                    .filter(|&o| (o as usize) < rt.num_real_ops)
+                    .map(OpId)
                     .collect();
                 achievers.sort_unstable();
                 achievers.dedup();

@@ -81,6 +81,10 @@ const H2_MAX_WORK: usize = 1_000_000;
 /// effects make the analysis give up (`None`), so every answer `false` is
 /// a proof. `None` too on tasks too large for the quadratic analysis.
 pub(crate) fn applicable_ops_h2(task: &Task) -> Option<Vec<bool>> {
+    if task.has_axioms() {
+        // h^2 over the operators alone never reaches derived facts.
+        return None;
+    }
     let n = task.num_facts();
     if n.saturating_mul(task.num_ops()) > H2_MAX_WORK || task.ops.iter().any(|o| !o.cond.is_empty())
     {

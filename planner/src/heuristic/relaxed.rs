@@ -1,6 +1,13 @@
 //! Delete-relaxation heuristics: h_max, h_add and h_FF (with helpful
 //! actions), computed by one generalized Dijkstra exploration over unary
 //! relaxed operators (conditional effects become extra relaxed operators).
+//!
+//! Axioms are zero-cost relaxed operators from their bodies to their heads
+//! (`op` at `num_ops + k`, never a plan step nor a preferred operator).
+//! Negated derived facts are left out of every relaxed condition: true in
+//! some states whatever the relaxed facts, they are dropped as a sound
+//! relaxation (h_max and LM-cut stay admissible), where Fast Downward's
+//! translator computes negated axioms instead.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -43,6 +50,11 @@ pub(crate) struct RelaxedTask {
     pub base_facts: usize,
     pub comp_of: Vec<u32>,
     pub integral: bool,
+    /// The task's operator count: relaxed operators with `op` at or above
+    /// it are axioms.
+    pub num_real_ops: usize,
+    /// Per fact, whether it is derived (empty without axioms).
+    pub derived: Vec<bool>,
 }
 
 impl RelaxedTask {
@@ -53,10 +65,15 @@ impl RelaxedTask {
     /// that a hand must be emptied before it grasps again.
     pub fn new(task: &Task) -> Self {
         let nf = task.num_facts();
+        let mut derived = vec![false; if task.has_axioms() { nf } else { 0 }];
+        for &d in task.axioms.derived() {
+            derived[d.index()] = true;
+        }
+        let is_derived = |f: FactId| derived.get(f.index()).copied().unwrap_or(false);
         let mut comp = vec![NONE; nf];
         let mut comp_of = Vec::new();
         let mut note = |f: FactId, comp: &mut Vec<u32>| {
-            if comp[f.index()] == NONE {
+            if comp[f.index()] == NONE && !is_derived(f) {
                 comp[f.index()] = (nf + comp_of.len()) as u32;
                 comp_of.push(f.0);
             }
@@ -74,9 +91,19 @@ impl RelaxedTask {
         for &f in &task.goal.neg {
             note(f, &mut comp);
         }
+        for r in task.axioms.rules() {
+            for &f in &r.body.neg {
+                note(f, &mut comp);
+            }
+        }
         let lits = |c: &crate::task::Condition| -> Vec<u32> {
             let mut v: Vec<u32> = c.pos.iter().map(|f| f.0).collect();
-            v.extend(c.neg.iter().map(|f| comp[f.index()]));
+            v.extend(
+                c.neg
+                    .iter()
+                    .map(|f| comp[f.index()])
+                    .filter(|&x| x != NONE),
+            );
             v
         };
         let effs = |add: &[FactId], del: &[FactId]| -> Vec<u32> {
@@ -113,6 +140,17 @@ impl RelaxedTask {
                 });
             }
         }
+        for (k, r) in task.axioms.rules().iter().enumerate() {
+            let mut pre = lits(&r.body);
+            pre.sort_unstable();
+            pre.dedup();
+            ops.push(ROp {
+                pre,
+                eff: vec![r.head.0],
+                cost: 0.0,
+                op: (task.num_ops() + k) as u32,
+            });
+        }
         let total = nf + comp_of.len();
         let mut pre_of = vec![Vec::new(); total];
         for (i, r) in ops.iter().enumerate() {
@@ -137,7 +175,15 @@ impl RelaxedTask {
             base_facts: nf,
             comp_of,
             integral,
+            num_real_ops: task.num_ops(),
+            derived,
         }
+    }
+
+    /// Whether relaxed operator `r` is an axiom.
+    #[inline]
+    pub fn is_axiom(&self, r: &ROp) -> bool {
+        r.op as usize >= self.num_real_ops
     }
 
     /// Whether relaxed fact `p` (a fact or a complement) holds in `state`.
@@ -277,8 +323,11 @@ impl RelaxedHeuristic {
     /// `adapt_costs(one)`, as lama-first uses it): it estimates plan length.
     pub fn with_unit_costs(task: &Task, kind: RelaxedKind) -> Self {
         let mut h = Self::new(task, kind);
+        let real = h.rt.num_real_ops;
         for r in &mut h.rt.ops {
-            r.cost = 1.0;
+            if (r.op as usize) < real {
+                r.cost = 1.0;
+            }
         }
         h.rt.integral = true;
         h.heap = CostQueue::new(true);
@@ -294,6 +343,8 @@ impl RelaxedHeuristic {
         for f in &goal.neg {
             match self.rt.comp_of.iter().position(|&c| c == f.0) {
                 Some(k) => lits.push((self.rt.base_facts + k) as u32),
+                // A negated derived fact is dropped (see the module docs).
+                None if self.rt.derived.get(f.index()).copied().unwrap_or(false) => {}
                 None => return false,
             }
         }
@@ -414,6 +465,10 @@ impl Heuristic for RelaxedHeuristic {
                         continue;
                     }
                     let r = &self.rt.ops[s as usize];
+                    if self.rt.is_axiom(r) {
+                        stack.extend(r.pre.iter().copied());
+                        continue;
+                    }
                     if !self.marked_op[r.op as usize] {
                         self.marked_op[r.op as usize] = true;
                         h += if self.unit_cost {

@@ -366,7 +366,7 @@ impl<'t> Alternation<'t> {
             };
             let op = task.op(OpId(o));
             let g = self.sp.nodes[parent as usize].g + op.cost;
-            apply(op, self.sp.reg.get(StateId(parent)), &mut succ);
+            apply(self.task, op, self.sp.reg.get(StateId(parent)), &mut succ);
             self.sp.stats.generated += 1;
             let (id, new) = self.sp.add(&succ, StateId(parent), OpId(o), g);
             if !new {

@@ -146,7 +146,7 @@ pub fn eager_search(
         }
         for &o in &ops {
             let op = task.op(o);
-            apply(op, &state, &mut succ);
+            apply(task, op, &state, &mut succ);
             let g2 = node.g + op.cost;
             sp.stats.generated += 1;
             let (cid, new) = sp.add(&succ, StateId(id), o, g2);

@@ -95,7 +95,7 @@ pub fn ehc_search(task: &Task, h: &mut dyn Heuristic, budget: &Budget) -> (EhcRe
                 candidates = ops.clone();
             }
             for &o in &candidates {
-                apply(task.op(o), &state, &mut succ);
+                apply(task, task.op(o), &state, &mut succ);
                 sp.stats.generated += 1;
                 let (cid, new) = reg.insert(&succ);
                 if !new {

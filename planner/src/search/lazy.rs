@@ -88,7 +88,7 @@ pub fn lazy_search(
         let g = sp.nodes[parent as usize].g + op.cost;
         {
             let ps = sp.reg.get(StateId(parent));
-            apply(op, ps, &mut succ);
+            apply(task, op, ps, &mut succ);
         }
         sp.stats.generated += 1;
         let (id, new) = sp.add(&succ, StateId(parent), OpId(o), g);
