@@ -45,14 +45,21 @@ SETS = {
     "v3-tiny10": ("taskography/manifest.csv", "taskography-v3-tiny10"),
     "v3-medium10": ("taskography/manifest.csv", "taskography-v3-medium10"),
     "ipc": ("ipc/manifest.csv", None),
+    # PDDL 2.2 derived predicates: optical-telegraphs, philosophers, psr-middle, psr-large.
+    "ipc-axioms": ("ipc-axioms/manifest.csv", None),
 }
 
-PLANNERS = ["mg-lama", "mg-astar-lmcut", "fd-lama-first", "fd-astar-lmcut", "bfws"]
-MOMAGRAPH_PLANNERS = {"mg-lama": "lama", "mg-astar-lmcut": "astar-lmcut"}
+PLANNERS = ["mg-lama", "mg-astar-lmcut", "mg-astar-blind", "fd-lama-first", "fd-astar-lmcut",
+            "fd-astar-blind", "bfws"]
+# The planners run when --planners is not given (the blind ones are for
+# optimal costs where FD's LM-cut refuses the task, e.g. axioms).
+DEFAULT_PLANNERS = ["mg-lama", "mg-astar-lmcut", "fd-lama-first", "fd-astar-lmcut", "bfws"]
+MOMAGRAPH_PLANNERS = {"mg-lama": "lama", "mg-astar-lmcut": "astar-lmcut", "mg-astar-blind": "astar-blind"}
 # Which peer each momagraph configuration is compared with first.
 PEERS_OF = {
     "mg-lama": ["fd-lama-first", "bfws"],
-    "mg-astar-lmcut": ["fd-astar-lmcut"],
+    "mg-astar-lmcut": ["fd-astar-lmcut", "fd-astar-blind"],
+    "mg-astar-blind": ["fd-astar-blind"],
 }
 
 UP_VALIDATE = r"""
@@ -181,7 +188,7 @@ class Planners:
         self.limit = args.time_limit
         self.absent: dict[str, str] = {}
         if not self.fd.is_file():
-            for p in ("fd-lama-first", "fd-astar-lmcut"):
+            for p in ("fd-lama-first", "fd-astar-lmcut", "fd-astar-blind"):
                 self.absent[p] = f"Fast Downward driver not found at {self.fd}"
         if not self.lapkt.is_file():
             self.absent["bfws"] = f"lapkt_cmd.py not found at {self.lapkt}"
@@ -212,6 +219,9 @@ class Planners:
         if planner == "fd-astar-lmcut":
             return [str(self.python), str(self.fd), "--overall-time-limit", f"{lim}s", "--plan-file", "sas_plan",
                     str(p.domain), str(p.problem), "--search", "astar(lmcut())"]
+        if planner == "fd-astar-blind":
+            return [str(self.python), str(self.fd), "--overall-time-limit", f"{lim}s", "--plan-file", "sas_plan",
+                    str(p.domain), str(p.problem), "--search", "astar(blind())"]
         if planner == "bfws":
             return [str(self.python), str(self.lapkt), "BFWS", "-d", str(p.domain), "-p", str(p.problem),
                     "--search_type", "DUAL-BFWS", "--plan_file", "plan.ipc"]
@@ -666,7 +676,8 @@ def default_momagraph() -> str | None:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sets", default=",".join(SETS), help=f"comma-separated, from {', '.join(SETS)}")
-    ap.add_argument("--planners", default=",".join(PLANNERS), help=f"comma-separated, from {', '.join(PLANNERS)}")
+    ap.add_argument("--planners", default=",".join(DEFAULT_PLANNERS),
+                    help=f"comma-separated, from {', '.join(PLANNERS)} (default: {', '.join(DEFAULT_PLANNERS)})")
     ap.add_argument("--limit-problems", type=int, default=None,
                     help="first N problems of each Taskography set, and first N of each IPC domain")
     ap.add_argument("--time-limit", type=int, default=60, help="seconds per planner run (default 60)")

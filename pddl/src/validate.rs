@@ -16,10 +16,12 @@
 //! - `(increase f v)` adds `v` (a number or a fluent looked up in the state
 //!   before the action) to `f`; an undefined `total-cost` counts as 0;
 //! - derived predicates (`:derived` rules, PDDL 2.2) are recomputed in
-//!   every state from its basic atoms, stratum by stratum (a naive
-//!   fixpoint over every binding of each rule's head, with `not` read as
-//!   negation as failure on the lower strata); atoms of derived predicates
-//!   in `:init` or in effects are ignored;
+//!   every state from its basic atoms: predicate groups (those that depend
+//!   on each other) in dependency order, each by evaluating every rule on
+//!   every binding of its head, once for a group without a cycle and until
+//!   nothing changes for a recursive one; `not` is negation as failure on
+//!   earlier groups (stratification puts a negated predicate in an earlier
+//!   group). Atoms of derived predicates in `:init` or effects are ignored;
 //! - the plan's cost is the increase of the `:metric` expression (FD's "plan
 //!   cost"); without a metric the task is unit cost and the cost is the
 //!   number of steps, even when the domain has `increase` effects (as in
@@ -32,7 +34,7 @@ use crate::{
     Typed,
 };
 use indexmap::IndexMap;
-use rustc_hash::{FxHashMap, FxHashSet};
+use rustc_hash::{FxBuildHasher, FxHashMap, FxHashSet};
 
 use crate::plan::{Plan, PlanStep, format_cost};
 
@@ -179,18 +181,19 @@ pub struct Validator<'t> {
     domain: &'t Domain,
     problem: &'t Problem,
     /// Object key → (spelling, declared, ancestor type keys incl. `object`).
-    objects: IndexMap<String, ObjectInfo>,
+    objects: IndexMap<String, ObjectInfo, FxBuildHasher>,
     /// Predicate and function keys → spelling (one interner for both).
-    symbols: IndexMap<String, String>,
+    symbols: IndexMap<String, String, FxBuildHasher>,
     /// Named type key → declared objects of that type (subtypes included).
     by_type: FxHashMap<String, Vec<ObjId>>,
     init_atoms: FxHashSet<Key>,
     init_fluents: FxHashMap<Key, f64>,
     /// Symbol ids of derived predicates.
     derived: FxHashSet<u32>,
-    /// The `:derived` rules grouped by stratum, lowest first; `Err` names
-    /// the predicates of a cycle through a negation.
-    strata: Result<Vec<Vec<&'t crate::Axiom>>, String>,
+    /// The `:derived` rules by predicate group in evaluation order, with
+    /// whether the group is recursive; `Err` names the predicates of a cycle
+    /// through a negation.
+    groups: Result<Vec<(Vec<&'t crate::Axiom>, bool)>, String>,
 }
 
 type ObjId = u32;
@@ -223,13 +226,13 @@ impl<'t> Validator<'t> {
         let mut v = Validator {
             domain,
             problem,
-            objects: IndexMap::new(),
-            symbols: IndexMap::new(),
+            objects: IndexMap::default(),
+            symbols: IndexMap::default(),
             by_type: FxHashMap::default(),
             init_atoms: FxHashSet::default(),
             init_fluents: FxHashMap::default(),
             derived: FxHashSet::default(),
-            strata: Ok(Vec::new()),
+            groups: Ok(Vec::new()),
         };
         let parents = type_parents(&domain.types);
         for t in domain.constants.iter().chain(&problem.objects) {
@@ -265,17 +268,8 @@ impl<'t> Validator<'t> {
             v.derived.insert(id);
             v.intern_formula(&ax.body);
         }
-        v.strata = match crate::derived_strata(domain) {
-            Ok(levels) => {
-                let top = levels.iter().map(|(_, s)| *s).max().map_or(0, |m| m + 1);
-                let mut strata = vec![Vec::new(); top];
-                for ax in &domain.axioms {
-                    if let Some((_, s)) = levels.iter().find(|(n, _)| *n == ax.predicate) {
-                        strata[*s].push(ax);
-                    }
-                }
-                Ok(strata)
-            }
+        v.groups = match crate::derived_strata(domain) {
+            Ok(_) => Ok(rule_groups(domain)),
             Err(cycle) => Err(cycle
                 .iter()
                 .map(|n| n.as_str())
@@ -381,14 +375,14 @@ impl<'t> Validator<'t> {
         if self.derived.is_empty() {
             return Ok(());
         }
-        let strata = self
-            .strata
+        let groups = self
+            .groups
             .as_ref()
             .map_err(|p| ValidationError::NotStratified {
                 predicates: p.clone(),
             })?;
         atoms.retain(|k| !self.derived.contains(&k[0]));
-        for rules in strata {
+        for (rules, recursive) in groups {
             loop {
                 let mut changed = false;
                 for ax in rules {
@@ -408,7 +402,7 @@ impl<'t> Validator<'t> {
                         changed |= atoms.insert(k);
                     }
                 }
-                if !changed {
+                if !changed || !recursive {
                     break;
                 }
             }
@@ -890,6 +884,75 @@ struct Changes {
 }
 
 /// Type key → its declared supertypes' keys.
+/// The derived predicates a formula mentions (any polarity).
+fn mentioned<'a>(f: &'a Formula, out: &mut Vec<&'a Name>) {
+    match f {
+        Formula::Atom(a) => out.push(&a.predicate),
+        Formula::Eq(..) => {}
+        Formula::Not(g) | Formula::Exists(_, g) | Formula::Forall(_, g) => mentioned(g, out),
+        Formula::And(gs) | Formula::Or(gs) => gs.iter().for_each(|g| mentioned(g, out)),
+        Formula::Imply(a, b) => {
+            mentioned(a, out);
+            mentioned(b, out);
+        }
+    }
+}
+
+/// The rules of a stratified domain grouped by predicates that depend on
+/// each other, groups in dependency order, each with whether it is recursive.
+fn rule_groups(domain: &Domain) -> Vec<(Vec<&crate::Axiom>, bool)> {
+    let mut preds: Vec<&Name> = Vec::new();
+    for a in &domain.axioms {
+        if !preds.contains(&&a.predicate) {
+            preds.push(&a.predicate);
+        }
+    }
+    let n = preds.len();
+    let mut reach = vec![vec![false; n]; n];
+    for a in &domain.axioms {
+        let Some(i) = preds.iter().position(|p| *p == &a.predicate) else {
+            continue;
+        };
+        let mut used = Vec::new();
+        mentioned(&a.body, &mut used);
+        for q in used {
+            if let Some(j) = preds.iter().position(|p| *p == q) {
+                reach[i][j] = true;
+            }
+        }
+    }
+    for k in 0..n {
+        for i in 0..n {
+            if reach[i][k] {
+                for j in 0..n {
+                    if reach[k][j] {
+                        reach[i][j] = true;
+                    }
+                }
+            }
+        }
+    }
+    let same = |i: usize, j: usize| i == j || (reach[i][j] && reach[j][i]);
+    let mut done = vec![false; n];
+    let mut out = Vec::new();
+    while let Some(i) = (0..n).find(|&i| {
+        !done[i] && (0..n).all(|j| !reach[i][j] || same(i, j) || done[j])
+    }) {
+        let members: Vec<usize> = (0..n).filter(|&j| same(i, j)).collect();
+        let recursive = members.len() > 1 || reach[i][i];
+        for &j in &members {
+            done[j] = true;
+        }
+        let rules = domain
+            .axioms
+            .iter()
+            .filter(|a| members.iter().any(|&j| preds[j] == &a.predicate))
+            .collect();
+        out.push((rules, recursive));
+    }
+    out
+}
+
 /// The head of a `:derived` rule as terms (its variables).
 fn head_terms(ax: &crate::Axiom) -> Vec<Term> {
     ax.params.iter().map(|p| Term::Var(p.name.clone())).collect()

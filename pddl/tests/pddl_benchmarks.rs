@@ -2,7 +2,7 @@
 //! round-trips through the printer (`parse(print(x)) == x`).
 //!
 //! Sweeps the repository's benchmark subset (`tests/data/benchmarks` at the
-//! workspace root, both manifests) and requires exactly its 52 problems, so
+//! workspace root, all three manifests) and requires exactly its 55 problems, so
 //! a moved or emptied folder fails instead of passing on nothing. The whole
 //! collection (500+ files) is swept only when it is named:
 //! `MOMAGRAPH_BENCHMARKS=DIR cargo test -p momagraph-compiler --test pddl_benchmarks`.
@@ -33,8 +33,9 @@ fn manifest(path: &Path) -> Vec<(PathBuf, PathBuf)> {
     out
 }
 
-/// Problems in the repository's subset: 44 IPC and 8 Taskography manifest lines.
-const SUBSET_PAIRS: usize = 52;
+/// Problems in the repository's subset: 44 IPC, 3 IPC with derived
+/// predicates and 8 Taskography manifest lines.
+const SUBSET_PAIRS: usize = 55;
 
 /// The pairs, and how many there must be: exactly the subset's, or at
 /// least 500 for a named full collection.
@@ -52,6 +53,7 @@ fn benchmark_pairs() -> (Vec<(PathBuf, PathBuf)>, std::ops::RangeInclusive<usize
     };
     let mut pairs = manifest(&dir.join("taskography/manifest.csv"));
     pairs.extend(manifest(&dir.join("ipc/manifest.csv")));
+    pairs.extend(manifest(&dir.join("ipc-axioms/manifest.csv")));
     (pairs, expected)
 }
 

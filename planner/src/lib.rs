@@ -13,7 +13,13 @@
 //! - `normalize` (internal): objects, typed domains (subtypes, `either`), static
 //!   predicates, formulas in NNF with variable slots.
 //! - [`mod@ground`]: semi-naive relaxed-reachability grounding; statics folded;
-//!   disjunctions split into alternatives; conditional effects kept.
+//!   disjunctions split into alternatives; conditional effects kept;
+//!   `:derived` rules (PDDL 2.2 axioms) grounded as layered
+//!   [`task::Axioms`], which every successor and initial state re-evaluates
+//!   (Fast Downward's axiom evaluator) and the relaxation heuristics,
+//!   LM-cut and landmarks read as zero-cost rules. Every search
+//!   configuration supports them; focused grounding is switched off for
+//!   them (negation as failure is not monotone in the objects).
 //! - [`relevance`]: safe backward relevance over literals (proof in the
 //!   module doc).
 //! - `focus` (internal): goal-related object subsets for satisficing search.

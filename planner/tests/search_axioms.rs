@@ -2,13 +2,18 @@
 //! configuration solves the hand-written power-strip problems in
 //! `tests/data/axioms/` with plans the lifted validator accepts, the
 //! optimal configurations find the optimal costs reasoned by hand in the
-//! problem files, the unsolvable one is proven unsolvable, and the axiom
-//! evaluator agrees with a naive fixpoint over the ground rules on random
-//! walks.
+//! problem files, which the independent lifted oracle (`tests/lifted`,
+//! uniform-cost search substituting into the schemas and the `:derived`
+//! rules directly) confirms; the unsolvable one is proven unsolvable, and
+//! the axiom evaluator agrees with a naive fixpoint over the ground rules
+//! on random walks.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a panic is the failure report
 
 use std::time::Duration;
+
+#[path = "../../tests/lifted/mod.rs"]
+mod lifted;
 
 use momagraph_planner::state::{apply, initial_state, test};
 use momagraph_planner::task::{FactId, OpId, Task};
@@ -55,6 +60,26 @@ fn every_configuration_gives_valid_plans_and_optimal_ones_the_hand_costs() {
             }
         }
     }
+}
+
+#[test]
+fn the_lifted_oracle_confirms_the_hand_costs_and_replays_the_plans() {
+    for (prob, optimal) in SOLVABLE {
+        let (d, p) = load(prob);
+        assert_eq!(lifted::optimal_cost(&d, &p, 1 << 14), Some(optimal), "{prob}");
+        let config = SEARCHES.iter().find(|c| c.name == "lama").unwrap();
+        let Outcome::Solved { plan: pl, cost, .. } = plan(&d, &p, config, limits()).unwrap() else {
+            panic!("{prob}: lama found no plan");
+        };
+        let steps: Vec<(String, Vec<String>)> = pl
+            .steps
+            .iter()
+            .map(|s| (s.action.to_string(), s.args.iter().map(|a| a.to_string()).collect()))
+            .collect();
+        assert_eq!(lifted::replay(&d, &p, &steps), Ok(cost), "{prob}");
+    }
+    let (d, p) = load("power-p03.pddl");
+    assert_eq!(lifted::optimal_cost(&d, &p, 1 << 14), None);
 }
 
 #[test]
@@ -135,4 +160,41 @@ fn the_axiom_evaluator_agrees_with_a_naive_fixpoint_on_random_walks() {
         }
     }
     assert!(checked > 100);
+}
+
+/// Real IPC-2004 PDDL with derived predicates, copied into
+/// `tests/data/benchmarks/ipc-axioms` (see its README): (domain, problem,
+/// optimal cost). The costs are Fast Downward's `astar(blind())` costs
+/// (`benches/planners.py --sets ipc-axioms`); the optimal searches here
+/// must find them and every plan must pass the lifted validator.
+const IPC_AXIOMS: [(&str, &str, f64); 3] = [
+    ("ipc-axioms/philosophers/domain.pddl", "ipc-axioms/philosophers/p01-phil2.pddl", 18.0),
+    ("ipc-axioms/psr-middle/domain.pddl", "ipc-axioms/psr-middle/p01-s17-n2-l2-f30.pddl", 4.0),
+    ("ipc-axioms/psr-middle/domain.pddl", "ipc-axioms/psr-middle/p02-s23-n2-l3-f70.pddl", 3.0),
+];
+
+#[test]
+fn ipc_problems_with_derived_predicates_are_solved_optimally_and_validated() {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tests/data/benchmarks");
+    let read = |f: &str| std::fs::read_to_string(root.join(f)).unwrap();
+    for (dom, prob, optimal) in IPC_AXIOMS {
+        let d = parse_domain(&read(dom)).unwrap();
+        let p = parse_problem(&read(prob)).unwrap();
+        assert!(!d.axioms.is_empty(), "{dom}");
+        for name in ["lama", "astar-lmcut", "astar-blind", "lazy-ff-lm"] {
+            let config = SEARCHES.iter().find(|c| c.name == name).unwrap();
+            let out = plan(&d, &p, config, limits()).unwrap();
+            let Outcome::Solved { plan: pl, cost, .. } = out else {
+                panic!("{prob} {name}: not solved: {out:?}");
+            };
+            let v = validate_plan(&d, &p, &pl)
+                .unwrap_or_else(|e| panic!("{prob} {name}: validator rejects: {e}"));
+            assert_eq!(v.cost, cost, "{prob} {name}");
+            if config.admissible {
+                assert_eq!(cost, optimal, "{prob} {name}");
+            } else {
+                assert!(cost >= optimal, "{prob} {name}: {cost} below the optimum");
+            }
+        }
+    }
 }

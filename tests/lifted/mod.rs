@@ -2,7 +2,10 @@
 //! an optimal search over lifted states, both by substituting objects into
 //! the action schemas directly. It shares no code with the compiler's or
 //! the planner's grounders, successor generator or heuristics, so tests can
-//! use it as an oracle for them. Used by the root package's tests
+//! use it as an oracle for them. Derived predicates (`:derived` rules) are
+//! recomputed in every state: derived atoms dropped, then per stratum
+//! (computed here, not by the pddl crate) every rule applied to every
+//! binding of its head until nothing changes. Used by the root package's tests
 //! (`tests/compile_common`) and the planner's property tests.
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
@@ -160,6 +163,87 @@ impl World {
     }
 }
 
+/// The stratum of each derived predicate: at least that of a derived
+/// predicate its rules use, one more than one they use under a negation.
+fn strata(domain: &Domain) -> BTreeMap<String, usize> {
+    fn uses(f: &Formula, positive: bool, out: &mut Vec<(String, bool)>) {
+        match f {
+            Formula::Atom(a) => out.push((a.predicate.key(), positive)),
+            Formula::Eq(..) => {}
+            Formula::Not(x) => uses(x, !positive, out),
+            Formula::And(v) | Formula::Or(v) => v.iter().for_each(|x| uses(x, positive, out)),
+            Formula::Imply(a, b) => {
+                uses(a, !positive, out);
+                uses(b, positive, out);
+            }
+            Formula::Exists(_, x) | Formula::Forall(_, x) => uses(x, positive, out),
+        }
+    }
+    let mut level: BTreeMap<String, usize> = domain
+        .axioms
+        .iter()
+        .map(|a| (a.predicate.key(), 0))
+        .collect();
+    let bound = level.len() + 1;
+    loop {
+        let mut changed = false;
+        for a in &domain.axioms {
+            let mut u = Vec::new();
+            uses(&a.body, true, &mut u);
+            for (q, positive) in u {
+                if let Some(&lq) = level.get(&q) {
+                    let want = lq + usize::from(!positive);
+                    let lp = level[&a.predicate.key()];
+                    if lp < want {
+                        assert!(want <= bound, "derived predicates are not stratified");
+                        level.insert(a.predicate.key(), want);
+                        changed = true;
+                    }
+                }
+            }
+        }
+        if !changed {
+            return level;
+        }
+    }
+}
+
+impl World {
+    /// Recomputes the derived atoms of `s` from its other atoms.
+    fn derive(&self, domain: &Domain, s: &mut BTreeSet<String>) {
+        if domain.axioms.is_empty() {
+            return;
+        }
+        let level = strata(domain);
+        s.retain(|a| {
+            let p = a.trim_start_matches('(').split(' ').next().unwrap_or("");
+            !level.contains_key(p.trim_end_matches(')'))
+        });
+        let top = level.values().copied().max().unwrap_or(0);
+        for k in 0..=top {
+            loop {
+                let mut new = Vec::new();
+                for a in domain.axioms.iter().filter(|a| level[&a.predicate.key()] == k) {
+                    for b in self.bindings(&a.params, &Bind::new()) {
+                        let head = Atom {
+                            predicate: a.predicate.clone(),
+                            args: a.params.iter().map(|p| Term::Var(p.name.clone())).collect(),
+                        };
+                        let h = ground_atom(&head, &b);
+                        if !s.contains(&h) && self.holds(&a.body, s, &b) {
+                            new.push(h);
+                        }
+                    }
+                }
+                if new.is_empty() {
+                    break;
+                }
+                s.extend(new);
+            }
+        }
+    }
+}
+
 /// The initial state (atoms) and numeric fluents of `problem`.
 fn initial(problem: &Problem) -> (BTreeSet<String>, BTreeMap<String, f64>) {
     let mut state: BTreeSet<String> = BTreeSet::new();
@@ -189,7 +273,8 @@ fn initial(problem: &Problem) -> (BTreeSet<String>, BTreeMap<String, f64>) {
 /// increases when the problem has a `:metric`, else 1 per step.
 pub fn optimal_cost(domain: &Domain, problem: &Problem, max_states: usize) -> Option<f64> {
     let world = World::new(domain, problem);
-    let (init, fluents) = initial(problem);
+    let (mut init, fluents) = initial(problem);
+    world.derive(domain, &mut init);
     let unit = problem.metric.is_none();
     // Ground steps once: (action, binding) for every typed binding.
     let steps: Vec<(&momagraph_pddl::Action, Bind)> = domain
@@ -233,6 +318,7 @@ pub fn optimal_cost(domain: &Domain, problem: &Problem, max_states: usize) -> Op
             for x in add {
                 next.insert(x);
             }
+            world.derive(domain, &mut next);
             let step_cost = if unit {
                 1000
             } else {
@@ -269,6 +355,7 @@ pub fn replay(
 ) -> Result<f64, String> {
     let (mut state, fluents) = initial(problem);
     let world = World::new(domain, problem);
+    world.derive(domain, &mut state);
     let named = |t: &Type| match t {
         Type::Named(n) => n.key(),
         other => panic!("unexpected type {other:?}"),
@@ -314,6 +401,7 @@ pub fn replay(
         for x in add {
             state.insert(x);
         }
+        world.derive(domain, &mut state);
     }
     if !world.holds(&problem.goal, &state, &Bind::new()) {
         return Err("the goal does not hold after the plan".into());

@@ -620,7 +620,7 @@ mod tests {
             let mut rounds = 0;
             assert!(matches!(h.evaluate(&t, &s0, &mut pref), Estimate::Value(v) if v > 1.0));
             for o in t.ops.iter().filter(|o| crate::state::applicable(o, &s0)) {
-                crate::state::apply(o, &s0, &mut next);
+                crate::state::apply(&t, o, &s0, &mut next);
                 assert!(
                     matches!(h.evaluate(&t, &next, &mut pref), Estimate::Value(_)),
                     "{prob}"
