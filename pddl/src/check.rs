@@ -716,13 +716,10 @@ pub fn derived_strata(d: &Domain) -> Result<Vec<(Name, usize)>, Vec<Name>> {
         reach[h][q] = true;
     }
     for k in 0..n {
-        for i in 0..n {
-            if reach[i][k] {
-                for j in 0..n {
-                    if reach[k][j] {
-                        reach[i][j] = true;
-                    }
-                }
+        let row_k = reach[k].clone();
+        for row in reach.iter_mut().filter(|row| row[k]) {
+            for (x, &y) in row.iter_mut().zip(&row_k) {
+                *x |= y;
             }
         }
     }
@@ -795,10 +792,7 @@ fn check_axioms(d: &Domain, env: &Env<'_>, used: &mut Used, out: &mut Vec<Diagno
                             format!(
                                 "parameter `?{}` of the `:derived` rule for `{}` has type `{}`, \
                                  which never matches the predicate's `{}`",
-                                p.name,
-                                ax.predicate,
-                                p.ty,
-                                q.ty
+                                p.name, ax.predicate, p.ty, q.ty
                             ),
                         ));
                     }

@@ -150,7 +150,9 @@ pub enum ValidationError {
         fluent: String,
     },
     /// The derived predicates depend on each other through a negation.
-    #[error("derived predicates are not stratified: {predicates} depend on each other through a negation")]
+    #[error(
+        "derived predicates are not stratified: {predicates} depend on each other through a negation"
+    )]
     NotStratified {
         /// The predicates of the cycle, comma-separated.
         predicates: String,
@@ -922,22 +924,19 @@ fn rule_groups(domain: &Domain) -> Vec<(Vec<&crate::Axiom>, bool)> {
         }
     }
     for k in 0..n {
-        for i in 0..n {
-            if reach[i][k] {
-                for j in 0..n {
-                    if reach[k][j] {
-                        reach[i][j] = true;
-                    }
-                }
+        let row_k = reach[k].clone();
+        for row in reach.iter_mut().filter(|row| row[k]) {
+            for (x, &y) in row.iter_mut().zip(&row_k) {
+                *x |= y;
             }
         }
     }
     let same = |i: usize, j: usize| i == j || (reach[i][j] && reach[j][i]);
     let mut done = vec![false; n];
     let mut out = Vec::new();
-    while let Some(i) = (0..n).find(|&i| {
-        !done[i] && (0..n).all(|j| !reach[i][j] || same(i, j) || done[j])
-    }) {
+    while let Some(i) =
+        (0..n).find(|&i| !done[i] && (0..n).all(|j| !reach[i][j] || same(i, j) || done[j]))
+    {
         let members: Vec<usize> = (0..n).filter(|&j| same(i, j)).collect();
         let recursive = members.len() > 1 || reach[i][i];
         for &j in &members {
@@ -955,7 +954,10 @@ fn rule_groups(domain: &Domain) -> Vec<(Vec<&crate::Axiom>, bool)> {
 
 /// The head of a `:derived` rule as terms (its variables).
 fn head_terms(ax: &crate::Axiom) -> Vec<Term> {
-    ax.params.iter().map(|p| Term::Var(p.name.clone())).collect()
+    ax.params
+        .iter()
+        .map(|p| Term::Var(p.name.clone()))
+        .collect()
 }
 
 fn type_parents(types: &[Typed]) -> FxHashMap<String, Vec<String>> {

@@ -104,7 +104,8 @@ fn derived_atoms_in_init_and_effects_are_errors() {
     let diags = check_domain(&parse_domain(&bad).unwrap());
     assert!(
         diags.iter().any(|x| x.is_error()
-            && x.message.contains("action `switch-on` changes derived predicate `live`")),
+            && x.message
+                .contains("action `switch-on` changes derived predicate `live`")),
         "{diags:?}"
     );
 }

@@ -519,7 +519,10 @@ impl<'a> Normalizer<'a> {
 /// Normalizes a `:derived` rule as a schema whose parameters are the head's
 /// variables, precondition the body and effect the head atom (grounding
 /// treats it as an action for relaxed reachability).
-pub fn normalize_axiom(sym: &mut Symbols, a: &momagraph_pddl::Axiom) -> Result<LAction, PlannerError> {
+pub fn normalize_axiom(
+    sym: &mut Symbols,
+    a: &momagraph_pddl::Axiom,
+) -> Result<LAction, PlannerError> {
     let head = Atom {
         predicate: a.predicate.clone(),
         args: a.params.iter().map(|p| Term::Var(p.name.clone())).collect(),

@@ -185,10 +185,9 @@ impl Axioms {
         derived.sort_unstable();
         derived.dedup();
         let top = rules.last().map_or(0, |r| r.layer as usize + 1);
-        let mut layer_start = vec![0; top + 1];
-        for k in 0..=top {
-            layer_start[k] = rules.partition_point(|r| (r.layer as usize) < k);
-        }
+        let layer_start: Vec<usize> = (0..=top)
+            .map(|k| rules.partition_point(|r| (r.layer as usize) < k))
+            .collect();
         let mut fixed = Vec::with_capacity(rules.len());
         let mut pending = Vec::with_capacity(rules.len());
         let mut trigger = vec![Vec::new(); num_facts];
@@ -256,14 +255,18 @@ impl Axioms {
         let mut count = self.pending.clone();
         let mut queue: Vec<FactId> = Vec::new();
         for k in 0..self.layer_start.len().saturating_sub(1) {
-            for i in self.layer_start[k]..self.layer_start[k + 1] {
-                let c = &self.fixed[i];
+            let range = self.layer_start[k]..self.layer_start[k + 1];
+            for ((c, n), r) in self.fixed[range.clone()]
+                .iter()
+                .zip(&mut count[range.clone()])
+                .zip(&self.rules[range])
+            {
                 if c.pos.iter().all(|&f| s.get(f)) && c.neg.iter().all(|&f| !s.get(f)) {
-                    if count[i] == 0 {
-                        queue.push(self.rules[i].head);
+                    if *n == 0 {
+                        queue.push(r.head);
                     }
                 } else {
-                    count[i] = u32::MAX;
+                    *n = u32::MAX;
                 }
             }
             while let Some(f) = queue.pop() {

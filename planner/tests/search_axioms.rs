@@ -15,10 +15,10 @@ use std::time::Duration;
 #[path = "../../tests/lifted/mod.rs"]
 mod lifted;
 
+use momagraph_pddl::{Domain, Problem, parse_domain, parse_problem};
 use momagraph_planner::state::{apply, initial_state, test};
 use momagraph_planner::task::{FactId, OpId, Task};
 use momagraph_planner::{Limits, Outcome, SEARCHES, ground_task, plan, validate_plan};
-use momagraph_pddl::{Domain, Problem, parse_domain, parse_problem};
 
 fn data(name: &str) -> String {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
@@ -54,7 +54,11 @@ fn every_configuration_gives_valid_plans_and_optimal_ones_the_hand_costs() {
             let v = validate_plan(&d, &p, &pl)
                 .unwrap_or_else(|e| panic!("{prob} {}: validator rejects: {e}", config.name));
             assert_eq!(v.cost, cost, "{prob} {}", config.name);
-            assert!(cost >= optimal, "{prob} {}: {cost} < optimal {optimal}", config.name);
+            assert!(
+                cost >= optimal,
+                "{prob} {}: {cost} < optimal {optimal}",
+                config.name
+            );
             if config.admissible {
                 assert_eq!(cost, optimal, "{prob} {}", config.name);
             }
@@ -66,7 +70,11 @@ fn every_configuration_gives_valid_plans_and_optimal_ones_the_hand_costs() {
 fn the_lifted_oracle_confirms_the_hand_costs_and_replays_the_plans() {
     for (prob, optimal) in SOLVABLE {
         let (d, p) = load(prob);
-        assert_eq!(lifted::optimal_cost(&d, &p, 1 << 14), Some(optimal), "{prob}");
+        assert_eq!(
+            lifted::optimal_cost(&d, &p, 1 << 14),
+            Some(optimal),
+            "{prob}"
+        );
         let config = SEARCHES.iter().find(|c| c.name == "lama").unwrap();
         let Outcome::Solved { plan: pl, cost, .. } = plan(&d, &p, config, limits()).unwrap() else {
             panic!("{prob}: lama found no plan");
@@ -74,7 +82,12 @@ fn the_lifted_oracle_confirms_the_hand_costs_and_replays_the_plans() {
         let steps: Vec<(String, Vec<String>)> = pl
             .steps
             .iter()
-            .map(|s| (s.action.to_string(), s.args.iter().map(|a| a.to_string()).collect()))
+            .map(|s| {
+                (
+                    s.action.to_string(),
+                    s.args.iter().map(|a| a.to_string()).collect(),
+                )
+            })
             .collect();
         assert_eq!(lifted::replay(&d, &p, &steps), Ok(cost), "{prob}");
     }
@@ -85,13 +98,16 @@ fn the_lifted_oracle_confirms_the_hand_costs_and_replays_the_plans() {
 #[test]
 fn a_goal_contradicting_through_axioms_is_proven_unsolvable() {
     let (d, p) = load("power-p03.pddl");
-    for name in ["astar-blind", "astar-lmcut", "astar-hmax", "gbfs-ff", "lama"] {
+    for name in [
+        "astar-blind",
+        "astar-lmcut",
+        "astar-hmax",
+        "gbfs-ff",
+        "lama",
+    ] {
         let config = SEARCHES.iter().find(|c| c.name == name).unwrap();
         let out = plan(&d, &p, config, limits()).unwrap();
-        assert!(
-            matches!(out, Outcome::Unsolvable { .. }),
-            "{name}: {out:?}"
-        );
+        assert!(matches!(out, Outcome::Unsolvable { .. }), "{name}: {out:?}");
     }
 }
 
@@ -101,7 +117,13 @@ fn naive(task: &Task, basic: &[bool]) -> Vec<bool> {
     for &d in task.axioms.derived() {
         s[d.index()] = false;
     }
-    let top = task.axioms.rules().iter().map(|r| r.layer).max().unwrap_or(0);
+    let top = task
+        .axioms
+        .rules()
+        .iter()
+        .map(|r| r.layer)
+        .max()
+        .unwrap_or(0);
     for layer in 0..=top {
         loop {
             let mut changed = false;
@@ -127,7 +149,9 @@ fn the_axiom_evaluator_agrees_with_a_naive_fixpoint_on_random_walks() {
     let find = |pred: &str, args: &[&str]| {
         task.facts
             .iter()
-            .position(|f| f.predicate.is(pred) && f.args.iter().map(|a| a.as_str()).eq(args.iter().copied()))
+            .position(|f| {
+                f.predicate.is(pred) && f.args.iter().map(|a| a.as_str()).eq(args.iter().copied())
+            })
             .map(|i| FactId(i as u32))
     };
     let s0 = initial_state(&task);
@@ -140,8 +164,14 @@ fn the_axiom_evaluator_agrees_with_a_naive_fixpoint_on_random_walks() {
     for _ in 0..40 {
         let mut s = s0.clone();
         for _ in 0..12 {
-            let bools: Vec<bool> = (0..task.num_facts()).map(|f| test(&s, FactId(f as u32))).collect();
-            assert_eq!(bools, naive(&task, &bools), "evaluator and naive fixpoint differ");
+            let bools: Vec<bool> = (0..task.num_facts())
+                .map(|f| test(&s, FactId(f as u32)))
+                .collect();
+            assert_eq!(
+                bools,
+                naive(&task, &bools),
+                "evaluator and naive fixpoint differ"
+            );
             checked += 1;
             let ops: Vec<OpId> = (0..task.num_ops())
                 .map(|o| OpId(o as u32))
@@ -168,14 +198,27 @@ fn the_axiom_evaluator_agrees_with_a_naive_fixpoint_on_random_walks() {
 /// (`benches/planners.py --sets ipc-axioms`); the optimal searches here
 /// must find them and every plan must pass the lifted validator.
 const IPC_AXIOMS: [(&str, &str, f64); 3] = [
-    ("ipc-axioms/philosophers/domain.pddl", "ipc-axioms/philosophers/p01-phil2.pddl", 18.0),
-    ("ipc-axioms/psr-middle/domain.pddl", "ipc-axioms/psr-middle/p01-s17-n2-l2-f30.pddl", 4.0),
-    ("ipc-axioms/psr-middle/domain.pddl", "ipc-axioms/psr-middle/p02-s23-n2-l3-f70.pddl", 3.0),
+    (
+        "ipc-axioms/philosophers/domain.pddl",
+        "ipc-axioms/philosophers/p01-phil2.pddl",
+        18.0,
+    ),
+    (
+        "ipc-axioms/psr-middle/domain.pddl",
+        "ipc-axioms/psr-middle/p01-s17-n2-l2-f30.pddl",
+        4.0,
+    ),
+    (
+        "ipc-axioms/psr-middle/domain.pddl",
+        "ipc-axioms/psr-middle/p02-s23-n2-l3-f70.pddl",
+        3.0,
+    ),
 ];
 
 #[test]
 fn ipc_problems_with_derived_predicates_are_solved_optimally_and_validated() {
-    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tests/data/benchmarks");
+    let root =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tests/data/benchmarks");
     let read = |f: &str| std::fs::read_to_string(root.join(f)).unwrap();
     for (dom, prob, optimal) in IPC_AXIOMS {
         let d = parse_domain(&read(dom)).unwrap();

@@ -223,7 +223,11 @@ impl World {
         for k in 0..=top {
             loop {
                 let mut new = Vec::new();
-                for a in domain.axioms.iter().filter(|a| level[&a.predicate.key()] == k) {
+                for a in domain
+                    .axioms
+                    .iter()
+                    .filter(|a| level[&a.predicate.key()] == k)
+                {
                     for b in self.bindings(&a.params, &Bind::new()) {
                         let head = Atom {
                             predicate: a.predicate.clone(),

@@ -98,12 +98,7 @@ impl RelaxedTask {
         }
         let lits = |c: &crate::task::Condition| -> Vec<u32> {
             let mut v: Vec<u32> = c.pos.iter().map(|f| f.0).collect();
-            v.extend(
-                c.neg
-                    .iter()
-                    .map(|f| comp[f.index()])
-                    .filter(|&x| x != NONE),
-            );
+            v.extend(c.neg.iter().map(|f| comp[f.index()]).filter(|&x| x != NONE));
             v
         };
         let effs = |add: &[FactId], del: &[FactId]| -> Vec<u32> {
