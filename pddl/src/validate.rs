@@ -15,6 +15,13 @@
 //!   atom both deleted and added stays true;
 //! - `(increase f v)` adds `v` (a number or a fluent looked up in the state
 //!   before the action) to `f`; an undefined `total-cost` counts as 0;
+//! - derived predicates (`:derived` rules, PDDL 2.2) are recomputed in
+//!   every state from its basic atoms: predicate groups (those that depend
+//!   on each other) in dependency order, each by evaluating every rule on
+//!   every binding of its head, once for a group without a cycle and until
+//!   nothing changes for a recursive one; `not` is negation as failure on
+//!   earlier groups (stratification puts a negated predicate in an earlier
+//!   group). Atoms of derived predicates in `:init` or effects are ignored;
 //! - the plan's cost is the increase of the `:metric` expression (FD's "plan
 //!   cost"); without a metric the task is unit cost and the cost is the
 //!   number of steps, even when the domain has `increase` effects (as in
@@ -27,7 +34,7 @@ use crate::{
     Typed,
 };
 use indexmap::IndexMap;
-use rustc_hash::{FxHashMap, FxHashSet};
+use rustc_hash::{FxBuildHasher, FxHashMap, FxHashSet};
 
 use crate::plan::{Plan, PlanStep, format_cost};
 
@@ -142,6 +149,14 @@ pub enum ValidationError {
         /// The ground fluent, in PDDL.
         fluent: String,
     },
+    /// The derived predicates depend on each other through a negation.
+    #[error(
+        "derived predicates are not stratified: {predicates} depend on each other through a negation"
+    )]
+    NotStratified {
+        /// The predicates of the cycle, comma-separated.
+        predicates: String,
+    },
     /// A formula uses a variable that no parameter or quantifier binds.
     #[error("{context}: variable ?{variable} is not bound")]
     UnboundVariable {
@@ -168,13 +183,19 @@ pub struct Validator<'t> {
     domain: &'t Domain,
     problem: &'t Problem,
     /// Object key → (spelling, declared, ancestor type keys incl. `object`).
-    objects: IndexMap<String, ObjectInfo>,
+    objects: IndexMap<String, ObjectInfo, FxBuildHasher>,
     /// Predicate and function keys → spelling (one interner for both).
-    symbols: IndexMap<String, String>,
+    symbols: IndexMap<String, String, FxBuildHasher>,
     /// Named type key → declared objects of that type (subtypes included).
     by_type: FxHashMap<String, Vec<ObjId>>,
     init_atoms: FxHashSet<Key>,
     init_fluents: FxHashMap<Key, f64>,
+    /// Symbol ids of derived predicates.
+    derived: FxHashSet<u32>,
+    /// The `:derived` rules by predicate group in evaluation order, with
+    /// whether the group is recursive; `Err` names the predicates of a cycle
+    /// through a negation.
+    groups: Result<Vec<(Vec<&'t crate::Axiom>, bool)>, String>,
 }
 
 type ObjId = u32;
@@ -207,11 +228,13 @@ impl<'t> Validator<'t> {
         let mut v = Validator {
             domain,
             problem,
-            objects: IndexMap::new(),
-            symbols: IndexMap::new(),
+            objects: IndexMap::default(),
+            symbols: IndexMap::default(),
             by_type: FxHashMap::default(),
             init_atoms: FxHashSet::default(),
             init_fluents: FxHashMap::default(),
+            derived: FxHashSet::default(),
+            groups: Ok(Vec::new()),
         };
         let parents = type_parents(&domain.types);
         for t in domain.constants.iter().chain(&problem.objects) {
@@ -242,6 +265,19 @@ impl<'t> Validator<'t> {
                 v.intern_effect(e);
             }
         }
+        for ax in &domain.axioms {
+            let id = v.intern_symbol(&ax.predicate);
+            v.derived.insert(id);
+            v.intern_formula(&ax.body);
+        }
+        v.groups = match crate::derived_strata(domain) {
+            Ok(_) => Ok(rule_groups(domain)),
+            Err(cycle) => Err(cycle
+                .iter()
+                .map(|n| n.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")),
+        };
         v.intern_formula(&problem.goal);
         if let Some(m) = &problem.metric {
             v.intern_num(&m.expr);
@@ -336,12 +372,53 @@ impl<'t> Validator<'t> {
         }
     }
 
+    /// Recomputes the derived atoms of `atoms` from its basic atoms.
+    fn settle(&self, atoms: &mut FxHashSet<Key>) -> Result<(), ValidationError> {
+        if self.derived.is_empty() {
+            return Ok(());
+        }
+        let groups = self
+            .groups
+            .as_ref()
+            .map_err(|p| ValidationError::NotStratified {
+                predicates: p.clone(),
+            })?;
+        atoms.retain(|k| !self.derived.contains(&k[0]));
+        for (rules, recursive) in groups {
+            loop {
+                let mut changed = false;
+                for ax in rules {
+                    let mut heads = Vec::new();
+                    let mut env: Vec<Binding<'t>> = Vec::new();
+                    let context = format!("derived predicate {}", ax.predicate);
+                    let head = head_terms(ax);
+                    self.bindings(&ax.params, &mut env, &mut |env| {
+                        let key = self.ground_key(&ax.predicate, &head, env)?;
+                        if !atoms.contains(&key) && self.eval(&ax.body, env, atoms)? {
+                            heads.push(key);
+                        }
+                        Ok(true)
+                    })
+                    .map_err(|e| self.eval_error(e, &context, 0, ""))?;
+                    for k in heads {
+                        changed |= atoms.insert(k);
+                    }
+                }
+                if !changed || !recursive {
+                    break;
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Validates a plan from the problem's initial state.
     pub fn validate(&self, plan: &Plan) -> Result<ValidPlan, ValidationError> {
         let mut state = State {
             atoms: self.init_atoms.clone(),
             fluents: self.init_fluents.clone(),
         };
+        self.settle(&mut state.atoms)?;
         let metric_key = self.metric_key();
         let metric_start = metric_key
             .as_ref()
@@ -474,6 +551,7 @@ impl<'t> Validator<'t> {
         for a in changes.adds {
             state.atoms.insert(a);
         }
+        self.settle(&mut state.atoms)?;
         let total_cost = self.symbols.get_index_of("total-cost");
         for (key, delta) in changes.increases {
             match state.fluents.get_mut(&key) {
@@ -808,6 +886,80 @@ struct Changes {
 }
 
 /// Type key → its declared supertypes' keys.
+/// The derived predicates a formula mentions (any polarity).
+fn mentioned<'a>(f: &'a Formula, out: &mut Vec<&'a Name>) {
+    match f {
+        Formula::Atom(a) => out.push(&a.predicate),
+        Formula::Eq(..) => {}
+        Formula::Not(g) | Formula::Exists(_, g) | Formula::Forall(_, g) => mentioned(g, out),
+        Formula::And(gs) | Formula::Or(gs) => gs.iter().for_each(|g| mentioned(g, out)),
+        Formula::Imply(a, b) => {
+            mentioned(a, out);
+            mentioned(b, out);
+        }
+    }
+}
+
+/// The rules of a stratified domain grouped by predicates that depend on
+/// each other, groups in dependency order, each with whether it is recursive.
+fn rule_groups(domain: &Domain) -> Vec<(Vec<&crate::Axiom>, bool)> {
+    let mut preds: Vec<&Name> = Vec::new();
+    for a in &domain.axioms {
+        if !preds.contains(&&a.predicate) {
+            preds.push(&a.predicate);
+        }
+    }
+    let n = preds.len();
+    let mut reach = vec![vec![false; n]; n];
+    for a in &domain.axioms {
+        let Some(i) = preds.iter().position(|p| *p == &a.predicate) else {
+            continue;
+        };
+        let mut used = Vec::new();
+        mentioned(&a.body, &mut used);
+        for q in used {
+            if let Some(j) = preds.iter().position(|p| *p == q) {
+                reach[i][j] = true;
+            }
+        }
+    }
+    for k in 0..n {
+        let row_k = reach[k].clone();
+        for row in reach.iter_mut().filter(|row| row[k]) {
+            for (x, &y) in row.iter_mut().zip(&row_k) {
+                *x |= y;
+            }
+        }
+    }
+    let same = |i: usize, j: usize| i == j || (reach[i][j] && reach[j][i]);
+    let mut done = vec![false; n];
+    let mut out = Vec::new();
+    while let Some(i) =
+        (0..n).find(|&i| !done[i] && (0..n).all(|j| !reach[i][j] || same(i, j) || done[j]))
+    {
+        let members: Vec<usize> = (0..n).filter(|&j| same(i, j)).collect();
+        let recursive = members.len() > 1 || reach[i][i];
+        for &j in &members {
+            done[j] = true;
+        }
+        let rules = domain
+            .axioms
+            .iter()
+            .filter(|a| members.iter().any(|&j| preds[j] == &a.predicate))
+            .collect();
+        out.push((rules, recursive));
+    }
+    out
+}
+
+/// The head of a `:derived` rule as terms (its variables).
+fn head_terms(ax: &crate::Axiom) -> Vec<Term> {
+    ax.params
+        .iter()
+        .map(|p| Term::Var(p.name.clone()))
+        .collect()
+}
+
 fn type_parents(types: &[Typed]) -> FxHashMap<String, Vec<String>> {
     let mut parents: FxHashMap<String, Vec<String>> = FxHashMap::default();
     for t in types {
@@ -900,6 +1052,7 @@ mod tests {
             constants: vec![typed("depot", "place")],
             predicates: Vec::new(),
             functions: Vec::new(),
+            axioms: Vec::new(),
             actions,
         }
     }

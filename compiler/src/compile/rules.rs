@@ -145,6 +145,7 @@ pub fn build(graph: &TaskGraph, opts: &CompileOptions) -> Result<Built, CompileE
         constants: vec![Typed::new("robot", Type::Named(Name::new("agent")))],
         predicates,
         functions,
+        axioms: Vec::new(),
         actions: schemas.actions,
     };
     // Ordered clauses: the trace says whether preconditions imply the order.
