@@ -100,6 +100,13 @@ pub struct TimelineEntry {
     pub divergence: Vec<String>,
     /// The re-plan that followed, in words.
     pub replan: Option<String>,
+    /// The steps of that re-plan (empty when there was none or the goal
+    /// held), for pictures of the run; the JSON has them in `replan`.
+    #[serde(skip)]
+    pub replan_steps: Vec<String>,
+    /// The belief graph after this step's update, for pictures of the run.
+    #[serde(skip)]
+    pub belief: TaskGraph,
 }
 
 /// The report of a run (compare runs by their JSON: latencies differ).
@@ -128,6 +135,10 @@ pub struct Report {
     pub first_plan: Vec<String>,
     /// Every step.
     pub timeline: Vec<TimelineEntry>,
+    /// The belief graph the run started from (its goal pinned to node
+    /// states where the compiled goal is), for pictures of the run.
+    #[serde(skip)]
+    pub initial: TaskGraph,
     /// The belief graph at the end.
     #[serde(skip)]
     pub belief: TaskGraph,
@@ -282,6 +293,7 @@ pub fn run(
         belief.goal = specs;
         ok
     };
+    let initial = belief.clone();
     let mut lp = Loop {
         cfg,
         belief,
@@ -323,6 +335,7 @@ pub fn run(
         goal,
         first_plan: lp.first_plan,
         timeline: lp.timeline,
+        initial,
         belief: lp.belief,
         replan_latency: lp.latency,
     })
@@ -475,6 +488,7 @@ impl Loop<'_> {
             } else {
                 self.replans += 1;
                 if let Some(last) = self.timeline.last_mut() {
+                    last.replan_steps.clone_from(&text);
                     let how = if used_session {
                         " through the session"
                     } else {
@@ -687,6 +701,8 @@ impl Loop<'_> {
             update: rec.changes.iter().map(ToString::to_string).collect(),
             divergence,
             replan: None,
+            replan_steps: Vec::new(),
+            belief: self.belief.clone(),
         });
         stop
     }
