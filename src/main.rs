@@ -51,6 +51,10 @@ enum Command {
     Plan(cli::plan::PlanArgs),
     /// Execute a belief graph's plan on the simulator: observe, update the graph, re-plan.
     Run(cli::run::RunArgs),
+    /// Write a rerun recording of a task scene graph (graph, boxes, places).
+    Viz(cli::viz::VizArgs),
+    /// Dataset statistics of graph files: a table and SVG/PNG plots.
+    Stats(cli::stats::StatsArgs),
     /// Score a model output against a ground-truth graph (the graph reward), or a JSONL batch.
     Score(cli::score::ScoreArgs),
     /// Ask a VLM backend for the task scene graph of images and an instruction.
@@ -91,6 +95,8 @@ fn main() -> ExitCode {
         Command::ValidatePlan(args) => cli::validate_plan::run(args),
         Command::Plan(args) => cli::plan::run(args),
         Command::Run(args) => cli::run::run(args),
+        Command::Viz(args) => cli::viz::run(args),
+        Command::Stats(args) => cli::stats::run(args),
         Command::Score(args) => cli::score::run(args),
         Command::Perceive(args) => cli::perceive::run(args),
         Command::Bench(args) => cli::bench::run(args),

@@ -45,6 +45,10 @@ pub struct DemoArgs {
     /// Print one JSON object: each graph's validation, compilation and plan.
     #[arg(long)]
     pub json: bool,
+    /// A rerun recording of every plan (under `plans/NAME`) and closed loop
+    /// (under `loops/NAME`).
+    #[command(flatten)]
+    pub record: crate::cli::viz::RecordArgs,
 }
 
 /// The built-in example graphs: (file name, JSON text).
@@ -110,6 +114,7 @@ pub fn run(args: DemoArgs) -> u8 {
     let mut entries: Vec<Value> = Vec::new();
     let mut invalid = 0;
     let mut solved = 0;
+    let mut stories = Vec::new();
     for (name, text) in BUILTIN_GRAPHS {
         out.push_str(&format!("== {name}\n"));
         let g = match parse_graph(text) {
@@ -166,7 +171,8 @@ pub fn run(args: DemoArgs) -> u8 {
             continue;
         }
         out.push_str(&format!("  valid ({warnings} warning(s))\n"));
-        match plan_graph(g, name, args.time_limit, &mut entry) {
+        let record = args.record.wanted().then_some(&mut stories);
+        match plan_graph(g, name, args.time_limit, &mut entry, record) {
             Ok(section) => {
                 solved += 1;
                 out.push_str(&section);
@@ -186,6 +192,7 @@ pub fn run(args: DemoArgs) -> u8 {
     ));
     let mut loops: Vec<Value> = Vec::new();
     let mut loops_ok = 0;
+    let mut reports = Vec::new();
     for (name, belief, world) in BUILTIN_LOOPS {
         out.push_str(&format!("\n== closed loop: {name}\n"));
         match run_loop(name, belief, world) {
@@ -197,6 +204,7 @@ pub fn run(args: DemoArgs) -> u8 {
                 let mut v = report_json(&r);
                 v["world"] = json!(name);
                 loops.push(v);
+                reports.push((*name, r));
             }
             Err(e) => {
                 out.push_str(&format!("  error: {e}\n"));
@@ -209,6 +217,16 @@ pub fn run(args: DemoArgs) -> u8 {
         BUILTIN_LOOPS.len()
     ));
     let ok = invalid == 0 && solved == BUILTIN_GRAPHS.len() && loops_ok == BUILTIN_LOOPS.len();
+    if args.record.wanted() {
+        stories.extend(reports.iter().map(|(name, r)| {
+            momagraph_viz::scene::run_story_of(r, name).under(&format!("loops/{name}"))
+        }));
+        match crate::cli::viz::write(&args.record, &stories, "demo") {
+            Ok(done) if !args.json => out.push_str(&format!("\n{}", done.text())),
+            Ok(_) => {}
+            Err(f) => return f.report(args.json),
+        }
+    }
     if args.json {
         let code = emit(
             true,
@@ -240,6 +258,7 @@ fn plan_graph(
     name: &str,
     time_limit: f64,
     entry: &mut Value,
+    record: Option<&mut Vec<momagraph_viz::Story>>,
 ) -> Result<String, String> {
     let prepared = prepare(g, name).map_err(|e| {
         let mut msg = format!("cannot compile {name}");
@@ -264,6 +283,11 @@ fn plan_graph(
         Solution::Unsolvable { .. } => return Err("the compiled task is unsolvable".to_string()),
         Solution::LimitReached { .. } => return Err(format!("no plan within {time_limit} s")),
     };
+    if let Some(stories) = record {
+        let texts: Vec<String> = s.plan.steps.iter().map(ToString::to_string).collect();
+        let story = momagraph_viz::plan_story(&prepared.graph, &c.trace, &s.steps, &texts);
+        stories.push(story.under(&format!("plans/{}", name.trim_end_matches(".json"))));
+    }
     entry["plan"] = json!({
         "search": config.name,
         "steps": steps_json(&s.steps),

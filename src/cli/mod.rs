@@ -11,5 +11,7 @@ pub mod pipeline;
 pub mod plan;
 pub mod run;
 pub mod score;
+pub mod stats;
 pub mod validate;
 pub mod validate_plan;
+pub mod viz;

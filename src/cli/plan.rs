@@ -78,6 +78,9 @@ pub struct PlanArgs {
     /// Print no statistics and no progress lines on stderr.
     #[arg(long, short)]
     pub quiet: bool,
+    /// A rerun recording of the graph and the plan step by step (graphs only).
+    #[command(flatten)]
+    pub record: super::viz::RecordArgs,
 }
 
 /// Parses a positive, finite number of seconds.
@@ -182,6 +185,11 @@ fn execute(args: &PlanArgs) -> Result<u8, Failure> {
         Some(name) => find_search(name).map_err(|e| Failure::usage(e.to_string()))?,
         None => default_search(),
     };
+    if args.record.wanted() && args.graph.is_none() {
+        return Err(Failure::usage(
+            "--rrd and --spawn need a task scene graph: a PDDL task has no graph to draw",
+        ));
+    }
     let input = read_task(args)?;
     let parse_s = start.elapsed().as_secs_f64();
     if args.show_pddl && !args.json {
@@ -221,6 +229,14 @@ fn execute(args: &PlanArgs) -> Result<u8, Failure> {
     if let (Solution::Solved(s), Some(p)) = (&mut solution, &input.prepared) {
         s.steps =
             momagraph::pipeline::explain_plan(&p.compiled, &s.plan).map_err(|e| failure(&e))?;
+        if args.record.wanted() {
+            let texts: Vec<String> = s.plan.steps.iter().map(ToString::to_string).collect();
+            let story = momagraph_viz::plan_story(&p.graph, &p.compiled.trace, &s.steps, &texts);
+            let done = super::viz::write(&args.record, &[story], "plan")?;
+            if !args.quiet && !args.json {
+                eprint!("{}", done.text());
+            }
+        }
     }
     let total_s = start.elapsed().as_secs_f64();
     let timings = Timings {

@@ -47,6 +47,9 @@ pub struct RunArgs {
     /// Print one JSON report instead; errors too.
     #[arg(long)]
     pub json: bool,
+    /// A rerun recording of the run.
+    #[command(flatten)]
+    pub record: super::viz::RecordArgs,
 }
 
 fn probability(s: &str) -> Result<f64, String> {
@@ -69,6 +72,12 @@ pub fn world_failure(e: &WorldError, file: &str) -> Failure {
 pub fn run(args: RunArgs) -> u8 {
     match execute(&args) {
         Ok(report) => {
+            let name = super::output::input_name(&args.graph);
+            if let Err(f) =
+                super::viz::record_runs(&args.record, &[(name.as_str(), &report)], "run", args.json)
+            {
+                return f.report(args.json);
+            }
             let code = emit(args.json, || report_json(&report), || report_text(&report));
             if code != 0 {
                 code
