@@ -37,7 +37,9 @@ fn scratch(test: &str) -> PathBuf {
     d
 }
 
+#[cfg(feature = "rerun")]
 const KNOBS: &str = "examples/worlds/beliefs/kitchen_t4_light_burner_four_knobs.json";
+#[cfg(feature = "rerun")]
 const KNOBS_WORLD: &str = "examples/worlds/kitchen_t4_true_knob_third.json";
 const THREE_KNOBS: &str = "examples/graphs/kitchen_t4_light_burner_three_knobs.json";
 

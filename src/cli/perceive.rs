@@ -237,6 +237,10 @@ fn plan_graph(canonical: &str, saved: Option<&Path>) -> Result<u8, String> {
         show_pddl: false,
         json: false,
         quiet: false,
+        record: crate::cli::viz::RecordArgs {
+            rrd: None,
+            spawn: false,
+        },
     });
     if temporary {
         let _ = std::fs::remove_file(&path);

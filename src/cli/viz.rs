@@ -2,7 +2,7 @@
 //! `--spawn` flags that `plan`, `run` and `demo` share ([`RecordArgs`]).
 //! What a recording holds is documented in viz/README.md.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::Args;
 use momagraph_viz::Story;
@@ -134,7 +134,7 @@ fn target(record: &RecordArgs, verb: &str) -> PathBuf {
 #[cfg(feature = "rerun")]
 pub fn write(record: &RecordArgs, stories: &[Story], verb: &str) -> Result<Written, Failure> {
     let path = target(record, verb);
-    let fail = |e: &momagraph_viz::VizError, p: &Path| {
+    let fail = |e: &momagraph_viz::VizError, p: &std::path::Path| {
         Failure::from_error(e.code(), e).at(p.display().to_string())
     };
     momagraph_viz::rrd::write_rrd(&path, stories).map_err(|e| fail(&e, &path))?;

@@ -101,7 +101,8 @@ fn bars<DB: DrawingBackend>(
     let n = rows.len().max(1);
     let max = rows.iter().map(|r| r.1).max().unwrap_or(0).max(1);
     let longest = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(4);
-    // Rows top to bottom in the given order: row i sits at n - 1 - i.
+    // Rows top to bottom in the given order: row i sits at n - 1 - i. An
+    // integer range's segments include its end, hence `0..n - 1`.
     let name_at = |v: &SegmentValue<usize>| match v {
         SegmentValue::CenterOf(y) if *y < n => rows
             .get(n - 1 - *y)
@@ -114,7 +115,7 @@ fn bars<DB: DrawingBackend>(
         .margin(18)
         .x_label_area_size(52)
         .y_label_area_size(20 + 9 * longest as u32)
-        .build_cartesian_2d(0..(max + max / 8 + 1), (0..n).into_segmented())?;
+        .build_cartesian_2d(0..(max + max / 8 + 1), (0..n - 1).into_segmented())?;
     chart
         .configure_mesh()
         .disable_y_mesh()
@@ -178,7 +179,10 @@ fn heat<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, s: &Stats) -> DrawRes
         .margin(18)
         .x_label_area_size(56)
         .y_label_area_size(20 + 9 * longest as u32)
-        .build_cartesian_2d((0..cols).into_segmented(), (0..rows).into_segmented())?;
+        .build_cartesian_2d(
+            (0..cols - 1).into_segmented(),
+            (0..rows - 1).into_segmented(),
+        )?;
     chart
         .configure_mesh()
         .disable_mesh()
