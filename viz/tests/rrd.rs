@@ -13,6 +13,10 @@ use momagraph_viz::rrd::{chunks, record_in_memory, write_rrd};
 use momagraph_viz::scene::run_story_of;
 use rerun::log::Chunk;
 
+fn tl(name: &'static str) -> rerun::TimelineName {
+    name.into()
+}
+
 fn entity(c: &Chunk) -> String {
     c.entity_path()
         .to_string()
@@ -28,7 +32,7 @@ fn graph_nodes_by_step(chunks: &[Chunk], prefix: &str) -> BTreeMap<i64, BTreeSet
         .iter()
         .filter(|c| entity(c) == format!("{prefix}graph"))
     {
-        let times = c.iter_component_indices(rerun::TimelineName::new("step"), comp);
+        let times = c.iter_component_indices(tl("step"), comp);
         for ((t, _), nodes) in times.zip(c.iter_component::<rerun::components::GraphNode>(comp)) {
             out.insert(
                 t.as_i64(),
@@ -70,16 +74,8 @@ fn the_knob_run_recording_has_its_entities_timelines_and_graph_updates() {
             continue;
         }
         assert!(!c.is_static(), "{e}");
-        assert!(
-            c.timelines()
-                .contains_key(&rerun::TimelineName::new("step")),
-            "{e}"
-        );
-        assert!(
-            c.timelines()
-                .contains_key(&rerun::TimelineName::new("sim_time")),
-            "{e}"
-        );
+        assert!(c.timelines().contains_key(&tl("step")), "{e}");
+        assert!(c.timelines().contains_key(&tl("sim_time")), "{e}");
         assert!(
             !c.timelines().contains_key(&rerun::TimelineName::log_time()),
             "{e}"
