@@ -2,7 +2,7 @@
 //! recorded messages: the entities, the timelines, and the graph nodes
 //! logged at each step (pruned hypotheses gone).
 
-#![cfg(feature = "rerun")]
+#![cfg(momagraph_rerun)]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
