@@ -53,6 +53,10 @@ enum Command {
     Run(cli::run::RunArgs),
     /// Serve the remote skill protocol on a TCP port, backed by the simulator over a world file.
     SkillServer(cli::skill_server::SkillServerArgs),
+    /// Write a rerun recording of a task scene graph (opt-in build: RUSTFLAGS="--cfg momagraph_rerun").
+    Viz(cli::viz::VizArgs),
+    /// Dataset statistics of graph files: a table and SVG/PNG plots.
+    Stats(cli::stats::StatsArgs),
     /// Score a model output against a ground-truth graph (the graph reward), or a JSONL batch.
     Score(cli::score::ScoreArgs),
     /// Ask a VLM backend for the task scene graph of images and an instruction.
@@ -94,6 +98,8 @@ fn main() -> ExitCode {
         Command::Plan(args) => cli::plan::run(args),
         Command::Run(args) => cli::run::run(args),
         Command::SkillServer(args) => cli::skill_server::run(args),
+        Command::Viz(args) => cli::viz::run(args),
+        Command::Stats(args) => cli::stats::run(args),
         Command::Score(args) => cli::score::run(args),
         Command::Perceive(args) => cli::perceive::run(args),
         Command::Bench(args) => cli::bench::run(args),

@@ -12,5 +12,7 @@ pub mod plan;
 pub mod run;
 pub mod score;
 pub mod skill_server;
+pub mod stats;
 pub mod validate;
 pub mod validate_plan;
+pub mod viz;

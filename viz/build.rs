@@ -1,0 +1,13 @@
+//! Decides whether the recording read-back test runs:
+//! `cfg(momagraph_rerun_peer)` when the pinned rerun venv
+//! (`scripts/rerun-venv.sh`) is installed or `MOMAGRAPH_REQUIRE_PEERS=1`;
+//! otherwise it is reported as ignored. The library does not use the flag.
+
+#[path = "tests/peer/venv.rs"]
+mod venv;
+
+fn main() {
+    // rerun recordings are opt-in (viz/Cargo.toml): RUSTFLAGS="--cfg momagraph_rerun".
+    println!("cargo::rustc-check-cfg=cfg(momagraph_rerun)");
+    venv::emit_build_directives("build.rs", "tests/peer/venv.rs");
+}
