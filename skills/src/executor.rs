@@ -758,6 +758,8 @@ impl Loop<'_> {
             update: Vec::new(),
             divergence: vec![why.clone()],
             replan: None,
+            replan_steps: Vec::new(),
+            belief: self.belief.clone(),
         });
         Stop::Safe(format!("stopped at {}: {why}", call.text))
     }

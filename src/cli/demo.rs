@@ -285,7 +285,8 @@ fn plan_graph(
     };
     if let Some(stories) = record {
         let texts: Vec<String> = s.plan.steps.iter().map(ToString::to_string).collect();
-        let story = momagraph_viz::plan_story(&prepared.graph, &c.trace, &s.steps, &texts);
+        let story =
+            momagraph_viz::plan_story(&prepared.graph, &prepared.compiled.trace, &s.steps, &texts);
         stories.push(story.under(&format!("plans/{}", name.trim_end_matches(".json"))));
     }
     entry["plan"] = json!({

@@ -155,13 +155,11 @@ pub fn write(record: &RecordArgs, stories: &[Story], verb: &str) -> Result<Writt
 #[cfg(not(momagraph_rerun))]
 pub fn write(record: &RecordArgs, _stories: &[Story], verb: &str) -> Result<Written, Failure> {
     let path = target(record, verb);
-    Err(
-        Failure::usage(
-            "this momagraph was built without rerun recordings: they are opt-in and not yet \
+    Err(Failure::usage(
+        "this momagraph was built without rerun recordings: they are opt-in and not yet \
              verified; build with RUSTFLAGS=\"--cfg momagraph_rerun\" (viz/README.md)",
-        )
-            .at(path.display().to_string()),
     )
+    .at(path.display().to_string()))
 }
 
 /// For `run` and `demo`: writes the recording of the reports (each under

@@ -541,6 +541,9 @@ pub fn run_story(initial: &TaskGraph, places: Vec<Place>, r: &Report) -> Story {
         let (outcome, level) = match &t.outcome {
             Status::Success => ("ok".to_string(), Level::Info),
             Status::Failure { reason } => (format!("FAILED: {reason}"), Level::Error),
+            Status::Unknown { reason } => (format!("OUTCOME UNKNOWN: {reason}"), Level::Error),
+            Status::Unreachable { reason } => (format!("NOT SENT: {reason}"), Level::Error),
+            Status::Cancelled { reason } => (format!("CANCELLED: {reason}"), Level::Warn),
         };
         log(
             Channel::Skill,
