@@ -40,7 +40,9 @@ fn root() -> PathBuf {
 fn venv_python() -> Option<PathBuf> {
     let venv = std::env::var_os("MOMAGRAPH_QWEN_VENV")
         .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/momagraph-qwen-venv")))?;
+        .or_else(|| {
+            std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/momagraph-qwen-venv"))
+        })?;
     let py = venv.join("bin/python");
     venv.join(".momagraph-qwen-v1").is_file().then_some(py)
 }
@@ -59,7 +61,13 @@ struct Timing {
 fn ours(dir: &Path, image: &Path, new_tokens: usize) -> (Timing, Vec<u32>) {
     let ckpt = Checkpoint::open(dir, DType::F32, &Device::Cpu).unwrap();
     let processed = ckpt.preprocess(&[&std::fs::read(image).unwrap()]).unwrap();
-    let ids = ckpt.prompt_ids("You are a helpful assistant.", "Describe the scene.", &processed).unwrap();
+    let ids = ckpt
+        .prompt_ids(
+            "You are a helpful assistant.",
+            "Describe the scene.",
+            &processed,
+        )
+        .unwrap();
     let pixels = ImageProcessor::batch(&processed, &Device::Cpu).unwrap();
     let opts = GenerateOptions {
         max_new_tokens: new_tokens,
@@ -84,12 +92,19 @@ fn ours(dir: &Path, image: &Path, new_tokens: usize) -> (Timing, Vec<u32>) {
     (timing, ids)
 }
 
-fn theirs(py: &Path, dir: &Path, image: &Path, ids: &[u32], new_tokens: usize) -> Option<(f64, f64)> {
+fn theirs(
+    py: &Path,
+    dir: &Path,
+    image: &Path,
+    ids: &[u32],
+    new_tokens: usize,
+) -> Option<(f64, f64)> {
     let spec = serde_json::json!({
         "input_ids": ids, "images": [image], "new_tokens": new_tokens,
         "repeats": REPEATS, "threads": threads(),
     });
-    let spec_path = std::env::temp_dir().join(format!("momagraph-qwen-bench-{}.json", std::process::id()));
+    let spec_path =
+        std::env::temp_dir().join(format!("momagraph-qwen-bench-{}.json", std::process::id()));
     std::fs::write(&spec_path, spec.to_string()).unwrap();
     let out = Command::new(py)
         .arg(root().join("../scripts/qwen_bench_peer.py"))
@@ -98,7 +113,10 @@ fn theirs(py: &Path, dir: &Path, image: &Path, ids: &[u32], new_tokens: usize) -
         .ok()?;
     let _ = std::fs::remove_file(&spec_path);
     if !out.status.success() {
-        eprintln!("transformers failed: {}", String::from_utf8_lossy(&out.stderr));
+        eprintln!(
+            "transformers failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         return None;
     }
     let text = String::from_utf8_lossy(&out.stdout);
@@ -128,7 +146,9 @@ fn report(name: &str, dir: &Path, image: &Path, new_tokens: usize, py: Option<&P
 fn large_dir(py: Option<&Path>) -> Option<PathBuf> {
     let dir = std::env::var_os("MOMAGRAPH_QWEN_BENCH_DIR")
         .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/momagraph-qwen-bench")))?;
+        .or_else(|| {
+            std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/momagraph-qwen-bench"))
+        })?;
     let large = dir.join("large");
     if !large.join("model.safetensors").is_file() {
         let py = py?;
@@ -155,14 +175,22 @@ fn main() {
     let tiny = root().join("tests/data/tiny");
     report("tiny", &tiny, &tiny.join("scene.png"), 32, py.as_deref());
     match large_dir(py.as_deref()) {
-        Some(large) => report("realistic width", &large, &large.join("view.png"), 8, py.as_deref()),
+        Some(large) => report(
+            "realistic width",
+            &large,
+            &large.join("view.png"),
+            8,
+            py.as_deref(),
+        ),
         None => println!("realistic width: no checkpoint (needs the venv to make it)"),
     }
     let cfg_dir = root().join("configs/qwen2.5-vl-7b-instruct");
     let cfg = Checkpoint::read_config(&cfg_dir).unwrap();
     let params = parameter_count(&cfg);
     let gib = (params * 2) as f64 / (1u64 << 30) as f64;
-    println!("7B: {params} parameters, {gib:.2} GiB of weights in bf16 (plus the KV cache and activations)");
+    println!(
+        "7B: {params} parameters, {gib:.2} GiB of weights in bf16 (plus the KV cache and activations)"
+    );
     if let Some(py) = &py {
         let out = Command::new(py)
             .arg(root().join("../scripts/qwen_bench_peer.py"))
@@ -171,15 +199,26 @@ fn main() {
             .output()
             .unwrap();
         let text = String::from_utf8_lossy(&out.stdout);
-        match text.lines().last().and_then(|l| serde_json::from_str::<serde_json::Value>(l).ok()) {
+        match text
+            .lines()
+            .last()
+            .and_then(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        {
             Some(v) => {
                 let theirs = v["params"].as_u64().unwrap_or(0);
                 println!(
                     "7B: transformers counts {theirs} parameters: {}",
-                    if theirs == params { "equal" } else { "DIFFERENT" }
+                    if theirs == params {
+                        "equal"
+                    } else {
+                        "DIFFERENT"
+                    }
                 );
             }
-            None => println!("7B: transformers failed: {}", String::from_utf8_lossy(&out.stderr)),
+            None => println!(
+                "7B: transformers failed: {}",
+                String::from_utf8_lossy(&out.stderr)
+            ),
         }
     }
 }

@@ -83,14 +83,25 @@ impl Checkpoint {
     }
 
     /// The token ids of a chat prompt for already preprocessed images.
-    pub fn prompt_ids(&self, system: &str, user: &str, images: &[ProcessedImage]) -> Result<Vec<u32>> {
+    pub fn prompt_ids(
+        &self,
+        system: &str,
+        user: &str,
+        images: &[ProcessedImage],
+    ) -> Result<Vec<u32>> {
         let merge = self.config.vision.spatial_merge_size;
         let counts: Vec<usize> = images.iter().map(|i| i.num_tokens(merge)).collect();
         self.encode(&chat_prompt(system, user, &counts))
     }
 
     /// Answers one user turn with images (encoded PNG/JPEG bytes).
-    pub fn chat(&self, system: &str, user: &str, images: &[&[u8]], opts: &GenerateOptions) -> Result<ChatOutput> {
+    pub fn chat(
+        &self,
+        system: &str,
+        user: &str,
+        images: &[&[u8]],
+        opts: &GenerateOptions,
+    ) -> Result<ChatOutput> {
         let processed = self.preprocess(images)?;
         let ids = self.prompt_ids(system, user, &processed)?;
         let pixels = if processed.is_empty() {

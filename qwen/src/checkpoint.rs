@@ -47,7 +47,10 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> QwenError {
 fn read_json_text(path: &Path) -> Result<String> {
     let len = std::fs::metadata(path).map_err(|e| io_err(path, e))?.len();
     if len > MAX_JSON_BYTES {
-        return Err(io_err(path, format!("{len} bytes, over the limit of {MAX_JSON_BYTES}")));
+        return Err(io_err(
+            path,
+            format!("{len} bytes, over the limit of {MAX_JSON_BYTES}"),
+        ));
     }
     std::fs::read_to_string(path).map_err(|e| io_err(path, e))
 }
@@ -101,7 +104,11 @@ pub fn safetensors_files(dir: &Path) -> Result<Vec<PathBuf>> {
 }
 
 /// Memory-maps safetensors files into a var builder.
-pub fn mmap_weights(files: &[PathBuf], dtype: DType, device: &Device) -> Result<VarBuilder<'static>> {
+pub fn mmap_weights(
+    files: &[PathBuf],
+    dtype: DType,
+    device: &Device,
+) -> Result<VarBuilder<'static>> {
     for f in files {
         if !f.is_file() {
             return Err(io_err(f, "missing (named by the checkpoint)"));
@@ -202,12 +209,17 @@ impl Checkpoint {
             || processor.temporal_patch_size != config.vision.temporal_patch_size
         {
             return Err(QwenError::Config {
-                key: format!("{}: patch_size/merge_size/temporal_patch_size", pre_path.display()),
+                key: format!(
+                    "{}: patch_size/merge_size/temporal_patch_size",
+                    pre_path.display()
+                ),
                 message: "differ from config.json's vision_config".into(),
             });
         }
         let tok_path = dir.join("tokenizer.json");
-        let len = std::fs::metadata(&tok_path).map_err(|e| io_err(&tok_path, e))?.len();
+        let len = std::fs::metadata(&tok_path)
+            .map_err(|e| io_err(&tok_path, e))?
+            .len();
         if len > MAX_JSON_BYTES {
             return Err(io_err(&tok_path, format!("{len} bytes, over the limit")));
         }

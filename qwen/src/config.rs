@@ -216,7 +216,9 @@ fn root<'a>(value: &'a Value, what: &str) -> Result<Obj<'a>> {
             map,
             path: String::new(),
         }),
-        _ => Err(QwenError::UnknownLayout(format!("{what} is not a JSON object"))),
+        _ => Err(QwenError::UnknownLayout(format!(
+            "{what} is not a JSON object"
+        ))),
     }
 }
 
@@ -261,7 +263,9 @@ impl Config {
                 ));
             }
         };
-        let vision_obj = top.obj("vision_config")?.ok_or_else(|| top.err("vision_config", "missing"))?;
+        let vision_obj = top
+            .obj("vision_config")?
+            .ok_or_else(|| top.err("vision_config", "missing"))?;
         let text = text_config(text_obj, &top)?;
         let vision = vision_config(&vision_obj)?;
         if vision.out_hidden_size != text.hidden_size {
@@ -319,7 +323,10 @@ impl Config {
             if id as usize >= config.text.vocab_size {
                 return Err(top.err(
                     k,
-                    format!("{id} is outside the vocabulary of {}", config.text.vocab_size),
+                    format!(
+                        "{id} is outside the vocabulary of {}",
+                        config.text.vocab_size
+                    ),
                 ));
             }
         }
@@ -330,7 +337,10 @@ impl Config {
 fn text_config(t: &Obj<'_>, top: &Obj<'_>) -> Result<TextConfig> {
     if let Some(act) = t.str_or("hidden_act")? {
         if act != "silu" {
-            return Err(t.err("hidden_act", format!("'{act}' is not supported (only silu)")));
+            return Err(t.err(
+                "hidden_act",
+                format!("'{act}' is not supported (only silu)"),
+            ));
         }
     }
     let hidden_size = t.positive("hidden_size")?;
@@ -345,12 +355,17 @@ fn text_config(t: &Obj<'_>, top: &Obj<'_>) -> Result<TextConfig> {
     if num_attention_heads % num_key_value_heads != 0 {
         return Err(t.err(
             "num_key_value_heads",
-            format!("{num_key_value_heads} does not divide num_attention_heads {num_attention_heads}"),
+            format!(
+                "{num_key_value_heads} does not divide num_attention_heads {num_attention_heads}"
+            ),
         ));
     }
     let head_dim = hidden_size / num_attention_heads;
     if head_dim % 2 != 0 {
-        return Err(t.err("num_attention_heads", format!("head size {head_dim} is odd")));
+        return Err(t.err(
+            "num_attention_heads",
+            format!("head size {head_dim} is odd"),
+        ));
     }
     // The rotary settings: `rope_parameters` (transformers 5) or
     // `rope_scaling` plus a top-level `rope_theta` (transformers 4).
@@ -370,10 +385,12 @@ fn text_config(t: &Obj<'_>, top: &Obj<'_>) -> Result<TextConfig> {
         }
     }
     let sections = rope.usizes("mrope_section")?;
-    let mrope_section: [usize; 3] = sections
-        .as_slice()
-        .try_into()
-        .map_err(|_| rope.err("mrope_section", format!("expected 3 sections, found {sections:?}")))?;
+    let mrope_section: [usize; 3] = sections.as_slice().try_into().map_err(|_| {
+        rope.err(
+            "mrope_section",
+            format!("expected 3 sections, found {sections:?}"),
+        )
+    })?;
     if mrope_section.iter().sum::<usize>() != head_dim / 2 {
         return Err(rope.err(
             "mrope_section",
@@ -406,7 +423,10 @@ fn text_config(t: &Obj<'_>, top: &Obj<'_>) -> Result<TextConfig> {
 fn vision_config(v: &Obj<'_>) -> Result<VisionConfig> {
     if let Some(act) = v.str_or("hidden_act")? {
         if act != "silu" {
-            return Err(v.err("hidden_act", format!("'{act}' is not supported (only silu)")));
+            return Err(v.err(
+                "hidden_act",
+                format!("'{act}' is not supported (only silu)"),
+            ));
         }
     }
     let hidden_size = v.positive("hidden_size")?;

@@ -81,7 +81,9 @@ impl Sampler {
             )));
         }
         if !(top_p > 0.0 && top_p <= 1.0) {
-            return Err(QwenError::Prompt(format!("top-p {top_p} must be in (0, 1]")));
+            return Err(QwenError::Prompt(format!(
+                "top-p {top_p} must be in (0, 1]"
+            )));
         }
         Ok(Sampler {
             temperature,
@@ -102,7 +104,12 @@ impl Sampler {
         let mut probs: Vec<(u32, f64)> = logits
             .iter()
             .enumerate()
-            .map(|(i, &l)| (i as u32, ((f64::from(l) - f64::from(max)) / self.temperature).exp()))
+            .map(|(i, &l)| {
+                (
+                    i as u32,
+                    ((f64::from(l) - f64::from(max)) / self.temperature).exp(),
+                )
+            })
             .collect();
         let total: f64 = probs.iter().map(|p| p.1).sum();
         if !total.is_finite() || total <= 0.0 {
@@ -203,7 +210,9 @@ mod tests {
         let logits = [0.0f32, (3.0f32).ln(), f32::NEG_INFINITY];
         let draw = |seed| {
             let mut s = Sampler::new(1.0, 1.0, seed).unwrap();
-            (0..4000).map(|_| s.sample(&logits).unwrap()).collect::<Vec<_>>()
+            (0..4000)
+                .map(|_| s.sample(&logits).unwrap())
+                .collect::<Vec<_>>()
         };
         let a = draw(11);
         assert_eq!(a, draw(11));

@@ -92,7 +92,11 @@ impl Model {
     /// The rotary positions of a prompt and the offset for later tokens:
     /// text counts up on all three axes; an image's tokens take (frame, row,
     /// column) of its merged grid, starting after the text before it.
-    pub fn rope_positions(&self, ids: &[u32], grids: &[[usize; 3]]) -> Result<(Vec<Position>, i64)> {
+    pub fn rope_positions(
+        &self,
+        ids: &[u32],
+        grids: &[[usize; 3]],
+    ) -> Result<(Vec<Position>, i64)> {
         let m = self.cfg.vision.spatial_merge_size;
         let image = self.cfg.image_token_id;
         let mut positions = Vec::with_capacity(ids.len());
@@ -182,7 +186,12 @@ impl Model {
 
     /// Runs a prompt; returns the logits of its last `last` tokens
     /// `(last, vocab)` in f32 and the state to continue from.
-    pub fn prefill(&self, ids: &[u32], pixels: Option<&PixelBatch>, last: usize) -> Result<(Tensor, Prefix)> {
+    pub fn prefill(
+        &self,
+        ids: &[u32],
+        pixels: Option<&PixelBatch>,
+        last: usize,
+    ) -> Result<(Tensor, Prefix)> {
         if ids.is_empty() {
             return Err(QwenError::Prompt("the prompt is empty".into()));
         }
@@ -192,7 +201,9 @@ impl Model {
         let mut cache = KvCache::new();
         let hidden = self.text.forward(&embeds, &positions, &mut cache)?;
         let last = last.clamp(1, ids.len());
-        let logits = self.lm_head.forward(&hidden.narrow(0, ids.len() - last, last)?)?;
+        let logits = self
+            .lm_head
+            .forward(&hidden.narrow(0, ids.len() - last, last)?)?;
         Ok((logits, Prefix { cache, rope_delta }))
     }
 
@@ -229,9 +240,15 @@ pub fn tensor_shapes(cfg: &Config, layout: TensorLayout) -> Vec<(String, Vec<usi
         push(format!("{l}.self_attn.v_proj.weight"), &[kv, h]);
         push(format!("{l}.self_attn.v_proj.bias"), &[kv]);
         push(format!("{l}.self_attn.o_proj.weight"), &[h, q]);
-        push(format!("{l}.mlp.gate_proj.weight"), &[t.intermediate_size, h]);
+        push(
+            format!("{l}.mlp.gate_proj.weight"),
+            &[t.intermediate_size, h],
+        );
         push(format!("{l}.mlp.up_proj.weight"), &[t.intermediate_size, h]);
-        push(format!("{l}.mlp.down_proj.weight"), &[h, t.intermediate_size]);
+        push(
+            format!("{l}.mlp.down_proj.weight"),
+            &[h, t.intermediate_size],
+        );
     }
     push(format!("{tp}.norm.weight"), &[h]);
     if !t.tie_word_embeddings {
@@ -263,7 +280,10 @@ pub fn tensor_shapes(cfg: &Config, layout: TensorLayout) -> Vec<(String, Vec<usi
     push(format!("{vp}.merger.ln_q.weight"), &[vh]);
     push(format!("{vp}.merger.mlp.0.weight"), &[group, group]);
     push(format!("{vp}.merger.mlp.0.bias"), &[group]);
-    push(format!("{vp}.merger.mlp.2.weight"), &[v.out_hidden_size, group]);
+    push(
+        format!("{vp}.merger.mlp.2.weight"),
+        &[v.out_hidden_size, group],
+    );
     push(format!("{vp}.merger.mlp.2.bias"), &[v.out_hidden_size]);
     out
 }

@@ -180,7 +180,10 @@ impl ImageProcessor {
         if images.iter().any(|i| i.patch_len != patch_len) {
             return Err(QwenError::Image("images with different patch sizes".into()));
         }
-        let rows: usize = images.iter().map(|i| i.grid_thw.iter().product::<usize>()).sum();
+        let rows: usize = images
+            .iter()
+            .map(|i| i.grid_thw.iter().product::<usize>())
+            .sum();
         let mut data = Vec::with_capacity(rows * patch_len);
         for i in images {
             data.extend_from_slice(&i.patches);

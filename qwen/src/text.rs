@@ -31,10 +31,14 @@ impl Attention {
     fn load(w: &Weights<'_>, cfg: &TextConfig) -> Result<Attention> {
         let (h, hd) = (cfg.hidden_size, cfg.head_dim());
         Ok(Attention {
-            q: w.pp("q_proj").linear(h, cfg.num_attention_heads * hd, true)?,
-            k: w.pp("k_proj").linear(h, cfg.num_key_value_heads * hd, true)?,
-            v: w.pp("v_proj").linear(h, cfg.num_key_value_heads * hd, true)?,
-            o: w.pp("o_proj").linear(cfg.num_attention_heads * hd, h, false)?,
+            q: w.pp("q_proj")
+                .linear(h, cfg.num_attention_heads * hd, true)?,
+            k: w.pp("k_proj")
+                .linear(h, cfg.num_key_value_heads * hd, true)?,
+            v: w.pp("v_proj")
+                .linear(h, cfg.num_key_value_heads * hd, true)?,
+            o: w.pp("o_proj")
+                .linear(cfg.num_attention_heads * hd, h, false)?,
             heads: cfg.num_attention_heads,
             kv_heads: cfg.num_key_value_heads,
             head_dim: hd,
@@ -52,7 +56,9 @@ impl Attention {
     ) -> Result<Tensor> {
         let (b, seq, _) = xs.dims3()?;
         let shape = |t: Tensor, n: usize| -> Result<Tensor> {
-            Ok(t.reshape((b, seq, n, self.head_dim))?.transpose(1, 2)?.contiguous()?)
+            Ok(t.reshape((b, seq, n, self.head_dim))?
+                .transpose(1, 2)?
+                .contiguous()?)
         };
         let q = shape(self.q.forward(xs)?, self.heads)?;
         let k = shape(self.k.forward(xs)?, self.kv_heads)?;
@@ -73,11 +79,13 @@ impl Attention {
             scores = scores.broadcast_add(mask)?;
         }
         let dtype = scores.dtype();
-        let probs = candle_nn::ops::softmax_last_dim(&scores.to_dtype(DType::F32)?)?.to_dtype(dtype)?;
-        let out = probs
-            .matmul(&v)?
-            .transpose(1, 2)?
-            .reshape((b, seq, self.heads * self.head_dim))?;
+        let probs =
+            candle_nn::ops::softmax_last_dim(&scores.to_dtype(DType::F32)?)?.to_dtype(dtype)?;
+        let out =
+            probs
+                .matmul(&v)?
+                .transpose(1, 2)?
+                .reshape((b, seq, self.heads * self.head_dim))?;
         Ok(self.o.forward(&out)?)
     }
 }
@@ -87,8 +95,7 @@ fn repeat_kv(x: &Tensor, rep: usize) -> Result<Tensor> {
         return Ok(x.clone());
     }
     let (b, kv, s, d) = x.dims4()?;
-    Ok(x
-        .unsqueeze(2)?
+    Ok(x.unsqueeze(2)?
         .broadcast_as((b, kv, rep, s, d))?
         .reshape((b, kv * rep, s, d))?)
 }
@@ -196,7 +203,12 @@ impl TextModel {
     }
 
     /// cos and sin `(seq, head_dim)` of the multimodal rotary angles.
-    fn rotary(&self, positions: &[Position], device: &Device, dtype: DType) -> Result<(Tensor, Tensor)> {
+    fn rotary(
+        &self,
+        positions: &[Position],
+        device: &Device,
+        dtype: DType,
+    ) -> Result<(Tensor, Tensor)> {
         let half = self.inv_freq.len();
         let [t_len, h_len, _] = self.cfg.mrope_section;
         let mut cos = Vec::with_capacity(positions.len() * 2 * half);
@@ -228,7 +240,12 @@ impl TextModel {
     /// Runs the decoder on `embeds` `(seq, hidden)` at `positions`, after the
     /// tokens in `cache` (which it extends); returns the normalized hidden
     /// states `(seq, hidden)`.
-    pub fn forward(&self, embeds: &Tensor, positions: &[Position], cache: &mut KvCache) -> Result<Tensor> {
+    pub fn forward(
+        &self,
+        embeds: &Tensor,
+        positions: &[Position],
+        cache: &mut KvCache,
+    ) -> Result<Tensor> {
         let (seq, _) = embeds.dims2()?;
         if seq != positions.len() || seq == 0 {
             return Err(QwenError::Prompt(format!(
@@ -256,7 +273,13 @@ impl TextModel {
         }
         let mut xs = embeds.to_dtype(dtype)?.unsqueeze(0)?;
         for (layer, kv) in self.layers.iter().zip(cache.layers.iter_mut()) {
-            let h = layer.attn.forward(&layer.input_norm.forward(&xs)?, &cos, &sin, mask.as_ref(), kv)?;
+            let h = layer.attn.forward(
+                &layer.input_norm.forward(&xs)?,
+                &cos,
+                &sin,
+                mask.as_ref(),
+                kv,
+            )?;
             xs = (xs + h)?;
             let h = layer.mlp.forward(&layer.post_norm.forward(&xs)?)?;
             xs = (xs + h)?;
@@ -277,7 +300,8 @@ impl LmHead {
         let weight = if cfg.tie_word_embeddings && !w.pp("lm_head").contains("weight") {
             embed.clone()
         } else {
-            w.pp("lm_head").get(&[cfg.vocab_size, cfg.hidden_size], "weight")?
+            w.pp("lm_head")
+                .get(&[cfg.vocab_size, cfg.hidden_size], "weight")?
         };
         Ok(LmHead { weight })
     }

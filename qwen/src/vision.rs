@@ -64,7 +64,9 @@ impl VisionAttention {
             let probs = candle_nn::ops::softmax_last_dim(&scores)?.to_dtype(dtype)?;
             outs.push(probs.matmul(&vs)?);
         }
-        let out = Tensor::cat(&outs, 1)?.transpose(0, 1)?.reshape((seq, hidden))?;
+        let out = Tensor::cat(&outs, 1)?
+            .transpose(0, 1)?
+            .reshape((seq, hidden))?;
         Ok(self.proj.forward(&out)?)
     }
 }
@@ -116,7 +118,10 @@ impl VisionBlock {
         cos: &Tensor,
         sin: &Tensor,
     ) -> Result<Tensor> {
-        let xs = (xs + self.attn.forward(&self.norm1.forward(xs)?, segments, cos, sin)?)?;
+        let xs = (xs
+            + self
+                .attn
+                .forward(&self.norm1.forward(xs)?, segments, cos, sin)?)?;
         Ok((&xs + self.mlp.forward(&self.norm2.forward(&xs)?)?)?)
     }
 }
@@ -173,10 +178,9 @@ impl VisionModel {
     /// Loads the tower from `w` (the `visual` prefix of a checkpoint).
     pub fn load(w: &Weights<'_>, cfg: &VisionConfig) -> Result<VisionModel> {
         let (p, t) = (cfg.patch_size, cfg.temporal_patch_size);
-        let patch_embed = w.pp("patch_embed.proj").get(
-            &[cfg.hidden_size, cfg.in_channels, t, p, p],
-            "weight",
-        )?;
+        let patch_embed = w
+            .pp("patch_embed.proj")
+            .get(&[cfg.hidden_size, cfg.in_channels, t, p, p], "weight")?;
         let patch_embed = patch_embed.reshape((cfg.hidden_size, cfg.in_channels * t * p * p))?;
         let blocks = (0..cfg.depth)
             .map(|i| VisionBlock::load(&w.pp(format!("blocks.{i}")), cfg))
@@ -229,9 +233,10 @@ impl VisionModel {
                         for y in wy * ws..((wy + 1) * ws).min(lh) {
                             for x in wx * ws..((wx + 1) * ws).min(lw) {
                                 let idx = offset + f * lh * lw + y * lw + x;
-                                window_index.push(u32::try_from(idx).map_err(|_| {
-                                    QwenError::Image("too many patches".into())
-                                })?);
+                                window_index
+                                    .push(u32::try_from(idx).map_err(|_| {
+                                        QwenError::Image("too many patches".into())
+                                    })?);
                                 cursor += unit;
                             }
                         }

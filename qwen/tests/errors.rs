@@ -69,7 +69,10 @@ fn a_missing_tensor_is_named() {
         other => panic!("expected a missing tensor, got {:?}", other.err()),
     }
     let message = open(&dir).err().unwrap().to_string();
-    assert!(message.contains("visual.blocks.1.attn.qkv.bias"), "{message}");
+    assert!(
+        message.contains("visual.blocks.1.attn.qkv.bias"),
+        "{message}"
+    );
 }
 
 #[test]
@@ -80,7 +83,10 @@ fn a_missing_embedding_names_both_layouts() {
     });
     let message = open(&dir).err().unwrap().to_string();
     assert!(message.contains("model.embed_tokens.weight"), "{message}");
-    assert!(message.contains("model.language_model.embed_tokens.weight"), "{message}");
+    assert!(
+        message.contains("model.language_model.embed_tokens.weight"),
+        "{message}"
+    );
 }
 
 #[test]
@@ -93,7 +99,11 @@ fn a_wrong_shape_is_named_with_both_shapes() {
         );
     });
     match open(&dir) {
-        Err(QwenError::WrongShape { name, expected, found }) => {
+        Err(QwenError::WrongShape {
+            name,
+            expected,
+            found,
+        }) => {
             assert_eq!(name, "model.layers.1.self_attn.k_proj.weight");
             assert_eq!(expected, vec![32, 64]);
             assert_eq!(found, vec![16, 64]);
@@ -105,10 +115,18 @@ fn a_wrong_shape_is_named_with_both_shapes() {
 #[test]
 fn a_config_that_disagrees_with_the_weights_names_the_tensor() {
     let dir = scratch("mismatch");
-    edit_config(&dir, |v| v["vision_config"]["intermediate_size"] = 48.into());
+    edit_config(&dir, |v| {
+        v["vision_config"]["intermediate_size"] = 48.into()
+    });
     let message = open(&dir).err().unwrap().to_string();
-    assert!(message.contains("visual.blocks.0.mlp.gate_proj.weight"), "{message}");
-    assert!(message.contains("[48, 32]") && message.contains("[64, 32]"), "{message}");
+    assert!(
+        message.contains("visual.blocks.0.mlp.gate_proj.weight"),
+        "{message}"
+    );
+    assert!(
+        message.contains("[48, 32]") && message.contains("[64, 32]"),
+        "{message}"
+    );
 }
 
 #[test]
@@ -120,7 +138,10 @@ fn an_unknown_config_layout_says_what_it_looked_for() {
     });
     match open(&dir) {
         Err(QwenError::UnknownLayout(m)) => {
-            assert!(m.contains("text_config") && m.contains("hidden_size"), "{m}");
+            assert!(
+                m.contains("text_config") && m.contains("hidden_size"),
+                "{m}"
+            );
             assert!(m.contains("config.json"), "{m}");
         }
         other => panic!("expected an unknown layout, got {:?}", other.err()),
@@ -131,11 +152,17 @@ fn an_unknown_config_layout_says_what_it_looked_for() {
 fn a_missing_key_is_named_with_its_path_and_file() {
     let dir = scratch("key");
     edit_config(&dir, |v| {
-        v["text_config"].as_object_mut().unwrap().remove("num_attention_heads");
+        v["text_config"]
+            .as_object_mut()
+            .unwrap()
+            .remove("num_attention_heads");
     });
     match open(&dir) {
         Err(QwenError::Config { key, message }) => {
-            assert!(key.ends_with("config.json: text_config.num_attention_heads"), "{key}");
+            assert!(
+                key.ends_with("config.json: text_config.num_attention_heads"),
+                "{key}"
+            );
             assert_eq!(message, "missing");
         }
         other => panic!("expected a config error, got {:?}", other.err()),
@@ -150,14 +177,22 @@ fn bad_values_are_named() {
             |v| v["text_config"]["rope_parameters"]["mrope_section"] = serde_json::json!([2, 3, 4]),
             "text_config.rope_parameters.mrope_section",
         ),
-        ("type", |v| v["text_config"]["hidden_size"] = "64".into(), "text_config.hidden_size"),
+        (
+            "type",
+            |v| v["text_config"]["hidden_size"] = "64".into(),
+            "text_config.hidden_size",
+        ),
         ("model", |v| v["model_type"] = "llava".into(), "model_type"),
         (
             "fullatt",
             |v| v["vision_config"]["fullatt_block_indexes"] = serde_json::json!([5]),
             "vision_config.fullatt_block_indexes",
         ),
-        ("token", |v| v["image_token_id"] = 9999.into(), "image_token_id"),
+        (
+            "token",
+            |v| v["image_token_id"] = 9999.into(),
+            "image_token_id",
+        ),
     ];
     for (tag, edit, key) in cases {
         let dir = scratch(tag);
@@ -172,7 +207,10 @@ fn a_tokenizer_without_the_image_token_is_refused() {
     let dir = scratch("tok");
     edit_config(&dir, |v| v["image_token_id"] = 7.into());
     let message = open(&dir).err().unwrap().to_string();
-    assert!(message.contains("<|image_pad|> is token 6, config.json says 7"), "{message}");
+    assert!(
+        message.contains("<|image_pad|> is token 6, config.json says 7"),
+        "{message}"
+    );
 }
 
 #[test]
@@ -217,12 +255,16 @@ fn the_flat_layout_of_the_released_7b_config_reads() {
 
 #[test]
 fn both_spellings_of_min_max_pixels_read() {
-    let flat = ProcessorConfig::from_json_str(r#"{"min_pixels": 1000, "max_pixels": 2000}"#).unwrap();
-    let nested =
-        ProcessorConfig::from_json_str(r#"{"size": {"shortest_edge": 1000, "longest_edge": 2000}}"#).unwrap();
+    let flat =
+        ProcessorConfig::from_json_str(r#"{"min_pixels": 1000, "max_pixels": 2000}"#).unwrap();
+    let nested = ProcessorConfig::from_json_str(
+        r#"{"size": {"shortest_edge": 1000, "longest_edge": 2000}}"#,
+    )
+    .unwrap();
     assert_eq!(flat, nested);
     assert_eq!((flat.min_pixels, flat.max_pixels), (1000, 2000));
-    let err = ProcessorConfig::from_json_str(r#"{"min_pixels": 3000, "max_pixels": 2000}"#).unwrap_err();
+    let err =
+        ProcessorConfig::from_json_str(r#"{"min_pixels": 3000, "max_pixels": 2000}"#).unwrap_err();
     assert!(err.to_string().contains("min_pixels"), "{err}");
 }
 
@@ -230,7 +272,8 @@ fn both_spellings_of_min_max_pixels_read() {
 fn the_flat_and_nested_layouts_give_the_same_config() {
     // The fixture's nested config rewritten in the transformers 4 layout.
     let nested: Value =
-        serde_json::from_str(&std::fs::read_to_string(fixture().join("config.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(fixture().join("config.json")).unwrap())
+            .unwrap();
     let mut flat = nested.clone();
     let obj = flat.as_object_mut().unwrap();
     let text = obj.remove("text_config").unwrap();
@@ -253,10 +296,13 @@ fn the_flat_and_nested_layouts_give_the_same_config() {
 #[test]
 fn tensor_shapes_are_those_of_the_checkpoint() {
     let cfg = Checkpoint::read_config(&fixture()).unwrap();
-    let tensors = candle_core::safetensors::load(fixture().join("model.safetensors"), &Device::Cpu).unwrap();
+    let tensors =
+        candle_core::safetensors::load(fixture().join("model.safetensors"), &Device::Cpu).unwrap();
     let mut ours: Vec<(String, Vec<usize>)> = tensor_shapes(&cfg, TensorLayout::Flat);
-    let mut theirs: Vec<(String, Vec<usize>)> =
-        tensors.iter().map(|(k, v)| (k.clone(), v.dims().to_vec())).collect();
+    let mut theirs: Vec<(String, Vec<usize>)> = tensors
+        .iter()
+        .map(|(k, v)| (k.clone(), v.dims().to_vec()))
+        .collect();
     ours.sort();
     theirs.sort();
     assert_eq!(ours, theirs);

@@ -41,7 +41,11 @@ fn case(name: &str) -> Value {
 }
 
 fn ids_of(v: &Value) -> Vec<u32> {
-    v.as_array().unwrap().iter().map(|x| x.as_u64().unwrap() as u32).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_u64().unwrap() as u32)
+        .collect()
 }
 
 fn grids_of(c: &Value) -> Vec<[usize; 3]> {
@@ -50,7 +54,12 @@ fn grids_of(c: &Value) -> Vec<[usize; 3]> {
         .unwrap()
         .iter()
         .map(|g| {
-            let g: Vec<usize> = g.as_array().unwrap().iter().map(|x| x.as_u64().unwrap() as usize).collect();
+            let g: Vec<usize> = g
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_u64().unwrap() as usize)
+                .collect();
             [g[0], g[1], g[2]]
         })
         .collect()
@@ -95,7 +104,14 @@ fn smart_resize_rounds_as_transformers() {
     assert!(table.len() >= 20);
     for row in table {
         let get = |k: &str| row[k].as_u64().unwrap() as usize;
-        let ours = smart_resize(get("height"), get("width"), 28, get("min_pixels"), get("max_pixels")).unwrap();
+        let ours = smart_resize(
+            get("height"),
+            get("width"),
+            28,
+            get("min_pixels"),
+            get("max_pixels"),
+        )
+        .unwrap();
         let theirs = (
             row["resized"][0].as_u64().unwrap() as usize,
             row["resized"][1].as_u64().unwrap() as usize,
@@ -125,7 +141,10 @@ fn preprocessing_matches_transformers_on_unresized_images() {
             .collect();
         let batch = ImageProcessor::batch(&images, &Device::Cpu).unwrap();
         assert_eq!(batch.grids, grids_of(&c), "{name}");
-        let diff = max_abs_diff(&batch.pixel_values, &tensors[&format!("{name}.pixel_values")]);
+        let diff = max_abs_diff(
+            &batch.pixel_values,
+            &tensors[&format!("{name}.pixel_values")],
+        );
         assert!(diff < 1e-5, "{name}: pixel values differ by {diff}");
     }
 }
@@ -144,7 +163,11 @@ fn prompt_tokens_match_the_reference() {
         let refs: Vec<&[u8]> = images.iter().map(Vec::as_slice).collect();
         let processed = ckpt.preprocess(&refs).unwrap();
         let ids = ckpt
-            .prompt_ids(c["system"].as_str().unwrap(), c["user"].as_str().unwrap(), &processed)
+            .prompt_ids(
+                c["system"].as_str().unwrap(),
+                c["user"].as_str().unwrap(),
+                &processed,
+            )
             .unwrap();
         assert_eq!(ids, ids_of(&c["input_ids"]), "{name}");
     }
@@ -157,7 +180,11 @@ fn vision_features_match_transformers() {
     for name in ["one_image", "two_images"] {
         let c = case(name);
         let pixels = ref_pixels(name, &c).unwrap();
-        let ours = ckpt.model.vision().forward(&pixels.pixel_values, &pixels.grids).unwrap();
+        let ours = ckpt
+            .model
+            .vision()
+            .forward(&pixels.pixel_values, &pixels.grids)
+            .unwrap();
         let diff = max_abs_diff(&ours, &tensors[&format!("{name}.image_features")]);
         eprintln!("{name}: vision features max |diff| {diff:e}");
         assert!(diff < 1e-4, "{name}: vision features differ by {diff}");
@@ -171,13 +198,26 @@ fn check_logits(model: &Model, tol: f32) -> Vec<f32> {
     for name in CASES {
         let c = case(name);
         let pixels = ref_pixels(name, &c);
-        let (logits, _) = model.prefill(&ids_of(&c["input_ids"]), pixels.as_ref(), last).unwrap();
+        let (logits, _) = model
+            .prefill(&ids_of(&c["input_ids"]), pixels.as_ref(), last)
+            .unwrap();
         let theirs = &tensors[&format!("{name}.logits")];
         let diff = max_abs_diff(&logits, theirs);
         eprintln!("{name}: logits max |diff| {diff:e}");
-        assert!(diff < tol, "{name}: logits differ by {diff} (tolerance {tol})");
+        assert!(
+            diff < tol,
+            "{name}: logits differ by {diff} (tolerance {tol})"
+        );
         // The logits are not trivially small: a 1e-4 match means something.
-        let scale = theirs.abs().unwrap().flatten_all().unwrap().max(0).unwrap().to_scalar::<f32>().unwrap();
+        let scale = theirs
+            .abs()
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .max(0)
+            .unwrap()
+            .to_scalar::<f32>()
+            .unwrap();
         assert!(scale > 1.0, "{name}: reference logits are tiny ({scale})");
         diffs.push(diff);
     }
@@ -202,7 +242,13 @@ fn greedy_decoding_gives_the_reference_tokens() {
             stop_tokens: ckpt.stop_tokens.clone(),
             ..GenerateOptions::default()
         };
-        let generation = generate(&ckpt.model, &ids_of(&c["input_ids"]), pixels.as_ref(), &opts).unwrap();
+        let generation = generate(
+            &ckpt.model,
+            &ids_of(&c["input_ids"]),
+            pixels.as_ref(),
+            &opts,
+        )
+        .unwrap();
         let mut expected = ids_of(&c["generated"]);
         if let Some(stop) = expected.iter().position(|t| ckpt.stop_tokens.contains(t)) {
             expected.truncate(stop);
@@ -228,7 +274,12 @@ fn chat_from_image_files_generates_the_reference_tokens() {
         ..GenerateOptions::default()
     };
     let out = ckpt
-        .chat(c["system"].as_str().unwrap(), c["user"].as_str().unwrap(), &refs, &opts)
+        .chat(
+            c["system"].as_str().unwrap(),
+            c["user"].as_str().unwrap(),
+            &refs,
+            &opts,
+        )
         .unwrap();
     assert_eq!(out.tokens, ids_of(&c["generated"]));
     assert_eq!(out.prompt_tokens, c["input_ids"].as_array().unwrap().len());
@@ -238,7 +289,8 @@ fn chat_from_image_files_generates_the_reference_tokens() {
 #[test]
 fn transformers5_tensor_names_load_the_same_model() {
     // Checkpoints may name tensors model.language_model.* / model.visual.*.
-    let flat = candle_core::safetensors::load(dir().join("model.safetensors"), &Device::Cpu).unwrap();
+    let flat =
+        candle_core::safetensors::load(dir().join("model.safetensors"), &Device::Cpu).unwrap();
     let nested: HashMap<String, Tensor> = flat
         .into_iter()
         .map(|(k, v)| {
@@ -261,9 +313,13 @@ fn transformers5_tensor_names_load_the_same_model() {
 
 #[test]
 fn bf16_logits_stay_near_the_f32_reference() {
-    // bf16 keeps 8 bits of mantissa: the tolerance is loose, measured 0.0x.
-    let diffs = check_logits(&open(DType::BF16).model, 0.5);
-    assert!(diffs.iter().all(|d| *d > 0.0), "bf16 should not be bit-equal to f32");
+    // bf16 keeps 8 bits of mantissa: measured 0.03 to 0.04 on logits of
+    // magnitude ~4; the tolerance is 0.15.
+    let diffs = check_logits(&open(DType::BF16).model, 0.15);
+    assert!(
+        diffs.iter().all(|d| *d > 0.0),
+        "bf16 should not be bit-equal to f32"
+    );
 }
 
 #[test]
