@@ -21,6 +21,17 @@ pub enum BackendKind {
     Openai,
     /// Recorded model outputs (--responses).
     Replay,
+    /// Qwen2.5-VL run locally with candle from a checkpoint directory (--checkpoint).
+    Candle,
+}
+
+/// The weight type of the candle backend.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DtypeArg {
+    /// 32-bit floats.
+    F32,
+    /// bfloat16 (half the memory).
+    Bf16,
 }
 
 /// Which backend answers, and its settings (shared by `perceive` and `bench`).
@@ -38,12 +49,25 @@ pub struct BackendOptions {
     /// Environment variable holding the API key (openai; unset means no key).
     #[arg(long, value_name = "VAR", default_value = "OPENAI_API_KEY")]
     pub api_key_env: String,
-    /// Sampling temperature (openai).
+    /// Sampling temperature; 0 is greedy (openai, candle).
     #[arg(long, default_value_t = 0.0)]
     pub temperature: f64,
-    /// Most tokens to generate (openai).
-    #[arg(long, default_value_t = 2048)]
+    /// Most tokens to generate (openai, candle).
+    #[arg(long, visible_alias = "max-new-tokens", default_value_t = 2048)]
     pub max_tokens: u32,
+    /// A Hugging Face Qwen2.5-VL checkpoint directory: config.json,
+    /// *.safetensors, tokenizer.json, preprocessor_config.json (candle).
+    #[arg(long, value_name = "DIR", required_if_eq("backend", "candle"))]
+    pub checkpoint: Option<PathBuf>,
+    /// Seed of the sampler when --temperature is above 0 (candle).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Nucleus sampling: keep the likeliest tokens up to this mass (candle).
+    #[arg(long, value_name = "P", default_value_t = 1.0)]
+    pub top_p: f64,
+    /// Weight type (candle).
+    #[arg(long, value_enum, default_value = "f32")]
+    pub dtype: DtypeArg,
     /// Seconds per attempt (openai).
     #[arg(long, value_name = "SECS", default_value_t = 120.0)]
     pub timeout: f64,
@@ -62,7 +86,9 @@ pub struct BackendOptions {
 validation report on stderr. With --plan, the graph is compiled and planned for as `momagraph \
 plan` does, and the plan goes to stdout instead (save the graph with --out). The API key is read \
 from the environment variable named by --api-key-env and never printed. Exit status: 0 a valid \
-graph (and with --plan a plan), 1 no graph, an invalid graph or a backend error, 3/4 as for plan."
+graph (and with --plan a plan), 1 no graph, an invalid graph or a backend error, 3/4 as for plan. \
+The candle backend runs Qwen2.5-VL (MomaGraph-R1's architecture) in-process from --checkpoint: \
+greedy at --temperature 0, else sampled with --seed and --top-p; on the CPU unless built with CUDA."
 )]
 pub struct PerceiveArgs {
     /// The backend and its settings.
@@ -86,6 +112,9 @@ pub struct PerceiveArgs {
     /// Print one JSON object (graph, notes, diagnostics, raw output) instead.
     #[arg(long, conflicts_with = "plan")]
     pub json: bool,
+    /// Also print the model's text as decoded, on stderr (any backend).
+    #[arg(long)]
+    pub raw: bool,
 }
 
 /// Builds the backend the options name.
@@ -118,6 +147,26 @@ pub fn make_backend(args: &BackendOptions) -> Result<Box<dyn Backend>, String> {
             cfg.retries = args.retries;
             Ok(Box::new(OpenAi::new(cfg).map_err(|e| e.to_string())?))
         }
+        #[cfg(feature = "candle")]
+        BackendKind::Candle => {
+            use momagraph_vlm::backend::candle::{Candle, CandleConfig, WeightType};
+            let dir = args
+                .checkpoint
+                .as_ref()
+                .ok_or("--backend candle needs --checkpoint DIR")?;
+            let mut cfg = CandleConfig::new(dir);
+            cfg.temperature = args.temperature;
+            cfg.max_new_tokens = args.max_tokens as usize;
+            cfg.top_p = args.top_p;
+            cfg.seed = args.seed;
+            cfg.dtype = match args.dtype {
+                DtypeArg::F32 => WeightType::F32,
+                DtypeArg::Bf16 => WeightType::Bf16,
+            };
+            Ok(Box::new(Candle::load(cfg).map_err(|e| e.to_string())?))
+        }
+        #[cfg(not(feature = "candle"))]
+        BackendKind::Candle => Err("this build has no candle backend (feature `candle`)".into()),
     }
 }
 
@@ -148,6 +197,10 @@ fn execute(args: &PerceiveArgs) -> Result<u8, String> {
         }
     };
     let source = backend.name();
+    if args.raw {
+        eprintln!("{source}: raw output ({} bytes):", p.completion.text.len());
+        eprintln!("{}", p.completion.text);
+    }
     if p.completion.hit_length_limit() {
         eprintln!("note: {source}: the model stopped at the token limit");
     }

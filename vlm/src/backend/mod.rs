@@ -4,12 +4,14 @@
 //! * [`replay::Replay`]: recorded outputs from files, for evaluation without
 //!   a model;
 //! * [`openai::OpenAi`] (feature `http`): an OpenAI-compatible
-//!   chat-completions server (vLLM, SGLang, Ollama, llama.cpp server).
-//!
-//! A local candle backend plugs into the same trait (a separate issue).
+//!   chat-completions server (vLLM, SGLang, Ollama, llama.cpp server);
+//! * [`candle::Candle`] (feature `candle`): Qwen2.5-VL run locally from a
+//!   checkpoint directory.
 
 use std::path::{Path, PathBuf};
 
+#[cfg(feature = "candle")]
+pub mod candle;
 #[cfg(feature = "http")]
 pub mod openai;
 pub mod replay;
@@ -169,6 +171,14 @@ pub enum BackendError {
         attempts: u32,
         /// The start of the response body.
         body: String,
+    },
+    /// The local model could not be loaded or run.
+    #[error("checkpoint {}: {message}", checkpoint.display())]
+    Model {
+        /// The checkpoint directory.
+        checkpoint: PathBuf,
+        /// What went wrong.
+        message: String,
     },
     /// The server's answer is not a chat completion.
     #[error("malformed answer from {url}: {message}")]
