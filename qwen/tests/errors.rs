@@ -4,6 +4,9 @@
 //! tiny fixture into a scratch directory and breaks one thing.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+// candle's safetensors API takes and returns a std HashMap; nothing here
+// depends on its order (the one listing is sorted).
+#![allow(clippy::disallowed_types)]
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -171,7 +174,8 @@ fn a_missing_key_is_named_with_its_path_and_file() {
 
 #[test]
 fn bad_values_are_named() {
-    let cases: [(&str, fn(&mut Value), &str); 5] = [
+    type Edit = fn(&mut Value);
+    let cases: [(&str, Edit, &str); 5] = [
         (
             "mrope",
             |v| v["text_config"]["rope_parameters"]["mrope_section"] = serde_json::json!([2, 3, 4]),

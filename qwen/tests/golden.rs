@@ -6,6 +6,9 @@
 //! image, two images of different sizes, and text only.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+// candle's safetensors API takes and returns a std HashMap; nothing here
+// depends on its order (the one listing is sorted).
+#![allow(clippy::disallowed_types)]
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
