@@ -14,24 +14,9 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-fn p(rel: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join(rel)
-        .display()
-        .to_string()
-}
-
-fn momagraph(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_momagraph"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod cli_common;
+use cli_common::p;
+use cli_common::run as momagraph;
 
 const BELIEF: &str = "examples/worlds/beliefs/kitchen_t4_light_burner_four_knobs.json";
 const WORLD: &str = "examples/worlds/kitchen_t4_true_knob_third.json";

@@ -4,29 +4,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // a failure should panic
 
-use std::path::PathBuf;
-use std::process::Command;
-
 use serde_json::Value;
 
-fn p(rel: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join(rel)
-        .display()
-        .to_string()
-}
-
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_momagraph"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod cli_common;
+use cli_common::p;
+use cli_common::run;
 
 const KNOBS: &str = "examples/worlds/beliefs/kitchen_t4_light_burner_four_knobs.json";
 const KNOBS_WORLD: &str = "examples/worlds/kitchen_t4_true_knob_third.json";

@@ -11,24 +11,9 @@ use std::process::Command;
 
 use serde_json::Value;
 
-fn p(rel: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join(rel)
-        .display()
-        .to_string()
-}
-
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_momagraph"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod cli_common;
+use cli_common::p;
+use cli_common::run;
 
 fn scratch(test: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("momagraph-cli-viz-{test}-{}", std::process::id()));
