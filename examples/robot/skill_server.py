@@ -28,21 +28,39 @@ own handlers from a wrapper script:
     skill_server.SKILLS["press"] = my_press      # def my_press(params, step, ctx)
     skill_server.main()
 
+A handler should watch `ctx.cancelled`: it is set when the client cancels
+the request and when the request's `timeout_s` (or `--handler-timeout`)
+passes. A handler that has not returned by then gets `--cancel-grace`
+seconds to stop; one that returns a non-success status is reported as
+`timeout`. One that has still not returned is reported as `timeout`
+("the robot may still be moving"), logged with `"executed": null`
+(unknown), and the robot stays busy (requests get `in-progress`) until it
+returns. Python cannot stop a thread: only the handler itself can stop.
+
 Without handlers of your own, `--world WORLD.json` forwards every call to
 WorldSim, a small state machine over a momagraph world file (the truth:
-functional edges, states, missing objects, stuck doors, power chains,
-durations, what a robot standing somewhere would see). It follows the Rust
-simulator (skills/src/sim.rs) rule by rule without failure injection, so
-the example worlds run through it as they run on `momagraph run --world`;
-momagraph's tests check that they do. It is for testing the protocol and
+functional edges, states, missing objects, stuck doors, power chains and
+devices believed plugged in that are not, durations per skill, what a
+robot standing somewhere would see). It follows the Rust simulator
+(skills/src/sim.rs) rule by rule, failure injection included: `--seed N
+--fail-rate P` makes a skill fail without effect with probability P
+("navigation to X was blocked", "the press skill failed"), drawn from a
+port of the Rust simulator's ChaCha8 generator, so the same seed gives the
+same failures as `momagraph run --world W --seed N --fail-rate P` and the
+same report; momagraph's tests check that every example world does.
+`--time-scale X` makes each skill wait X wall seconds per second of its
+default duration before its effect (simulated motion): cancel and
+time-outs act only during that wait; at the default 0 a skill takes effect
+at once and cannot be interrupted. WorldSim is for testing the protocol and
 the executor, not a robot.
 
     python3 examples/robot/skill_server.py --world examples/worlds/kitchen_t1_open_microwave.json \\
-        --token-file robot.token --bind 127.0.0.1:7878
+        --token-file robot.token --bind 127.0.0.1:7878 --seed 3 --fail-rate 0.1
 
 The first line on standard output is `listening on HOST:PORT`; log lines go
 to standard error (never a token). `--log FILE` appends one JSON line per
-finished request (session, id, skill, text, status, executed).
+finished request (session, id, skill, text, status, executed: true, false,
+or null when a handler ignored its time-out).
 """
 
 import argparse
@@ -128,10 +146,16 @@ def check_params(skill, params):
 
 
 class Context:
-    """What a handler can use while it runs."""
+    """What a handler can use while it runs.
+
+    `cancelled` is set when the client sends cancel and when the request's
+    time-out passes (then `timed_out` is True too): the handler should stop
+    the robot and return {"status": "cancelled", "executed": False} if the
+    skill had no effect (or its usual result if it had)."""
 
     def __init__(self, send_progress):
         self.cancelled = threading.Event()
+        self.timed_out = False
         self._send = send_progress
 
     def progress(self, fraction=None, message=""):
@@ -140,7 +164,76 @@ class Context:
 
 
 # ---------------------------------------------------------------------------
-# WorldSim: the Rust simulator's rules over a world file, without failures.
+# WorldSim: the Rust simulator's rules over a world file.
+
+MASK32 = 0xFFFFFFFF
+MASK64 = 0xFFFFFFFFFFFFFFFF
+
+
+class ChaCha8:
+    """The Rust simulator's generator: rand_chacha's ChaCha8Rng seeded with
+    rand_core's seed_from_u64 (PCG32 expands the u64 into the 256-bit key;
+    block counter and stream start at 0), read as next_u64 (two 32-bit
+    words, low first). The same seed gives the same draws as skills/src/sim.rs."""
+
+    CONSTANTS = (0x61707865, 0x3320646E, 0x79622D32, 0x6B206574)
+
+    def __init__(self, seed):
+        state = seed & MASK64
+        key = []
+        for _ in range(8):
+            state = (state * 6364136223846793005 + 11634580027462260723) & MASK64
+            x = (((state >> 18) ^ state) >> 27) & MASK32
+            rot = state >> 59
+            key.append(((x >> rot) | (x << (32 - rot))) & MASK32)
+        self.key = key
+        self.counter = 0
+        self.words = []
+
+    @staticmethod
+    def block(state, double_rounds):
+        """The ChaCha block function on 16 words."""
+        x = list(state)
+
+        def qr(a, b, c, d):
+            x[a] = (x[a] + x[b]) & MASK32
+            x[d] ^= x[a]
+            x[d] = ((x[d] << 16) | (x[d] >> 16)) & MASK32
+            x[c] = (x[c] + x[d]) & MASK32
+            x[b] ^= x[c]
+            x[b] = ((x[b] << 12) | (x[b] >> 20)) & MASK32
+            x[a] = (x[a] + x[b]) & MASK32
+            x[d] ^= x[a]
+            x[d] = ((x[d] << 8) | (x[d] >> 24)) & MASK32
+            x[c] = (x[c] + x[d]) & MASK32
+            x[b] ^= x[c]
+            x[b] = ((x[b] << 7) | (x[b] >> 25)) & MASK32
+
+        for _ in range(double_rounds):
+            qr(0, 4, 8, 12)
+            qr(1, 5, 9, 13)
+            qr(2, 6, 10, 14)
+            qr(3, 7, 11, 15)
+            qr(0, 5, 10, 15)
+            qr(1, 6, 11, 12)
+            qr(2, 7, 8, 13)
+            qr(3, 4, 9, 14)
+        return [(a + b) & MASK32 for a, b in zip(x, state)]
+
+    def next_u64(self):
+        if not self.words:
+            c = self.counter
+            state = list(self.CONSTANTS) + self.key + [c & MASK32, c >> 32, 0, 0]
+            self.words = self.block(state, 4)
+            self.counter = (c + 1) & MASK64
+        lo, hi = self.words[0], self.words[1]
+        del self.words[:2]
+        return (hi << 32) | lo
+
+    def chance(self):
+        """A uniform draw in [0, 1) from the top 53 bits, as sim.rs draws it."""
+        return (self.next_u64() >> 11) / float(1 << 53)
+
 
 FUNCTIONAL = {
     "openorclose": "open_or_close", "adjust": "adjust", "control": "control",
@@ -150,6 +243,11 @@ FUNCTIONAL = {
 STATE_KEYS = ("power", "door", "water", "setting", "plugged")
 DEFAULT_DURATIONS = {"navigate": 3.0, "grasp": 3.0, "press": 1.5, "rotate": 2.0,
                      "pull": 3.0, "push": 2.5, "insert": 4.0}
+
+
+def default_duration(skill):
+    """Seconds a skill takes by default (sim.rs default_duration)."""
+    return DEFAULT_DURATIONS.get(skill, 2.5)
 
 
 def functional(edge):
@@ -178,27 +276,96 @@ def intended(action, level):
     return None
 
 
+class WorldError(Exception):
+    """A world file WorldSim cannot use; the message names the JSON path."""
+
+
+def is_seconds(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
+
+
+def node_sim(v, path):
+    """A node's `sim` key, checked as sim.rs checks it."""
+    if not isinstance(v, dict):
+        raise WorldError("%s: expected an object" % path)
+    out = {"stuck": 0, "durations": {}}
+    for k, x in v.items():
+        here = "%s.%s" % (path, k)
+        if k == "stuck":
+            if not (is_int(x) and 0 <= x <= MASK32):
+                raise WorldError("%s: expected a count of failed pulls" % here)
+            out["stuck"] = x
+        elif k == "durations":
+            if not isinstance(x, dict):
+                raise WorldError("%s: expected skill -> seconds" % here)
+            for skill, secs in x.items():
+                if not is_seconds(secs):
+                    raise WorldError("%s.%s: expected seconds >= 0" % (here, skill))
+                out["durations"][skill] = float(secs)
+        elif k != "note":
+            raise WorldError("%s: unknown simulator key (expected 'stuck', 'durations' or 'note')" % here)
+    return out
+
+
 class WorldSim:
-    """The truth of a world file and a robot in it (see skills/README.md)."""
+    """The truth of a world file and a robot in it (see skills/README.md).
+
+    Failure injection follows sim.rs: when fail_rate > 0 every call draws
+    one number from ChaCha8(seed); below fail_rate the skill fails without
+    effect (navigation "was blocked", any other skill "failed"), after the
+    check for missing objects, which fail first."""
 
     VIEW_RADIUS_M = 1.5
 
-    def __init__(self, path):
-        with open(path, encoding="utf-8") as f:
-            g = json.load(f)
+    def __init__(self, path, seed=0, fail_rate=0.0):
+        try:
+            with open(path, encoding="utf-8") as f:
+                g = json.load(f)
+        except (OSError, ValueError) as e:
+            raise WorldError("%s: cannot be read as a world file: %s" % (path, e))
+        if not isinstance(g, dict) or not isinstance(g.get("nodes"), list):
+            raise WorldError("%s: nodes: expected a list of nodes" % path)
+        edges = g.get("edges", [])
+        if not isinstance(edges, list):
+            raise WorldError("%s: edges: expected a list of edges" % path)
         self.nodes = collections.OrderedDict()
         self.sim = {}
-        for n in g.get("nodes", []):
+        for i, n in enumerate(g["nodes"]):
+            if not isinstance(n, dict) or not isinstance(n.get("id"), str):
+                raise WorldError("%s: nodes[%d].id: expected a string" % (path, i))
+            if not isinstance(n.get("state", {}), dict):
+                raise WorldError("%s: nodes[%d].state: expected an object" % (path, i))
             n = dict(n)
-            self.sim[n["id"]] = n.pop("sim", {}) or {}
+            if "sim" in n:
+                try:
+                    self.sim[n["id"]] = node_sim(n.pop("sim"), "nodes[%d].sim" % i)
+                except WorldError as e:
+                    raise WorldError("%s: %s" % (path, e))
             self.nodes[n["id"]] = n
-        self.edges = list(g.get("edges", []))
+        for i, e in enumerate(edges):
+            ok = isinstance(e, dict) and all(
+                isinstance(e.get(k), dict) and isinstance(e[k].get("id"), str) for k in ("object1", "object2"))
+            if not ok:
+                raise WorldError("%s: edges[%d]: expected object1 and object2 with ids" % (path, i))
+            if e.get("hypothesis") is True:
+                raise WorldError("%s: edges[%d].hypothesis: a world holds the truth: "
+                                 "its edges cannot be hypotheses" % (path, i))
+        top = g.get("sim", {})
+        if not isinstance(top, dict):
+            raise WorldError("%s: sim: expected an object" % path)
+        for k in top:
+            if k not in ("belief", "max_actions", "note"):
+                raise WorldError("%s: sim.%s: expected 'belief' (a path), 'max_actions' (a count) "
+                                 "or 'note'" % (path, k))
+        self.edges = list(edges)
         self.robot = [0.0, 0.0, 0.0]
         self.holding = None
+        self.fail_rate = fail_rate
+        self.rng = ChaCha8(seed)
 
     def duration(self, skill, part, pose):
         over = self.sim.get(part, {}).get("durations", {}).get(skill) if part else None
-        base = over if over is not None else DEFAULT_DURATIONS.get(skill, 2.5)
+        base = over if over is not None else default_duration(skill)
         if skill == "navigate" and pose is not None:
             dx, dy = pose[0] - self.robot[0], pose[1] - self.robot[1]
             return base + math.sqrt(dx * dx + dy * dy) / 0.5
@@ -272,7 +439,11 @@ class WorldSim:
                 r["reason"] = reason
             return r
 
+        injected = self.fail_rate > 0 and self.rng.chance() < self.fail_rate
         if skill == "navigate":
+            if injected:
+                return result("failure", self.observe([], [], [], source),
+                              "navigation to %s was blocked" % params.get("place", ""))
             if params.get("pose") is not None:
                 self.robot = list(params["pose"])
             return result("success", self.observe([], [], [], source))
@@ -283,6 +454,9 @@ class WorldSim:
         if missing:
             return result("failure", self.observe(touched, missing, [], source),
                           "%s not found" % missing[0])
+        if injected:
+            return result("failure", self.observe(touched, [], [], source),
+                          "the %s skill failed" % skill)
         focus, caused = list(touched), []
         if skill == "grasp":
             self.holding = params.get("part")
@@ -306,12 +480,32 @@ class WorldSim:
         return result("success", self.observe(focus, [], caused, source))
 
 
-def world_handlers(world):
-    """A handler table that forwards every Q5 skill to a WorldSim."""
+def world_handlers(world, time_scale=0.0):
+    """A handler table that forwards every Q5 skill to a WorldSim.
+
+    With time_scale > 0 each skill first waits time_scale wall seconds per
+    second of its default duration (simulated motion, as `momagraph
+    skill-server --time-scale`), sending progress; a cancel or the
+    request's time-out during that wait stops it before it takes effect.
+    After the wait the effect is applied at once and cannot be stopped."""
     lock = threading.Lock()
 
     def handler(skill):
         def run(params, step, ctx):
+            pace = default_duration(skill) * time_scale
+            start = time.monotonic()
+            next_progress = 0.0
+            while True:
+                t = time.monotonic() - start
+                if ctx.cancelled.is_set():
+                    return {"status": "cancelled", "executed": False, "duration_s": t,
+                            "reason": "cancelled by the client before the skill took effect"}
+                if t >= pace:
+                    break
+                if t >= next_progress:
+                    ctx.progress(min(1.0, t / pace), "%s running" % skill)
+                    next_progress = t + 0.5
+                ctx.cancelled.wait(min(0.02, pace - t))
             with lock:
                 return world.execute(skill, params, step)
         return run
@@ -384,8 +578,10 @@ class Peer:
 
 
 class Server:
-    def __init__(self, handlers, token, idle_timeout, log_file):
+    def __init__(self, handlers, token, idle_timeout, log_file, handler_timeout=120.0, cancel_grace=5.0):
         self.handlers = handlers
+        self.handler_timeout = handler_timeout
+        self.cancel_grace = cancel_grace
         self.token = token
         self.idle_timeout = idle_timeout
         self.log_file = log_file
@@ -638,30 +834,66 @@ class Server:
 
     def work(self, sid, rid, skill, params, step, timeout, ctx):
         start = time.monotonic()
+        box = {}
+        done = threading.Event()
+
+        def call():
+            try:
+                box["out"] = self.handlers[skill](params, step, ctx) or {}
+            except Exception as e:  # a crashing handler is the robot's failure, not the server's
+                box["error"] = e
+            done.set()
+
+        threading.Thread(target=call, daemon=True).start()
+        limit = timeout if timeout is not None else self.handler_timeout
+        timed_out = not done.wait(limit)
+        if timed_out:
+            # Past its time-out: ask the handler to stop, give it a grace period.
+            ctx.timed_out = True
+            ctx.cancelled.set()
+            self.log("request %d: past its time-out of %s s; cancelling the handler" % (rid, limit))
+            done.wait(self.cancel_grace)
+        hung = not done.is_set()
+        out = box.get("out", {})
+        status = out.get("status") if isinstance(out, dict) else None
+        if "error" not in box and not hung and status not in ("success", "failure", "cancelled", "timeout"):
+            box["error"] = ValueError("the handler returned %r" % (out,))
         executed = True
-        try:
-            out = self.handlers[skill](params, step, ctx) or {}
-            status = out.get("status")
-            if status not in ("success", "failure", "cancelled", "timeout"):
-                raise ValueError("the handler returned status %r" % (status,))
-        except Exception as e:  # a crashing handler is the robot's failure, not the server's
-            self.log("request %d: the %s handler failed: %s" % (rid, skill, e))
+        if hung:
+            # Neither finished nor stopped: what the robot did is not known, and
+            # no other skill may start until the handler returns.
+            status, executed = "timeout", None
+            reason = ("the skill did not finish in %s s and did not stop when cancelled; "
+                      "the robot may still be moving" % limit)
+            out = {}
+        elif "error" in box:
+            self.log("request %d: the %s handler failed: %s" % (rid, skill, box["error"]))
             self.to_controller(error("internal", "the skill handler crashed", rid))
-            out = {"status": "failure", "reason": "internal: the skill handler crashed"}
-            status = "failure"
-        if timeout is not None and time.monotonic() - start > timeout and status == "success":
-            # The skill finished, late: its effect happened, so it is reported as it is.
-            self.log("request %d finished after its time-out of %s s" % (rid, timeout))
+            out = {}
+            status, reason = "failure", "internal: the skill handler crashed"
+        elif timed_out and status != "success":
+            executed = status == "failure" or bool(out.get("executed", False))
+            status, reason = "timeout", "the skill did not finish in %s s" % limit
+        else:
+            if timed_out:
+                # It finished in its grace period: its effect happened, so it is reported as it is.
+                self.log("request %d finished after its time-out of %s s" % (rid, limit))
+            reason = str(out.get("reason") or "")
+            if status in ("cancelled", "timeout"):
+                executed = bool(out.get("executed", False))
         outcome = {"status": status}
         if status != "success":
-            outcome["reason"] = str(out.get("reason", ""))
-        if status in ("cancelled", "timeout"):
-            executed = bool(out.get("executed", False))
+            outcome["reason"] = reason
+        duration = out.get("duration_s")
+        if not is_seconds(duration):
+            duration = time.monotonic() - start
+        observation = out.get("observation", {})
         result = {"type": "result", "id": rid, "outcome": outcome,
-                  "observation": out.get("observation", {}),
-                  "duration_s": float(out.get("duration_s", time.monotonic() - start)), "replay": False}
+                  "observation": observation if isinstance(observation, dict) else {},
+                  "duration_s": float(duration), "replay": False}
         with self.lock:
-            self.running = None
+            if not hung:
+                self.running = None
             if self.session is not None and self.session["id"] == sid:
                 self.session["outcomes"][rid] = result
             c = self.controller
@@ -671,6 +903,12 @@ class Server:
                          "status": status, "executed": executed})
         if c is not None:
             c.send(result)
+        if hung:
+            done.wait()
+            with self.lock:
+                if self.running is not None and self.running[0] == rid:
+                    self.running = None
+            self.log("request %d: the %s handler returned after its time-out" % (rid, skill))
 
 
 def hmac_equal(a, b):
@@ -685,6 +923,36 @@ def read_token(path):
     return token
 
 
+def probability(text):
+    try:
+        p = float(text)
+    except ValueError:
+        p = math.nan
+    if not 0.0 <= p <= 1.0:
+        raise argparse.ArgumentTypeError("expected a probability from 0 to 1, not %r" % text)
+    return p
+
+
+def seconds(text):
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not is_seconds(v):
+        raise argparse.ArgumentTypeError("expected seconds (a number >= 0), not %r" % text)
+    return v
+
+
+def seed_arg(text):
+    try:
+        v = int(text)
+    except ValueError:
+        v = -1
+    if not 0 <= v <= MASK64:
+        raise argparse.ArgumentTypeError("expected an integer from 0 to 2^64-1, not %r" % text)
+    return v
+
+
 def main(argv=None, handlers=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--world", help="forward every skill to WorldSim over this world file")
@@ -692,12 +960,29 @@ def main(argv=None, handlers=None):
     ap.add_argument("--bind", default="127.0.0.1:7878", help="HOST:PORT to listen on (port 0: any)")
     ap.add_argument("--idle-timeout", type=float, default=15.0, help="seconds of silence before a client is dropped")
     ap.add_argument("--log", help="append one JSON line per finished request to this file")
+    ap.add_argument("--handler-timeout", type=seconds, default=120.0, metavar="SECS",
+                    help="time-out of a request that gives none (default 120)")
+    ap.add_argument("--cancel-grace", type=seconds, default=5.0, metavar="SECS",
+                    help="how long a handler past its time-out may take to stop (default 5)")
+    sim = ap.add_argument_group("WorldSim (with --world)")
+    sim.add_argument("--seed", type=seed_arg, default=0, help="seed of the failure injection (default 0)")
+    sim.add_argument("--fail-rate", type=probability, default=0.0, metavar="P",
+                     help="probability that a skill fails without effect (0 to 1, default 0)")
+    sim.add_argument("--time-scale", type=seconds, default=0.0, metavar="X",
+                     help="wall seconds each skill takes per simulated second before its effect "
+                          "(default 0: at once); cancel and time-outs apply during that time")
     args = ap.parse_args(argv)
     table = dict(handlers if handlers is not None else SKILLS)
     if args.world:
         if table:
             raise SystemExit("error: --world forwards every skill to WorldSim; do not combine it with handlers")
-        table = world_handlers(WorldSim(args.world))
+        try:
+            world = WorldSim(args.world, seed=args.seed, fail_rate=args.fail_rate)
+        except WorldError as e:
+            raise SystemExit("error: %s" % e)
+        table = world_handlers(world, args.time_scale)
+    elif args.seed or args.fail_rate or args.time_scale:
+        raise SystemExit("error: --seed, --fail-rate and --time-scale act on WorldSim: give --world")
     if not table:
         raise SystemExit("error: no skill handlers: fill in SKILLS (see the top of this file) or give --world")
     token = read_token(args.token_file) if args.token_file else None
@@ -722,7 +1007,7 @@ def main(argv=None, handlers=None):
     listener.listen(16)
     addr = ("[%s]:%d" if ":" in bound[0] else "%s:%d") % (bound[0], bound[1])
     print("listening on %s" % addr, flush=True)
-    server = Server(table, token, args.idle_timeout, args.log)
+    server = Server(table, token, args.idle_timeout, args.log, args.handler_timeout, args.cancel_grace)
     server.log("listening on %s (%s)" % (addr, "token required" if token else "no token"))
     try:
         server.serve(listener)
