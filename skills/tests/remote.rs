@@ -985,64 +985,236 @@ fn issue17_soak_10000_calls_over_one_connection_none_lost_or_duplicated() {
     assert_eq!(h.sessions_made(), 1);
 }
 
-// ---- the example worlds ---------------------------------------------------------
+// ---- the example worlds ----------------------------------------------------------
+
+/// Which server a sweep run goes through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Via {
+    /// `serve` over the simulator (what `momagraph skill-server` runs).
+    Rust,
+    /// `examples/robot/skill_server.py --world`.
+    Python,
+}
+
+/// Runs of one server at one fail rate.
+#[derive(Debug, Default)]
+struct Tally {
+    runs: usize,
+    ok: usize,
+    actions: usize,
+    retries: usize,
+    equal: usize,
+    problems: Vec<String>,
+}
+
+/// One run through a server: the report and the texts of the steps the
+/// server executed, in order, and (Rust) whether the truth reached the goal.
+fn run_via(
+    via: Via,
+    f: &Path,
+    w: &World,
+    belief: &TaskGraph,
+    sc: SimConfig,
+    dir: &Path,
+) -> (Report, Vec<String>, Option<bool>) {
+    match via {
+        Via::Rust => {
+            let h = serve(local(), Simulator::new(w.clone(), sc), cfg_with_token()).unwrap();
+            let mut c = connect(h.addr());
+            let r = run(belief.clone(), "belief", &mut c, &RunConfig::default()).unwrap();
+            c.close();
+            let ex = h.executed();
+            assert!(ex.iter().all(|e| e.executed), "{ex:?}");
+            let texts = ex.into_iter().map(|e| e.text).collect();
+            let truth = h.shutdown().unwrap();
+            let reached = truth.goal_reached(r.belief.goal.as_deref().unwrap_or_default());
+            (r, texts, Some(reached))
+        }
+        Via::Python => {
+            let tag = format!("s{}-p{}", sc.seed, sc.fail_rate);
+            let extra = [
+                "--seed".to_string(),
+                sc.seed.to_string(),
+                "--fail-rate".to_string(),
+                sc.fail_rate.to_string(),
+            ];
+            let py = python::start(f, dir, &tag, &extra);
+            let mut c = connect(py.addr);
+            let r = run(belief.clone(), "belief", &mut c, &RunConfig::default()).unwrap();
+            c.close();
+            let texts = python::executed(&py.log)
+                .iter()
+                .map(|e| e["text"].as_str().unwrap().to_string())
+                .collect();
+            (r, texts, None)
+        }
+    }
+}
+
+/// Every world in `examples/worlds/` at each `(fail rate, seeds)` through
+/// each server, against the in-process run with the same seed: the same
+/// report and belief graph, each step executed once on the server, and the
+/// closed-loop criteria (checked by the caller on the tallies).
+fn sweep(vias: &[Via], plan: &[(f64, std::ops::Range<u64>)]) -> Vec<((Via, f64), Tally)> {
+    let files = world_files();
+    assert!(files.len() >= 25, "{} worlds", files.len());
+    // One folder per sweep: tests run in parallel and each removes its own.
+    static SWEEPS: AtomicUsize = AtomicUsize::new(0);
+    let dir = std::env::temp_dir().join(format!(
+        "momagraph-sweep-{}-{}",
+        std::process::id(),
+        SWEEPS.fetch_add(1, Ordering::SeqCst)
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut tallies: Vec<((Via, f64), Tally)> = Vec::new();
+    for &via in vias {
+        for (p, _) in plan {
+            tallies.push(((via, *p), Tally::default()));
+        }
+    }
+    for f in &files {
+        let (w, belief) = load(f);
+        let name = f.file_stem().unwrap().to_string_lossy().into_owned();
+        let mut bound = w.max_actions;
+        for (fail_rate, seeds) in plan {
+            for seed in seeds.clone() {
+                let sc = SimConfig {
+                    seed,
+                    fail_rate: *fail_rate,
+                    ..SimConfig::default()
+                };
+                let mut sim = Simulator::new(w.clone(), sc);
+                let local = run(belief.clone(), "belief", &mut sim, &RunConfig::default()).unwrap();
+                let local_reached =
+                    sim.goal_reached(local.belief.goal.as_deref().unwrap_or_default());
+                if *fail_rate == 0.0 && bound.is_none() {
+                    // Belief and truth agree: exactly the first plan's steps.
+                    bound = Some(local.first_plan.len());
+                }
+                for &via in vias {
+                    let here = format!("{via:?} {name} seed {seed} p={fail_rate}");
+                    let (remote, texts, reached) = run_via(via, f, &w, &belief, sc, &dir);
+                    let t = &mut tallies
+                        .iter_mut()
+                        .find(|(k, _)| *k == (via, *fail_rate))
+                        .unwrap()
+                        .1;
+                    t.runs += 1;
+                    t.actions += remote.actions;
+                    t.retries += remote
+                        .timeline
+                        .iter()
+                        .filter(|e| matches!(e.outcome, Status::Failure { .. }))
+                        .count();
+                    if report_value(&remote) != report_value(&local)
+                        || to_canonical_json(&remote.belief) != to_canonical_json(&local.belief)
+                    {
+                        t.problems.push(format!(
+                            "{here}: the report differs from the in-process run"
+                        ));
+                    } else {
+                        t.equal += 1;
+                    }
+                    let planned: Vec<&str> = remote
+                        .timeline
+                        .iter()
+                        .map(|e| e.call.text.as_str())
+                        .collect();
+                    if texts != planned {
+                        t.problems.push(format!(
+                            "{here}: the server executed {texts:?}, the run made {planned:?}"
+                        ));
+                    }
+                    if remote.success && reached.unwrap_or(local_reached) {
+                        t.ok += 1;
+                    } else if *fail_rate == 0.0 {
+                        t.problems
+                            .push(format!("{here}: failed: {:?}", remote.reason));
+                    }
+                    if *fail_rate == 0.0 {
+                        if let Some(b) = bound.filter(|&b| remote.actions > b) {
+                            t.problems
+                                .push(format!("{here}: {} actions, bound {b}", remote.actions));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    tallies
+}
+
+/// The closed-loop criteria on a sweep: every run equal to its in-process
+/// run and executed once; 100% success within the bound at fail rate 0;
+/// at least 95% at fail rate 0.1.
+fn check_sweep(tallies: &[((Via, f64), Tally)]) {
+    let mut problems = Vec::new();
+    for ((via, p), t) in tallies {
+        problems.extend(t.problems.iter().cloned());
+        if *p == 0.0 {
+            assert_eq!(t.ok, t.runs, "{via:?} p=0: {problems:#?}");
+        } else {
+            assert!(
+                t.ok * 100 >= t.runs * 95,
+                "{via:?} p={p}: {}/{}",
+                t.ok,
+                t.runs
+            );
+        }
+    }
+    assert!(problems.is_empty(), "{problems:#?}");
+}
+
+fn print_sweep(tallies: &[((Via, f64), Tally)]) {
+    println!(
+        "| server | fail rate | runs | successes | mean actions | mean retries | equal to in process |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for ((via, p), t) in tallies {
+        let n = t.runs.max(1) as f64;
+        println!(
+            "| {via:?} | {p} | {} | {} | {:.2} | {:.2} | {} |",
+            t.runs,
+            t.ok,
+            t.actions as f64 / n,
+            t.retries as f64 / n,
+            t.equal
+        );
+    }
+}
+
+/// The deterministic subset run by `cargo test`: every world at seed 0
+/// fail-free and seeds 0 and 1 at fail rate 0.1.
+const SUBSET: [(f64, std::ops::Range<u64>); 2] = [(0.0, 0..1), (0.1, 0..2)];
 
 #[test]
 fn issue17_every_example_world_runs_through_the_rust_server_as_in_process() {
-    let files = world_files();
-    assert!(files.len() >= 25);
-    let mut runs = 0;
-    for f in &files {
-        let (w, belief) = load(f);
-        for (seed, fail_rate) in [(0, 0.0), (0, 0.1), (1, 0.1)] {
-            let sc = SimConfig {
-                seed,
-                fail_rate,
-                ..SimConfig::default()
-            };
-            let mut sim = Simulator::new(w.clone(), sc);
-            let local = run(belief.clone(), "belief", &mut sim, &RunConfig::default()).unwrap();
-            let h = serve(
-                local_listener(),
-                Simulator::new(w.clone(), sc),
-                cfg_with_token(),
-            )
-            .unwrap();
-            let mut c = connect(h.addr());
-            let remote = run(belief.clone(), "belief", &mut c, &RunConfig::default()).unwrap();
-            let name = f.file_name().unwrap().to_string_lossy();
-            assert_eq!(
-                report_value(&remote),
-                report_value(&local),
-                "{name} seed {seed} p={fail_rate}"
-            );
-            assert_eq!(
-                to_canonical_json(&remote.belief),
-                to_canonical_json(&local.belief),
-                "{name}"
-            );
-            if fail_rate == 0.0 {
-                assert!(remote.success, "{name}: {:?}", remote.reason);
-            }
-            c.close();
-            let ex = h.executed();
-            assert_eq!(ex.len(), remote.actions, "{name}");
-            assert!(ex.iter().all(|e| e.executed));
-            let truth = h.shutdown().unwrap();
-            if remote.success {
-                assert!(
-                    truth.goal_reached(remote.belief.goal.as_deref().unwrap_or_default()),
-                    "{name}"
-                );
-            }
-            runs += 1;
-        }
-    }
-    println!("{runs} runs through the remote adapter equal their in-process runs");
+    let t = sweep(&[Via::Rust], &SUBSET);
+    print_sweep(&t);
+    check_sweep(&t);
 }
 
-fn local_listener() -> TcpListener {
-    local()
+#[test]
+#[cfg_attr(
+    not(momagraph_python),
+    ignore = "python3 not found on PATH (MOMAGRAPH_REQUIRE_PEERS=1 makes this a failure)"
+)]
+fn issue17_every_example_world_runs_through_the_python_server_as_in_process() {
+    let t = sweep(&[Via::Python], &SUBSET);
+    print_sweep(&t);
+    check_sweep(&t);
+}
+
+/// The closed-loop sweep of issue 14 through both servers: every world,
+/// seeds 0..9, fail rates 0 and 0.1 (`scripts/remote-sweep.sh` runs it and
+/// prints the table).
+#[test]
+#[ignore = "the full sweep (a few minutes): scripts/remote-sweep.sh"]
+fn issue17_full_sweep_every_world_10_seeds_both_servers() {
+    let t = sweep(&[Via::Rust, Via::Python], &[(0.0, 0..10), (0.1, 0..10)]);
+    print_sweep(&t);
+    check_sweep(&t);
 }
 
 // ---- the Python reference server ----------------------------------------------
@@ -1052,10 +1224,10 @@ mod python {
 
     use super::*;
 
-    struct Py {
+    pub(super) struct Py {
         child: Child,
-        addr: std::net::SocketAddr,
-        log: PathBuf,
+        pub(super) addr: std::net::SocketAddr,
+        pub(super) log: PathBuf,
     }
 
     impl Drop for Py {
@@ -1065,23 +1237,33 @@ mod python {
         }
     }
 
-    fn start(world: &Path, dir: &Path) -> Py {
+    pub(super) fn start(world: &Path, dir: &Path, tag: &str, extra: &[String]) -> Py {
+        let stem = world.file_stem().unwrap().to_string_lossy().into_owned();
+        let mut args = vec!["--world".to_string(), world.display().to_string()];
+        args.extend(extra.iter().cloned());
+        launch(
+            &root().join("examples/robot/skill_server.py"),
+            dir,
+            &format!("{stem}-{tag}"),
+            &args,
+        )
+    }
+
+    /// Runs a server script (the reference server or a wrapper of it) with
+    /// the test token, a free loopback port and a log named after `tag`.
+    fn launch(script: &Path, dir: &Path, tag: &str, args: &[String]) -> Py {
         let token = dir.join("token");
         std::fs::write(&token, format!("{TOKEN}\n")).unwrap();
-        let log = dir.join(format!(
-            "{}.log",
-            world.file_stem().unwrap().to_string_lossy()
-        ));
+        let log = dir.join(format!("{tag}.log"));
         let mut child = Command::new("python3")
-            .arg(root().join("examples/robot/skill_server.py"))
-            .arg("--world")
-            .arg(world)
+            .arg(script)
             .arg("--token-file")
             .arg(&token)
             .arg("--bind")
             .arg("127.0.0.1:0")
             .arg("--log")
             .arg(&log)
+            .args(args)
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .spawn()
@@ -1099,7 +1281,7 @@ mod python {
         Py { child, addr, log }
     }
 
-    fn executed(log: &Path) -> Vec<Value> {
+    pub(super) fn executed(log: &Path) -> Vec<Value> {
         std::fs::read_to_string(log)
             .unwrap_or_default()
             .lines()
@@ -1112,45 +1294,11 @@ mod python {
         not(momagraph_python),
         ignore = "python3 not found on PATH (MOMAGRAPH_REQUIRE_PEERS=1 makes this a failure)"
     )]
-    fn issue17_every_example_world_runs_through_the_python_server_as_in_process() {
-        let dir = std::env::temp_dir().join(format!("momagraph-py-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        for f in world_files() {
-            let (w, belief) = load(&f);
-            let name = f.file_name().unwrap().to_string_lossy().into_owned();
-            let mut sim = Simulator::new(w, SimConfig::default());
-            let local = run(belief.clone(), "belief", &mut sim, &RunConfig::default()).unwrap();
-            let py = start(&f, &dir);
-            let mut c = connect(py.addr);
-            let remote = run(belief, "belief", &mut c, &RunConfig::default()).unwrap();
-            c.close();
-            assert!(remote.success, "{name}: {:?}", remote.reason);
-            assert_eq!(report_value(&remote), report_value(&local), "{name}");
-            let ex = executed(&py.log);
-            let texts: Vec<&str> = ex.iter().map(|e| e["text"].as_str().unwrap()).collect();
-            let planned: Vec<&str> = remote
-                .timeline
-                .iter()
-                .map(|t| t.call.text.as_str())
-                .collect();
-            assert_eq!(
-                texts, planned,
-                "{name}: the Python server ran each step once"
-            );
-        }
-        let _ = std::fs::remove_dir_all(&dir);
-    }
-
-    #[test]
-    #[cfg_attr(
-        not(momagraph_python),
-        ignore = "python3 not found on PATH (MOMAGRAPH_REQUIRE_PEERS=1 makes this a failure)"
-    )]
     fn issue17_python_server_refuses_a_wrong_token_and_survives_bad_messages() {
         let dir = std::env::temp_dir().join(format!("momagraph-py2-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let f = root().join("examples/worlds/bathroom_t1_turn_on_light.json");
-        let py = start(&f, &dir);
+        let py = start(&f, &dir, "bad", &[]);
         let e = RemoteAdapter::connect(&url(py.addr), Some("nope".into()), quick()).unwrap_err();
         assert_eq!(e.code(), "unauthorized", "{e}");
         let mut raw = Raw::open(py.addr);
@@ -1185,6 +1333,148 @@ mod python {
         assert_eq!(raw.recv()["replay"], true);
         drop(raw);
         assert_eq!(executed(&py.log).len(), 1);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    fn timed_request(id: u64, part: &str, timeout_s: f64) -> String {
+        json!({"type": "request", "id": id, "skill": "press", "params": {"part": part},
+               "step": {"action": "switch-on", "text": format!("press {part} #{id}")},
+               "timeout_s": timeout_s})
+        .to_string()
+    }
+
+    #[test]
+    #[cfg_attr(
+        not(momagraph_python),
+        ignore = "python3 not found on PATH (MOMAGRAPH_REQUIRE_PEERS=1 makes this a failure)"
+    )]
+    fn issue17_python_server_times_out_and_cancels_during_simulated_motion() {
+        let dir = std::env::temp_dir().join(format!("momagraph-py3-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = root().join("examples/worlds/bathroom_t1_turn_on_light.json");
+        // A press takes 1.5 s of simulated motion before its effect.
+        let py = start(&f, &dir, "motion", &["--time-scale".into(), "1".into()]);
+        let mut raw = Raw::open(py.addr);
+        raw.hello(TOKEN);
+        let t = std::time::Instant::now();
+        raw.send(&timed_request(1, "switch1", 0.3));
+        let r = raw.recv_skip_progress();
+        assert_eq!(r["outcome"]["status"], "timeout", "{r}");
+        assert!(
+            t.elapsed() < Duration::from_millis(1400),
+            "{:?}",
+            t.elapsed()
+        );
+        raw.send("{\"type\": \"query\", \"id\": 1}");
+        assert_eq!(raw.recv()["outcome"]["status"], "timeout");
+        raw.send(&timed_request(2, "switch1", 10.0));
+        thread::sleep(Duration::from_millis(200));
+        raw.send("{\"type\": \"cancel\", \"id\": 2}");
+        let r = raw.recv_skip_progress();
+        assert_eq!(r["outcome"]["status"], "cancelled", "{r}");
+        // Neither took effect: the third press is the one that lights the lamp.
+        raw.send(&timed_request(3, "switch1", 10.0));
+        let r = raw.recv_skip_progress();
+        assert_eq!(r["outcome"]["status"], "success", "{r}");
+        assert_eq!(
+            r["observation"]["edges"].as_array().map(Vec::len),
+            Some(1),
+            "{r}"
+        );
+        let ex: Vec<(String, Value)> = executed(&py.log)
+            .into_iter()
+            .map(|e| {
+                (
+                    e["status"].as_str().unwrap().to_string(),
+                    e["executed"].clone(),
+                )
+            })
+            .collect();
+        assert_eq!(
+            ex,
+            [
+                ("timeout".to_string(), json!(false)),
+                ("cancelled".to_string(), json!(false)),
+                ("success".to_string(), json!(true))
+            ]
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    #[cfg_attr(
+        not(momagraph_python),
+        ignore = "python3 not found on PATH (MOMAGRAPH_REQUIRE_PEERS=1 makes this a failure)"
+    )]
+    fn issue17_python_server_reports_a_handler_that_ignores_its_time_out() {
+        let dir = std::env::temp_dir().join(format!("momagraph-py4-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // A robot team's handler that neither finishes in time nor stops.
+        let wrapper = dir.join("hung_server.py");
+        std::fs::write(
+            &wrapper,
+            format!(
+                "import sys, time\nsys.path.insert(0, {:?})\nimport skill_server\n\
+                 def press(params, step, ctx):\n    time.sleep(1.0)\n    return {{\"status\": \"success\"}}\n\
+                 skill_server.SKILLS[\"press\"] = press\nsys.exit(skill_server.main())\n",
+                root().join("examples/robot").display().to_string()
+            ),
+        )
+        .unwrap();
+        let py = launch(
+            &wrapper,
+            &dir,
+            "hung",
+            &["--cancel-grace".into(), "0.2".into()],
+        );
+        let mut raw = Raw::open(py.addr);
+        raw.hello(TOKEN);
+        let t = std::time::Instant::now();
+        raw.send(&timed_request(1, "switch1", 0.1));
+        let r = raw.recv_skip_progress();
+        assert_eq!(r["outcome"]["status"], "timeout", "{r}");
+        assert!(
+            r["outcome"]["reason"]
+                .as_str()
+                .unwrap()
+                .contains("did not stop when cancelled"),
+            "{r}"
+        );
+        assert!(
+            t.elapsed() < Duration::from_millis(900),
+            "{:?}",
+            t.elapsed()
+        );
+        // The robot may still be moving: nothing else starts until the handler returns.
+        raw.send(&timed_request(2, "switch1", 10.0));
+        assert_eq!(raw.recv()["code"], "in-progress");
+        let r = loop {
+            raw.send(&timed_request(2, "switch1", 10.0));
+            let r = raw.recv_skip_progress();
+            if r["code"] != "in-progress" {
+                break r;
+            }
+            assert!(
+                t.elapsed() < Duration::from_secs(5),
+                "the handler never returned"
+            );
+            thread::sleep(Duration::from_millis(50));
+        };
+        assert!(
+            t.elapsed() >= Duration::from_millis(950),
+            "{:?}",
+            t.elapsed()
+        );
+        assert_eq!(r["outcome"]["status"], "success", "{r}");
+        let ex: Vec<Value> = executed(&py.log)
+            .into_iter()
+            .map(|e| e["executed"].clone())
+            .collect();
+        assert_eq!(
+            ex,
+            [Value::Null, json!(true)],
+            "request 1's effect is unknown"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
