@@ -146,6 +146,56 @@ fn issue17_run_through_the_skill_server_is_the_simulator_run() {
 }
 
 #[test]
+fn issue17_skill_server_with_failure_injection_is_the_simulator_run_with_the_same_seed() {
+    // The first seed whose fail-rate-0.2 run on the simulator has a failed step.
+    let failed = |r: &Value| {
+        r["timeline"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|t| t["outcome"]["status"] == "failure")
+            .count()
+    };
+    let (seed, local) = (0..20)
+        .map(|seed| {
+            let s = seed.to_string();
+            let (code, out, err) = momagraph(&[
+                "run",
+                &p(BELIEF),
+                "--world",
+                &p(WORLD),
+                "--seed",
+                &s,
+                "--fail-rate",
+                "0.2",
+                "--json",
+            ]);
+            assert_eq!(code, 0, "{out}{err}");
+            (s, serde_json::from_str::<Value>(&out).unwrap())
+        })
+        .find(|(_, r)| failed(r) > 0)
+        .expect("a seed in 0..20 with a failed step at fail rate 0.2");
+    let tok = token_file("seeded", "cli-token-seeded");
+    let server = Server::start_with(WORLD, &tok, &["--seed", &seed, "--fail-rate", "0.2"]);
+    let (code, out, err) = momagraph(&[
+        "run",
+        &p(BELIEF),
+        "--robot",
+        &format!("tcp://{}", server.addr),
+        "--token-file",
+        tok.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    let remote: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(remote, local, "seed {seed}");
+    let actions = remote["actions"].as_u64().unwrap() as usize;
+    let log = server.log_with("request ", actions);
+    let failures = log.iter().filter(|l| l.contains("): failure")).count();
+    assert_eq!(failures, failed(&remote), "{log:#?}");
+}
+
+#[test]
 fn issue17_run_with_a_wrong_token_is_refused_nothing_runs_and_the_token_is_not_logged() {
     let tok = token_file("right", "the-right-token-77");
     let wrong = token_file("wrong", "a-wrong-token-88");
