@@ -34,14 +34,16 @@ SCENES = [
 ]
 # The true initial state of each scene's target and the true goal (None:
 # the scene has no world). The goals are what the task means in this
-# system's domain: "power on the toaster" with an insert action is its plug.
+# system's domain: "power on the toaster" with an insert action is its plug;
+# "turn on the kitchen tap" runs its water (the handle's control edge into a
+# water outlet is read as activate: there is no power to switch).
 TRUTH = [
     ({"power": "off", "plugged": False}, {"plugged": True}),
     ({"power": "off"}, {"power": "on"}),
     ({"door": "closed"}, {"door": "open"}),
     ({"power": "off"}, {"power": "on"}),
     ({"power": "off"}, {"power": "on"}),
-    ({"power": "off"}, {"power": "on"}),
+    ({"water": "off"}, {"water": "on"}),
     ({"door": "closed"}, {"door": "open"}),
     None,
     ({"door": "open"}, {"door": "closed"}),

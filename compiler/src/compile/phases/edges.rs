@@ -149,6 +149,15 @@ pub(crate) fn classify(cx: &Cx<'_>) -> Edges {
                 }
                 match (rel, cx.portable(a)) {
                     (FunctionalRelation::Control, true) => Group::Remote,
+                    // A handle that controls a tap runs its water: there is
+                    // nothing to switch on.
+                    (FunctionalRelation::Control, false) if cx.has_cat(b, "water_outlet") => {
+                        note = Some(format!(
+                            "{} is a water outlet: {} controls its water (read as activate: turn-on-water, turn-off-water)",
+                            graph.nodes[b].id, graph.nodes[a].id
+                        ));
+                        Group::Water
+                    }
                     (FunctionalRelation::Control, false) => Group::Switch,
                     (_, true) => Group::RemoteKnob,
                     (_, false) if cx.has_cat(b, "burner") => Group::Burner,
@@ -202,7 +211,12 @@ pub(crate) fn classify(cx: &Cx<'_>) -> Edges {
             )));
             continue;
         }
-        let predicate = relation_predicate(rel);
+        // The water schemas read `activates`, whichever relation chose them.
+        let predicate = if group == Group::Water {
+            "activates"
+        } else {
+            relation_predicate(rel)
+        };
         if let Some(first) = seen_keys.get(&(predicate, a, b)) {
             out.unused
                 .push(reject(format!("duplicate of edge {first}")));
@@ -245,6 +259,30 @@ mod tests {
         let g = testing::graph(TV);
         let cx = Cx::new(&g, testing::opts()).unwrap();
         assert_eq!(classify(&cx).uses[0].group, Group::Remote);
+    }
+
+    #[test]
+    fn a_handle_that_controls_a_tap_runs_its_water() {
+        let g = testing::graph(
+            r#"{"task_instruction": "Turn on the kitchen tap.",
+              "nodes": [{"id": "h", "label": "faucet handle"}, {"id": "f", "label": "faucet"},
+                        {"id": "s", "label": "light switch"}, {"id": "l", "label": "lamp"}],
+              "edges": [{"relation_id": "e1", "functional_relationship": "control",
+                         "object1": {"id": "h", "label": "faucet handle"}, "object2": {"id": "f", "label": "faucet"},
+                         "spatial_relations": ["touching"], "is_touching": true},
+                        {"relation_id": "e2", "functional_relationship": "control",
+                         "object1": {"id": "s", "label": "light switch"}, "object2": {"id": "l", "label": "lamp"},
+                         "spatial_relations": ["far"], "is_touching": false}]}"#,
+        );
+        let cx = Cx::new(&g, testing::opts()).unwrap();
+        let e = classify(&cx);
+        let got: Vec<(Group, &str)> = e.uses.iter().map(|u| (u.group, u.predicate)).collect();
+        assert_eq!(
+            got,
+            [(Group::Water, "activates"), (Group::Switch, "controls")]
+        );
+        assert!(e.uses[0].note.as_deref().unwrap().contains("f is a water outlet"));
+        assert!(e.uses[1].note.is_none());
     }
 
     #[test]
