@@ -360,3 +360,69 @@ fn issue_13_every_clause_counts_and_charging_plugs_in_the_charger() {
         c.trace.goal.derivation
     );
 }
+
+/// "After X, Y", "Y after X", "before Y, X", "once X, Y": the goal's atoms
+/// come in the order the clauses are performed, and the trace says which
+/// connective ordered them, whether that is the written order, and that a
+/// goal of final states does not carry it (no precondition orders opening
+/// a drawer and lighting a burner).
+#[test]
+fn connectives_order_the_clauses_and_the_trace_says_so() {
+    use momagraph::compiler::compile::compile;
+    use momagraph::graph::json::load_graph;
+    for (name, connective, first, then, written) in [
+        (
+            "kitchen_after_drawer_burner",
+            "after",
+            "opening the top drawer",
+            "turn on the front right burner",
+            true,
+        ),
+        (
+            "kitchen_burner_after_drawer",
+            "after",
+            "opening the top drawer",
+            "turn on the front right burner",
+            false,
+        ),
+        (
+            "kitchen_before_burner_drawer",
+            "before",
+            "open the top drawer",
+            "turning on the front right burner",
+            false,
+        ),
+        (
+            "kitchen_once_drawer_open_burner",
+            "once",
+            "the top drawer is open",
+            "turn on the front right burner",
+            true,
+        ),
+    ] {
+        let g = load_graph(dir().join(format!("{name}.json"))).unwrap();
+        let c = compile(&g).unwrap();
+        let goal = &c.trace.goal;
+        assert_eq!(goal.facts, ["(open d1)", "(lit b2)"], "{name}");
+        let how = if written {
+            "as written"
+        } else {
+            "not the written order"
+        };
+        let note = format!("clause order by '{connective}': '{first}' before '{then}' ({how})");
+        assert!(goal.derivation.contains(&note), "{name}: {}", goal.derivation);
+        let carried = format!("order '{first}' before '{then}': not carried");
+        assert!(
+            goal.derivation.contains(&carried),
+            "{name}: {}",
+            goal.derivation
+        );
+        // The groundings come in the performed order too.
+        let picked: Vec<&str> = goal
+            .groundings
+            .iter()
+            .flat_map(|x| x.picked.iter().map(String::as_str))
+            .collect();
+        assert_eq!(picked, ["d1", "b2"], "{name}");
+    }
+}

@@ -399,11 +399,31 @@ const PAIR_WORDS: &[&str] = &[
 ];
 const PLUG_WORDS: &[&str] = &["plug", "connect", "charge"];
 
+/// Words that open a noun phrase.
+fn is_determiner(w: &str) -> bool {
+    matches!(
+        w,
+        "the" | "a" | "an" | "both" | "all" | "every" | "each" | "my" | "your" | "its" | "this"
+            | "these" | "those"
+    )
+}
+
 /// The intent named by the instruction's verbs: the first verb wins.
 fn intent_from_words(w: &[String]) -> Option<(Intent, String)> {
+    // After a determiner, a word of the one-word verb lists is a noun of
+    // the phrase ("the ceiling light", "the dryer"), until "and" or "then".
+    let mut in_np = false;
     for (i, word) in w.iter().enumerate() {
         let rest = &w[i + 1..];
-        let s = word.as_str();
+        let s = base_verb(word.as_str());
+        if matches!(s, "and" | "then") {
+            in_np = false;
+            continue;
+        }
+        if is_determiner(s) {
+            in_np = true;
+            continue;
+        }
         if matches!(s, "turn" | "switch" | "power" | "shut") {
             // "turn on", "turn the tv on", "shut off"; "turn up" adjusts.
             for r in rest.iter().take(4) {
@@ -444,19 +464,19 @@ fn intent_from_words(w: &[String]) -> Option<(Intent, String)> {
         if s == "close" {
             return Some((Intent::Close, s.into()));
         }
-        if PLUG_WORDS.contains(&s) {
+        if !in_np && PLUG_WORDS.contains(&s) {
             return Some((Intent::Plug, s.into()));
         }
-        if ON_WORDS.contains(&s) {
+        if !in_np && ON_WORDS.contains(&s) {
             return Some((Intent::On, s.into()));
         }
-        if OFF_WORDS.contains(&s) {
+        if !in_np && OFF_WORDS.contains(&s) {
             return Some((Intent::Off, s.into()));
         }
-        if ADJUST_WORDS.contains(&s) {
+        if !in_np && ADJUST_WORDS.contains(&s) {
             return Some((Intent::Adjust, s.into()));
         }
-        if PAIR_WORDS.contains(&s) {
+        if !in_np && PAIR_WORDS.contains(&s) {
             return Some((Intent::Pair, s.into()));
         }
     }
@@ -626,27 +646,236 @@ fn singular_forms(p: &str) -> Vec<String> {
     v
 }
 
-/// Splits an instruction into clauses at "and", "then", commas and semicolons.
-fn split_clauses(instruction: &str) -> Vec<String> {
+/// How a clause's connective orders it against the clause it qualifies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Tie {
+    /// The written order: no connective, or one that keeps it ("then",
+    /// "next", "after that").
+    Written,
+    /// "after X", "once X": X is done before the clause it qualifies.
+    After,
+    /// "before X": X is done after the clause it qualifies.
+    Before,
+    /// "before that", "but first": done before the clause written just
+    /// before it.
+    BeforePrevious,
+}
+
+/// One clause as written, with its connective.
+struct Piece {
+    /// The clause without its connective.
+    text: String,
+    /// How the connective orders it.
+    tie: Tie,
+    /// The connective's words ("after", "before that").
+    connective: String,
+    /// Whether it begins a part of the sentence (the instruction's start,
+    /// after punctuation, "and" or "then") rather than being split off
+    /// inside one ("turn on the stove after opening the window").
+    leads: bool,
+}
+
+/// Gerunds of the verbs the compiler reads ("after opening the fridge"),
+/// with their base forms.
+const GERUNDS: &[(&str, &str)] = &[
+    ("opening", "open"),
+    ("closing", "close"),
+    ("shutting", "shut"),
+    ("turning", "turn"),
+    ("switching", "switch"),
+    ("powering", "power"),
+    ("filling", "fill"),
+    ("draining", "drain"),
+    ("emptying", "empty"),
+    ("plugging", "plug"),
+    ("connecting", "connect"),
+    ("charging", "charge"),
+    ("putting", "put"),
+    ("placing", "place"),
+    ("covering", "cover"),
+    ("inserting", "insert"),
+    ("lighting", "light"),
+    ("starting", "start"),
+    ("stopping", "stop"),
+    ("setting", "set"),
+    ("adjusting", "adjust"),
+    ("running", "run"),
+    ("boiling", "boil"),
+    ("heating", "heat"),
+    ("unlocking", "unlock"),
+    ("activating", "activate"),
+    ("taking", "take"),
+    ("picking", "pick"),
+    ("grabbing", "grab"),
+    ("bringing", "bring"),
+    ("moving", "move"),
+    ("pouring", "pour"),
+    ("removing", "remove"),
+];
+
+/// A verb's base form: a known gerund's base, else the word itself.
+fn base_verb(w: &str) -> &str {
+    GERUNDS
+        .iter()
+        .find(|(g, _)| *g == w)
+        .map_or(w, |(_, b)| b)
+}
+
+/// Whether `w` (lowercase) reads as a verb the compiler knows, or one of
+/// the manipulations it has no action for: what may follow "after",
+/// "before" or "once" for them to start a clause.
+fn starts_clause(w: &str) -> bool {
+    let b = base_verb(w);
+    matches!(b, "turn" | "switch" | "power" | "shut" | "drain" | "let")
+        || UNSUPPORTED_VERBS.contains(&b)
+        || intent_from_words(&[b.to_string()]).is_some()
+}
+
+/// Splits an instruction into clauses at "and", "then", commas and
+/// semicolons, and before an "after", "before" or "once" that leads a
+/// clause inside a sentence ("turn on the stove after opening the window").
+fn split_pieces(instruction: &str) -> Vec<Piece> {
     let lower = instruction.to_lowercase();
-    let mut out = Vec::new();
+    let mut raw: Vec<(Vec<&str>, bool)> = Vec::new();
     for part in lower.split([';', ',', '.', ':']) {
+        let ws: Vec<&str> = part.split_whitespace().collect();
         let mut cur: Vec<&str> = Vec::new();
-        for w in part.split_whitespace() {
+        let mut leads = true;
+        for (i, &w) in ws.iter().enumerate() {
             if w == "and" || w == "then" {
                 if !cur.is_empty() {
-                    out.push(cur.join(" "));
+                    raw.push((std::mem::take(&mut cur), leads));
                 }
-                cur.clear();
-            } else {
-                cur.push(w);
+                leads = true;
+                continue;
             }
+            let verb_next = ws[i + 1..]
+                .iter()
+                .find(|x| !matches!(**x, "you" | "we" | "i"))
+                .is_some_and(|x| starts_clause(x));
+            if matches!(w, "after" | "before" | "once") && !cur.is_empty() && verb_next {
+                raw.push((std::mem::take(&mut cur), leads));
+                leads = false;
+            }
+            cur.push(w);
         }
         if !cur.is_empty() {
-            out.push(cur.join(" "));
+            raw.push((cur, leads));
         }
     }
-    out
+    // A connective alone ("before that, open the drawer"; "first, ...")
+    // belongs to the clause after it.
+    let mut merged: Vec<(Vec<&str>, bool)> = Vec::new();
+    let mut carry: Option<(Vec<&str>, bool)> = None;
+    for (ws, leads) in raw {
+        let (mut ws, leads) = match carry.take() {
+            Some((mut c, l)) => {
+                c.extend(ws);
+                (c, l)
+            }
+            None => (ws, leads),
+        };
+        let only_connective = ws.iter().all(|w| {
+            matches!(
+                *w,
+                "first" | "but" | "before" | "after" | "once" | "that" | "this" | "next" | "finally"
+            )
+        });
+        if only_connective {
+            carry = Some((std::mem::take(&mut ws), leads));
+        } else {
+            merged.push((ws, leads));
+        }
+    }
+    merged.extend(carry);
+    merged
+        .into_iter()
+        .enumerate()
+        .map(|(k, (ws, leads))| {
+            let second = ws.get(1).copied().unwrap_or("");
+            let demonstrative = matches!(second, "that" | "this" | "which");
+            let (tie, skip) = match ws[0] {
+                "after" | "once" if demonstrative => (Tie::Written, 0),
+                "after" | "once" if ws.len() > 1 => (Tie::After, 1),
+                "before" if demonstrative => (Tie::BeforePrevious, 2),
+                "before" if ws.len() > 1 => (Tie::Before, 1),
+                "first" if k > 0 => (Tie::BeforePrevious, 1),
+                "but" if second == "first" && k > 0 => (Tie::BeforePrevious, 2),
+                _ => (Tie::Written, 0),
+            };
+            let mut skip = skip.min(ws.len().saturating_sub(1));
+            // "before you turn on the stove": the clause is the verb's.
+            if skip > 0 && ws.len() > skip + 1 && matches!(ws[skip], "you" | "we" | "i") {
+                skip += 1;
+            }
+            Piece {
+                text: ws[skip..].join(" "),
+                tie,
+                connective: ws[..skip]
+                    .iter()
+                    .filter(|w| !matches!(**w, "you" | "we" | "i"))
+                    .copied()
+                    .collect::<Vec<_>>()
+                    .join(" "),
+                leads,
+            }
+        })
+        .collect()
+}
+
+/// The clauses in the order the instruction performs them, with a note
+/// for each connective that orders one ("after X, Y", "Y after X",
+/// "before Y, X", "once X, Y", "Y; before that, X", "Y, but first X").
+/// An "after"/"once"/"before" clause that leads its sentence part
+/// qualifies the clause after it, else the one before it.
+fn split_clauses(instruction: &str) -> (Vec<String>, Vec<String>) {
+    let pieces = split_pieces(instruction);
+    let n = pieces.len();
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut notes = Vec::new();
+    for (i, p) in pieces.iter().enumerate() {
+        let main = match p.tie {
+            Tie::Written => continue,
+            Tie::BeforePrevious => i.checked_sub(1),
+            Tie::After | Tie::Before => {
+                if p.leads && i + 1 < n && pieces[i + 1].tie == Tie::Written {
+                    Some(i + 1)
+                } else if i > 0 {
+                    Some(i - 1)
+                } else if i + 1 < n {
+                    Some(i + 1)
+                } else {
+                    None
+                }
+            }
+        };
+        let Some(m) = main else { continue };
+        let first = p.tie != Tie::Before;
+        let at = |order: &[usize], x: usize| order.iter().position(|&y| y == x).unwrap_or(0);
+        let (ps, pm) = (at(&order, i), at(&order, m));
+        let moved = if first { ps > pm } else { ps < pm };
+        if moved {
+            order.remove(ps);
+            let pm = at(&order, m);
+            order.insert(if first { pm } else { pm + 1 }, i);
+        }
+        let (a, b) = if first { (i, m) } else { (m, i) };
+        notes.push(format!(
+            "clause order by '{}': '{}' before '{}' ({})",
+            p.connective,
+            pieces[a].text,
+            pieces[b].text,
+            if moved {
+                "not the written order"
+            } else {
+                "as written"
+            }
+        ));
+    }
+    (
+        order.into_iter().map(|i| pieces[i].text.clone()).collect(),
+        notes,
+    )
 }
 
 /// One noun phrase of a clause with the nodes its head noun spells.
@@ -1041,37 +1270,17 @@ fn fill_basin(
     nps: &[Np],
 ) -> Result<Option<Filled>, GoalError> {
     let outlets: Vec<usize> = (0..inp.graph.nodes.len())
-        .filter(|&n| has(inp, n, Fluent::Water) && drain_trigger(inp, n).is_none())
+        .filter(|&n| has(inp, n, Fluent::Water))
         .collect();
     for np in nps {
         let basins: Vec<usize> = np
             .nodes
             .iter()
             .copied()
-            .filter(|&n| !has(inp, n, Fluent::Water) || drain_trigger(inp, n).is_some())
+            .filter(|&n| !has(inp, n, Fluent::Water) || has(inp, n, Fluent::Drain))
             .collect();
         if basins.is_empty() {
             continue;
-        }
-        if let Some((b, (t, edge))) = basins
-            .iter()
-            .find_map(|&b| drain_trigger(inp, b).map(|t| (b, t)))
-        {
-            // "drain stopper button --activate--> sink": the stopper is the
-            // sink's drain, but the edge reads as running the sink's water.
-            return Err(GoalError::UngroundedClause {
-                instruction: instruction.to_string(),
-                clause: clause.to_string(),
-                intent: Intent::Fill.as_str().into(),
-                reason: format!(
-                    "{}'s drain is worked by {} (label {:?}, a drain), but edge {edge} from it activates {} itself, which reads as running its water, not closing its drain: never pressed to fill; write the edge to the drain node ({} → drain) or give an explicit goal",
-                    inp.graph.nodes[b].id,
-                    inp.graph.nodes[t].id,
-                    inp.graph.nodes[t].label,
-                    inp.graph.nodes[b].id,
-                    inp.graph.nodes[t].id
-                ),
-            });
         }
         let (set, mut evidence) =
             scene
@@ -1085,7 +1294,15 @@ fn fill_basin(
         let mut atoms = Vec::new();
         for &b in &set {
             for &o in &outlets {
-                if let Some(why) = scene.feeds(o, b) {
+                let why = if o == b {
+                    Some(format!(
+                        "{} is itself a water outlet",
+                        inp.graph.nodes[b].id
+                    ))
+                } else {
+                    scene.feeds(o, b)
+                };
+                if let Some(why) = why {
                     evidence.push(format!("water: {why}"));
                     picked.push(o);
                     atoms.push(GoalAtom {
@@ -1156,24 +1373,35 @@ fn fill_basin(
     Ok(None)
 }
 
-/// A drain-category node (a "drain stopper button") whose activate edge
-/// ends at `outlet`, with the edge's relation id: what it works is the
-/// outlet's drain, not its water.
-fn drain_trigger(inp: &GoalInput<'_>, outlet: usize) -> Option<(usize, String)> {
-    let id = &inp.graph.nodes[outlet].id;
-    inp.graph.edges.iter().find_map(|e| {
-        if e.functional != Some(momagraph_graph::FunctionalRelation::Activate)
-            || &e.object2.id != id
-        {
-            return None;
+/// Why a basin is its own drain: the edges that close it (a stopper's or a
+/// drain button's activate edge into the basin itself, as the edges phase
+/// reads it).
+fn own_drain(inp: &GoalInput<'_>, basin: usize) -> String {
+    let id = &inp.graph.nodes[basin].id;
+    let by: Vec<String> = inp
+        .graph
+        .edges
+        .iter()
+        .filter(|e| {
+            e.functional == Some(momagraph_graph::FunctionalRelation::Activate)
+                && &e.object2.id == id
+                && inp.index.get(e.object1.id.as_str()).is_some_and(|&t| {
+                    inp.cats[t]
+                        .categories
+                        .iter()
+                        .any(|c| c == "drain" || c == "plug")
+                })
+        })
+        .map(|e| format!("{} (edge {})", e.object1.id, e.relation_id))
+        .collect();
+    format!(
+        "{id}'s own drain, closed by {}",
+        if by.is_empty() {
+            "its drain edge".to_string()
+        } else {
+            by.join(", ")
         }
-        let t = *inp.index.get(e.object1.id.as_str())?;
-        inp.cats[t]
-            .categories
-            .iter()
-            .any(|c| c == "drain")
-            .then(|| (t, e.relation_id.clone()))
-    })
+    )
 }
 
 /// The drains to close to fill `basin`, fed by `outlets`: those of the
@@ -1191,6 +1419,10 @@ fn fill_drains(
         .collect();
     let mut out = Vec::new();
     for &d in &drains {
+        if d == basin {
+            out.push((d, own_drain(inp, d)));
+            continue;
+        }
         let why = std::iter::once(basin)
             .chain(outlets.iter().copied())
             .find_map(|x| scene.drains(d, x));
@@ -1850,7 +2082,7 @@ pub(crate) fn derive_staged(inp: &GoalInput<'_>) -> Result<(GoalPlan, Vec<Stage>
             instruction: instruction.clone(),
         })?;
     let scene = Scene::new(inp.graph, inp.index);
-    let mut clauses = split_clauses(&instruction);
+    let (mut clauses, order_notes) = split_clauses(&instruction);
     if clauses.is_empty() {
         clauses.push(instruction.to_lowercase());
     }
@@ -1874,7 +2106,10 @@ pub(crate) fn derive_staged(inp: &GoalInput<'_>) -> Result<(GoalPlan, Vec<Stage>
                 ),
             )),
             None => {
-                let lead = cw.iter().find(|w| !is_order_word(w));
+                let lead = cw
+                    .iter()
+                    .find(|w| !is_order_word(w))
+                    .map(|w| base_verb(w).to_string());
                 if let Some(v) = lead.filter(|v| UNSUPPORTED_VERBS.contains(&v.as_str())) {
                     return Err(GoalError::UngroundedClause {
                         instruction: instruction.clone(),
@@ -1932,7 +2167,7 @@ pub(crate) fn derive_staged(inp: &GoalInput<'_>) -> Result<(GoalPlan, Vec<Stage>
     }
     // States of one node that cannot both hold: an error naming the two
     // clauses, whatever their order (a goal is one final state).
-    let ordered = !single && orders_clauses(&instruction);
+    let ordered = !single && (orders_clauses(&instruction) || !order_notes.is_empty());
     for (i, si) in stages.iter().enumerate() {
         for sj in &stages[i..] {
             for a in &si.atoms {
@@ -1970,6 +2205,12 @@ pub(crate) fn derive_staged(inp: &GoalInput<'_>) -> Result<(GoalPlan, Vec<Stage>
             parts.join("; ")
         )
     };
+    if !single {
+        for n in &order_notes {
+            derivation.push_str("; ");
+            derivation.push_str(n);
+        }
+    }
     if !ignored.is_empty() {
         derivation.push_str(&format!(
             "; ignored (no verb, names no node): {}",

@@ -427,8 +427,51 @@ def stopper_sink(to_drain=True):
 
 n, e = stopper_sink()
 graph("bathroom_fill_sink_drain_stopper_button", "Fill the sink with water.", n, e)
+# The stopper button's activate edge ends at the sink itself: it closes the
+# sink's drain (the sink is its own drain), the faucet above it runs.
 n, e = stopper_sink(to_drain=False)
 graph("bathroom_fill_sink_stopper_activates_sink", "Fill the sink with water.", n, e)
+# The same with a plain "plug" (a power plug's label: into a basin it can
+# only be the drain's plug).
+n, e = stopper_sink(to_drain=False)
+n[1]["label"] = "plug"
+e[1]["object1"]["label"] = "plug"
+graph("bathroom_fill_sink_plug_activates_sink", "Fill the sink.", n, e)
+# A bathtub whose "drain button" activates the tub; its faucet is above it.
+n = [node("tub", "bathtub", box=((1.5, 0.0, 0.3), (1.6, 0.75, 0.55))),
+     node("tb1", "drain button", "part", "tub", ((0.8, 0.0, 0.58), (0.04, 0.04, 0.02))),
+     node("tf1", "bathtub faucet", box=((2.2, 0.0, 0.7), (0.2, 0.06, 0.06)), state={"water": "off"}),
+     node("th1", "handle", "part", "tf1", ((2.25, 0.0, 0.8), (0.05, 0.05, 0.08)))]
+e = [edge("w1", "activate", ("th1", "handle"), ("tf1", "bathtub faucet"), ["higher_than", "touching"], True),
+     edge("d1", "activate", ("tb1", "drain button"), ("tub", "bathtub"), ["touching"], True)]
+graph("bathroom_fill_bathtub_drain_button_activates_tub", "Fill the bathtub.", n, e)
+
+# --- a tap whose handle *controls* it: the water runs, nothing is switched --
+def kitchen_tap():
+    n = [node("sink", "kitchen sink", box=((1.0, 0.0, 0.85), (0.5, 0.6, 0.2))),
+         node("f1", "faucet", box=((1.2, 0.0, 1.05), (0.1, 0.05, 0.25)), state={"water": "off"}),
+         node("fh1", "faucet handle", "part", "f1", ((1.22, 0.0, 1.2), (0.05, 0.03, 0.06))),
+         node("l1", "ceiling light", box=((1.5, 0.5, 2.4), (0.3, 0.3, 0.1)), state={"power": "off"}),
+         node("sw1", "light switch", box=((0.6, 1.2, 1.2), (0.02, 0.08, 0.1)))]
+    e = [edge("c1", "control", ("fh1", "faucet handle"), ("f1", "faucet"), ["touching", "higher_than"], True),
+         edge("c2", "control", ("sw1", "light switch"), ("l1", "ceiling light"), ["lower_than", "far"])]
+    return n, e
+
+
+n, e = kitchen_tap()
+graph("kitchen_turn_on_tap_control_edge", "Turn on the kitchen tap.", n, e, "rotate", "water_flow_control")
+n, e = kitchen_tap()
+graph("kitchen_tap_control_edge_and_light", "Turn on the tap and the ceiling light.", n, e)
+
+# --- clause order by connective: after, before, once ------------------------
+for name, text in [
+    ("kitchen_after_drawer_burner", "After opening the top drawer, turn on the front right burner."),
+    ("kitchen_burner_after_drawer", "Turn on the front right burner after opening the top drawer."),
+    ("kitchen_before_burner_drawer", "Before turning on the front right burner, open the top drawer."),
+    ("kitchen_once_drawer_open_burner", "Once the top drawer is open, turn on the front right burner."),
+]:
+    n, e = stove_and_drawers()
+    graph(name, text, n, e)
 
 # --- ordinals without boxes: a chain of stated relations ---------------------
 n, e = drawers(boxes=False)

@@ -166,7 +166,17 @@ pub(crate) fn classify(cx: &Cx<'_>) -> Edges {
             }
             FunctionalRelation::OpenOrClose => Group::Door,
             FunctionalRelation::Activate => {
-                if cx.has_cat(b, "water_outlet") {
+                if cx.has_cat(b, "water_outlet")
+                    && (cx.has_cat(a, "drain") || cx.has_cat(a, "plug"))
+                {
+                    // "drain stopper button --activate--> sink": what a
+                    // stopper or plug works is the basin's drain.
+                    note = Some(format!(
+                        "{} is a drain's trigger (label {:?}): it closes and opens {}'s drain (read as close-drain, open-drain)",
+                        graph.nodes[a].id, graph.nodes[a].label, graph.nodes[b].id
+                    ));
+                    Group::Drain
+                } else if cx.has_cat(b, "water_outlet") {
                     Group::Water
                 } else if cx.has_cat(b, "drain") {
                     Group::Drain
