@@ -403,8 +403,19 @@ const PLUG_WORDS: &[&str] = &["plug", "connect", "charge"];
 fn is_determiner(w: &str) -> bool {
     matches!(
         w,
-        "the" | "a" | "an" | "both" | "all" | "every" | "each" | "my" | "your" | "its" | "this"
-            | "these" | "those"
+        "the"
+            | "a"
+            | "an"
+            | "both"
+            | "all"
+            | "every"
+            | "each"
+            | "my"
+            | "your"
+            | "its"
+            | "this"
+            | "these"
+            | "those"
     )
 }
 
@@ -715,10 +726,7 @@ const GERUNDS: &[(&str, &str)] = &[
 
 /// A verb's base form: a known gerund's base, else the word itself.
 fn base_verb(w: &str) -> &str {
-    GERUNDS
-        .iter()
-        .find(|(g, _)| *g == w)
-        .map_or(w, |(_, b)| b)
+    GERUNDS.iter().find(|(g, _)| *g == w).map_or(w, |(_, b)| b)
 }
 
 /// Whether `w` (lowercase) reads as a verb the compiler knows, or one of
@@ -778,7 +786,15 @@ fn split_pieces(instruction: &str) -> Vec<Piece> {
         let only_connective = ws.iter().all(|w| {
             matches!(
                 *w,
-                "first" | "but" | "before" | "after" | "once" | "that" | "this" | "next" | "finally"
+                "first"
+                    | "but"
+                    | "before"
+                    | "after"
+                    | "once"
+                    | "that"
+                    | "this"
+                    | "next"
+                    | "finally"
             )
         });
         if only_connective {
@@ -2229,4 +2245,87 @@ pub(crate) fn derive_staged(inp: &GoalInput<'_>) -> Result<(GoalPlan, Vec<Stage>
         groundings,
     };
     Ok((plan, if ordered { stages } else { Vec::new() }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn order(instruction: &str) -> Vec<String> {
+        split_clauses(instruction).0
+    }
+
+    #[test]
+    fn after_before_and_once_put_the_clauses_in_the_performed_order() {
+        for (text, want) in [
+            (
+                "Open the fridge, then turn on the lamp.",
+                ["open the fridge", "turn on the lamp"],
+            ),
+            (
+                "Turn on the lamp after you open the fridge.",
+                ["open the fridge", "turn on the lamp"],
+            ),
+            (
+                "Turn on the lamp. Before that, open the fridge.",
+                ["open the fridge", "turn on the lamp"],
+            ),
+            (
+                "Turn on the lamp, but first open the fridge.",
+                ["open the fridge", "turn on the lamp"],
+            ),
+            (
+                "Before turning on the lamp, open the fridge.",
+                ["open the fridge", "turning on the lamp"],
+            ),
+            (
+                "Open the fridge before you turn on the lamp.",
+                ["open the fridge", "turn on the lamp"],
+            ),
+        ] {
+            assert_eq!(order(text), want, "{text}");
+        }
+        assert_eq!(
+            order("After opening the fridge, turn on the lamp."),
+            ["opening the fridge", "turn on the lamp"]
+        );
+        assert_eq!(
+            order("Once the fridge is open, turn on the lamp."),
+            ["the fridge is open", "turn on the lamp"]
+        );
+        let (_, notes) = split_clauses("Turn on the lamp after you open the fridge.");
+        assert_eq!(
+            notes,
+            [
+                "clause order by 'after': 'open the fridge' before 'turn on the lamp' (not the written order)"
+            ]
+        );
+    }
+
+    #[test]
+    fn a_connective_without_a_verb_after_it_splits_nothing() {
+        // "before the window" is where, not when; "after that" keeps the
+        // written order.
+        assert_eq!(
+            order("Turn on the lamp before the window."),
+            ["turn on the lamp before the window"]
+        );
+        let (c, notes) = split_clauses("Open the fridge. After that, turn on the lamp.");
+        assert_eq!(c, ["open the fridge", "after that turn on the lamp"]);
+        assert!(notes.is_empty());
+    }
+
+    #[test]
+    fn gerunds_are_verbs_and_verb_words_after_a_determiner_are_nouns() {
+        let w = |s: &str| words(s);
+        assert_eq!(
+            intent_from_words(&w("opening the fridge")).map(|x| x.0),
+            Some(Intent::Open)
+        );
+        assert_eq!(intent_from_words(&w("the ceiling light")), None);
+        assert_eq!(
+            intent_from_words(&w("light the burner")).map(|x| x.0),
+            Some(Intent::On)
+        );
+    }
 }

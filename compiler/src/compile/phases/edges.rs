@@ -291,7 +291,13 @@ mod tests {
             got,
             [(Group::Water, "activates"), (Group::Switch, "controls")]
         );
-        assert!(e.uses[0].note.as_deref().unwrap().contains("f is a water outlet"));
+        assert!(
+            e.uses[0]
+                .note
+                .as_deref()
+                .unwrap()
+                .contains("f is a water outlet")
+        );
         assert!(e.uses[1].note.is_none());
     }
 
