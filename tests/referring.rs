@@ -410,7 +410,11 @@ fn connectives_order_the_clauses_and_the_trace_says_so() {
             "not the written order"
         };
         let note = format!("clause order by '{connective}': '{first}' before '{then}' ({how})");
-        assert!(goal.derivation.contains(&note), "{name}: {}", goal.derivation);
+        assert!(
+            goal.derivation.contains(&note),
+            "{name}: {}",
+            goal.derivation
+        );
         let carried = format!("order '{first}' before '{then}': not carried");
         assert!(
             goal.derivation.contains(&carried),
