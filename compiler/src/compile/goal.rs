@@ -1009,6 +1009,21 @@ fn ground_clause(
                     intent: intent.as_str().into(),
                     reason,
                 })?;
+            if found.is_empty() && !has(inp, o, Fluent::Drain) {
+                if let Some(by) = drain_edges_into(inp, o).first() {
+                    // The edges phase left the stopper's edge out: it would
+                    // read as running the water the handle runs.
+                    return Err(GoalError::UngroundedClause {
+                        instruction: instruction.to_string(),
+                        clause: clause.to_string(),
+                        intent: intent.as_str().into(),
+                        reason: format!(
+                            "{}'s drain is worked by {by}, but {} also runs its water, and one node cannot tell the drain's trigger from the water's: never pressed to fill; write the drain as its own node (stopper → drain, drain part_of {})",
+                            inp.graph.nodes[o].id, inp.graph.nodes[o].id, inp.graph.nodes[o].id
+                        ),
+                    });
+                }
+            }
             for (d, why) in found {
                 let a = GoalAtom {
                     predicate: "drain-closed",
@@ -1394,8 +1409,22 @@ fn fill_basin(
 /// reads it).
 fn own_drain(inp: &GoalInput<'_>, basin: usize) -> String {
     let id = &inp.graph.nodes[basin].id;
-    let by: Vec<String> = inp
-        .graph
+    let by = drain_edges_into(inp, basin);
+    format!(
+        "{id}'s own drain, closed by {}",
+        if by.is_empty() {
+            "its drain edge".to_string()
+        } else {
+            by.join(", ")
+        }
+    )
+}
+
+/// The activate edges from a drain's trigger (a stopper, drain button or
+/// plug) into `basin`, as `trigger (edge id)`.
+fn drain_edges_into(inp: &GoalInput<'_>, basin: usize) -> Vec<String> {
+    let id = &inp.graph.nodes[basin].id;
+    inp.graph
         .edges
         .iter()
         .filter(|e| {
@@ -1409,15 +1438,7 @@ fn own_drain(inp: &GoalInput<'_>, basin: usize) -> String {
                 })
         })
         .map(|e| format!("{} (edge {})", e.object1.id, e.relation_id))
-        .collect();
-    format!(
-        "{id}'s own drain, closed by {}",
-        if by.is_empty() {
-            "its drain edge".to_string()
-        } else {
-            by.join(", ")
-        }
-    )
+        .collect()
 }
 
 /// The drains to close to fill `basin`, fed by `outlets`: those of the

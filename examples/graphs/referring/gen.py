@@ -446,6 +446,25 @@ e = [edge("w1", "activate", ("th1", "handle"), ("tf1", "bathtub faucet"), ["high
      edge("d1", "activate", ("tb1", "drain button"), ("tub", "bathtub"), ["touching"], True)]
 graph("bathroom_fill_bathtub_drain_button_activates_tub", "Fill the bathtub.", n, e)
 
+# A sink that is its own water outlet (its handle's edge ends at it) and
+# whose stopper's edge ends at it too: one node cannot tell the two
+# triggers apart, so the stopper's edge is left out. Filling fails (never
+# the handle pressed to close the drain); running the water turns the
+# handle, never the stopper.
+def sink_handle_and_stopper():
+    n = [node("sink", "sink", box=((1.0, 0.0, 0.8), (0.5, 0.45, 0.2)), state={"water": "off"}),
+         node("sh1", "handle", "part", "sink", ((1.2, 0.0, 0.95), (0.05, 0.03, 0.05))),
+         node("st1", "sink stopper", "part", "sink", ((1.0, 0.0, 0.72), (0.05, 0.05, 0.02)))]
+    e = [edge("w1", "activate", ("sh1", "handle"), ("sink", "sink"), ["higher_than", "touching"], True),
+         edge("d1", "activate", ("st1", "sink stopper"), ("sink", "sink"), ["touching"], True)]
+    return n, e
+
+
+n, e = sink_handle_and_stopper()
+graph("bathroom_fill_sink_handle_and_stopper_on_sink", "Fill the sink.", n, e)
+n, e = sink_handle_and_stopper()
+graph("bathroom_run_sink_handle_and_stopper_on_sink", "Turn on the sink.", n, e)
+
 # --- a tap whose handle *controls* it: the water runs, nothing is switched --
 def kitchen_tap():
     n = [node("sink", "kitchen sink", box=((1.0, 0.0, 0.85), (0.5, 0.6, 0.2))),

@@ -244,6 +244,34 @@ pub(crate) fn classify(cx: &Cx<'_>) -> Edges {
             note,
         });
     }
+    // A basin whose water some trigger runs and whose drain a stopper
+    // works would have both as `(activates T basin)`: the planner could
+    // press the stopper to run the water, or turn the handle to close the
+    // drain. The stopper's edge is left out (the water's stays).
+    let runs_water: Vec<usize> = out
+        .uses
+        .iter()
+        .filter(|u| u.group == Group::Water)
+        .map(|u| u.target)
+        .collect();
+    let (keep, clash): (Vec<Use>, Vec<Use>) = std::mem::take(&mut out.uses)
+        .into_iter()
+        .partition(|u| !(u.group == Group::Drain && runs_water.contains(&u.target)));
+    out.uses = keep;
+    for u in clash {
+        let e = &graph.edges[u.edge];
+        out.unused.push(UnusedEdge {
+            edge: e.relation_id.clone(),
+            relation: u.rel.as_str().into(),
+            reason: format!(
+                "{} works {}'s drain, but another edge runs {}'s water and both would read as (activates _ {}): the two cannot be told apart on one node; write the drain as its own node",
+                graph.nodes[u.trigger].id,
+                graph.nodes[u.target].id,
+                graph.nodes[u.target].id,
+                graph.nodes[u.target].id
+            ),
+        });
+    }
     out
 }
 
@@ -299,6 +327,54 @@ mod tests {
                 .contains("f is a water outlet")
         );
         assert!(e.uses[1].note.is_none());
+    }
+
+    #[test]
+    fn a_stopper_into_a_basin_works_its_drain_unless_the_basin_runs_water_too() {
+        let sink = |with_handle: bool| {
+            let handle = if with_handle {
+                r#",{"relation_id": "w1", "functional_relationship": "activate",
+                     "object1": {"id": "h", "label": "handle"}, "object2": {"id": "sink", "label": "sink"},
+                     "spatial_relations": ["touching"], "is_touching": true}"#
+            } else {
+                ""
+            };
+            testing::graph(&format!(
+                r#"{{"task_instruction": "Fill the sink.",
+                  "nodes": [{{"id": "sink", "label": "sink"}},
+                            {{"id": "h", "label": "handle", "kind": "part", "part_of": "sink"}},
+                            {{"id": "b", "label": "drain stopper button", "kind": "part", "part_of": "sink"}}],
+                  "edges": [{{"relation_id": "d1", "functional_relationship": "activate",
+                             "object1": {{"id": "b", "label": "drain stopper button"}}, "object2": {{"id": "sink", "label": "sink"}},
+                             "spatial_relations": ["touching"], "is_touching": true}}{handle}]}}"#
+            ))
+        };
+        let g = sink(false);
+        let cx = Cx::new(&g, testing::opts()).unwrap();
+        let e = classify(&cx);
+        assert_eq!(e.uses.len(), 1);
+        assert_eq!(
+            (e.uses[0].group, e.uses[0].predicate),
+            (Group::Drain, "activates")
+        );
+        assert!(
+            e.uses[0]
+                .note
+                .as_deref()
+                .unwrap()
+                .contains("closes and opens sink's drain")
+        );
+        // With the handle running the sink's water, the stopper's edge would
+        // let either trigger do either job: it is left out.
+        let g = sink(true);
+        let cx = Cx::new(&g, testing::opts()).unwrap();
+        let e = classify(&cx);
+        let used: Vec<(Group, String)> =
+            e.uses.iter().map(|u| (u.group, cx.id(u.trigger))).collect();
+        assert_eq!(used, [(Group::Water, "h".to_string())]);
+        assert_eq!(e.unused.len(), 1);
+        assert_eq!(e.unused[0].edge, "d1");
+        assert!(e.unused[0].reason.contains("cannot be told apart"));
     }
 
     #[test]
