@@ -1834,6 +1834,31 @@ fn ground_targets(
                 .collect();
             via_parts = true;
         }
+        let mut via_trigger = Vec::new();
+        if cands.is_empty() && matches!(intent, Intent::Open | Intent::Close) {
+            // "plug the drain" where the stopper's edge ends at the basin:
+            // the basin's own drain.
+            for e in &inp.graph.edges {
+                let (Some(&t), Some(&b)) = (
+                    inp.index.get(e.object1.id.as_str()),
+                    inp.index.get(e.object2.id.as_str()),
+                ) else {
+                    continue;
+                };
+                if e.functional == Some(momagraph_graph::FunctionalRelation::Activate)
+                    && np.nodes.contains(&t)
+                    && has(inp, b, Fluent::Drain)
+                    && !cands.contains(&b)
+                {
+                    cands.push(b);
+                    via_trigger.push(format!(
+                        "{} works {}'s own drain (edge {})",
+                        inp.graph.nodes[t].id, inp.graph.nodes[b].id, e.relation_id
+                    ));
+                }
+            }
+            cands.sort_unstable();
+        }
         if cands.is_empty() {
             inert.push((np.phrase.text.clone(), np.nodes.clone()));
             continue;
@@ -1846,7 +1871,10 @@ fn ground_targets(
                     error: Box::new(error),
                 }
             })?;
-        if via_parts {
+        if !via_trigger.is_empty() {
+            via_trigger.extend(evidence);
+            evidence = via_trigger;
+        } else if via_parts {
             evidence.insert(
                 0,
                 format!(

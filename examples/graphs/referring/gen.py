@@ -431,6 +431,10 @@ graph("bathroom_fill_sink_drain_stopper_button", "Fill the sink with water.", n,
 # sink's drain (the sink is its own drain), the faucet above it runs.
 n, e = stopper_sink(to_drain=False)
 graph("bathroom_fill_sink_stopper_activates_sink", "Fill the sink with water.", n, e)
+# "Plug the drain": the drain is the stopper button's, whose edge ends at
+# the sink: the sink's own drain is closed by pressing it.
+n, e = stopper_sink(to_drain=False)
+graph("bathroom_plug_drain_stopper_activates_sink", "Plug the drain.", n, e)
 # The same with a plain "plug" (a power plug's label: into a basin it can
 # only be the drain's plug).
 n, e = stopper_sink(to_drain=False)
