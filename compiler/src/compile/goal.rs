@@ -819,7 +819,13 @@ fn split_pieces(instruction: &str) -> Vec<Piece> {
                 "but" if second == "first" && k > 0 => (Tie::BeforePrevious, 2),
                 _ => (Tie::Written, 0),
             };
-            let mut skip = skip.min(ws.len().saturating_sub(1));
+            // A connective with no clause after it orders nothing.
+            let (tie, skip) = if skip >= ws.len() {
+                (Tie::Written, 0)
+            } else {
+                (tie, skip)
+            };
+            let mut skip = skip;
             // "before you turn on the stove": the clause is the verb's.
             if skip > 0 && ws.len() > skip + 1 && matches!(ws[skip], "you" | "we" | "i") {
                 skip += 1;
@@ -2361,6 +2367,9 @@ mod tests {
         );
         let (c, notes) = split_clauses("Open the fridge. After that, turn on the lamp.");
         assert_eq!(c, ["open the fridge", "after that turn on the lamp"]);
+        assert!(notes.is_empty());
+        let (c, notes) = split_clauses("Turn on the lamp, first.");
+        assert_eq!(c, ["turn on the lamp", "first"]);
         assert!(notes.is_empty());
     }
 
