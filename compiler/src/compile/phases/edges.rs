@@ -149,6 +149,15 @@ pub(crate) fn classify(cx: &Cx<'_>) -> Edges {
                 }
                 match (rel, cx.portable(a)) {
                     (FunctionalRelation::Control, true) => Group::Remote,
+                    // A handle that controls a tap runs its water: there is
+                    // nothing to switch on.
+                    (FunctionalRelation::Control, false) if cx.has_cat(b, "water_outlet") => {
+                        note = Some(format!(
+                            "{} is a water outlet: {} controls its water (read as activate: turn-on-water, turn-off-water)",
+                            graph.nodes[b].id, graph.nodes[a].id
+                        ));
+                        Group::Water
+                    }
                     (FunctionalRelation::Control, false) => Group::Switch,
                     (_, true) => Group::RemoteKnob,
                     (_, false) if cx.has_cat(b, "burner") => Group::Burner,
@@ -157,7 +166,17 @@ pub(crate) fn classify(cx: &Cx<'_>) -> Edges {
             }
             FunctionalRelation::OpenOrClose => Group::Door,
             FunctionalRelation::Activate => {
-                if cx.has_cat(b, "water_outlet") {
+                if cx.has_cat(b, "water_outlet")
+                    && (cx.has_cat(a, "drain") || cx.has_cat(a, "plug"))
+                {
+                    // "drain stopper button --activate--> sink": what a
+                    // stopper or plug works is the basin's drain.
+                    note = Some(format!(
+                        "{} is a drain's trigger (label {:?}): it closes and opens {}'s drain (read as close-drain, open-drain)",
+                        graph.nodes[a].id, graph.nodes[a].label, graph.nodes[b].id
+                    ));
+                    Group::Drain
+                } else if cx.has_cat(b, "water_outlet") {
                     Group::Water
                 } else if cx.has_cat(b, "drain") {
                     Group::Drain
@@ -202,7 +221,12 @@ pub(crate) fn classify(cx: &Cx<'_>) -> Edges {
             )));
             continue;
         }
-        let predicate = relation_predicate(rel);
+        // The water schemas read `activates`, whichever relation chose them.
+        let predicate = if group == Group::Water {
+            "activates"
+        } else {
+            relation_predicate(rel)
+        };
         if let Some(first) = seen_keys.get(&(predicate, a, b)) {
             out.unused
                 .push(reject(format!("duplicate of edge {first}")));
@@ -218,6 +242,34 @@ pub(crate) fn classify(cx: &Cx<'_>) -> Edges {
             group,
             predicate,
             note,
+        });
+    }
+    // A basin whose water some trigger runs and whose drain a stopper
+    // works would have both as `(activates T basin)`: the planner could
+    // press the stopper to run the water, or turn the handle to close the
+    // drain. The stopper's edge is left out (the water's stays).
+    let runs_water: Vec<usize> = out
+        .uses
+        .iter()
+        .filter(|u| u.group == Group::Water)
+        .map(|u| u.target)
+        .collect();
+    let (keep, clash): (Vec<Use>, Vec<Use>) = std::mem::take(&mut out.uses)
+        .into_iter()
+        .partition(|u| !(u.group == Group::Drain && runs_water.contains(&u.target)));
+    out.uses = keep;
+    for u in clash {
+        let e = &graph.edges[u.edge];
+        out.unused.push(UnusedEdge {
+            edge: e.relation_id.clone(),
+            relation: u.rel.as_str().into(),
+            reason: format!(
+                "{} works {}'s drain, but another edge runs {}'s water and both would read as (activates _ {}): the two cannot be told apart on one node; write the drain as its own node",
+                graph.nodes[u.trigger].id,
+                graph.nodes[u.target].id,
+                graph.nodes[u.target].id,
+                graph.nodes[u.target].id
+            ),
         });
     }
     out
@@ -245,6 +297,84 @@ mod tests {
         let g = testing::graph(TV);
         let cx = Cx::new(&g, testing::opts()).unwrap();
         assert_eq!(classify(&cx).uses[0].group, Group::Remote);
+    }
+
+    #[test]
+    fn a_handle_that_controls_a_tap_runs_its_water() {
+        let g = testing::graph(
+            r#"{"task_instruction": "Turn on the kitchen tap.",
+              "nodes": [{"id": "h", "label": "faucet handle"}, {"id": "f", "label": "faucet"},
+                        {"id": "s", "label": "light switch"}, {"id": "l", "label": "lamp"}],
+              "edges": [{"relation_id": "e1", "functional_relationship": "control",
+                         "object1": {"id": "h", "label": "faucet handle"}, "object2": {"id": "f", "label": "faucet"},
+                         "spatial_relations": ["touching"], "is_touching": true},
+                        {"relation_id": "e2", "functional_relationship": "control",
+                         "object1": {"id": "s", "label": "light switch"}, "object2": {"id": "l", "label": "lamp"},
+                         "spatial_relations": ["far"], "is_touching": false}]}"#,
+        );
+        let cx = Cx::new(&g, testing::opts()).unwrap();
+        let e = classify(&cx);
+        let got: Vec<(Group, &str)> = e.uses.iter().map(|u| (u.group, u.predicate)).collect();
+        assert_eq!(
+            got,
+            [(Group::Water, "activates"), (Group::Switch, "controls")]
+        );
+        assert!(
+            e.uses[0]
+                .note
+                .as_deref()
+                .unwrap()
+                .contains("f is a water outlet")
+        );
+        assert!(e.uses[1].note.is_none());
+    }
+
+    #[test]
+    fn a_stopper_into_a_basin_works_its_drain_unless_the_basin_runs_water_too() {
+        let sink = |with_handle: bool| {
+            let handle = if with_handle {
+                r#",{"relation_id": "w1", "functional_relationship": "activate",
+                     "object1": {"id": "h", "label": "handle"}, "object2": {"id": "sink", "label": "sink"},
+                     "spatial_relations": ["touching"], "is_touching": true}"#
+            } else {
+                ""
+            };
+            testing::graph(&format!(
+                r#"{{"task_instruction": "Fill the sink.",
+                  "nodes": [{{"id": "sink", "label": "sink"}},
+                            {{"id": "h", "label": "handle", "kind": "part", "part_of": "sink"}},
+                            {{"id": "b", "label": "drain stopper button", "kind": "part", "part_of": "sink"}}],
+                  "edges": [{{"relation_id": "d1", "functional_relationship": "activate",
+                             "object1": {{"id": "b", "label": "drain stopper button"}}, "object2": {{"id": "sink", "label": "sink"}},
+                             "spatial_relations": ["touching"], "is_touching": true}}{handle}]}}"#
+            ))
+        };
+        let g = sink(false);
+        let cx = Cx::new(&g, testing::opts()).unwrap();
+        let e = classify(&cx);
+        assert_eq!(e.uses.len(), 1);
+        assert_eq!(
+            (e.uses[0].group, e.uses[0].predicate),
+            (Group::Drain, "activates")
+        );
+        assert!(
+            e.uses[0]
+                .note
+                .as_deref()
+                .unwrap()
+                .contains("closes and opens sink's drain")
+        );
+        // With the handle running the sink's water, the stopper's edge would
+        // let either trigger do either job: it is left out.
+        let g = sink(true);
+        let cx = Cx::new(&g, testing::opts()).unwrap();
+        let e = classify(&cx);
+        let used: Vec<(Group, String)> =
+            e.uses.iter().map(|u| (u.group, cx.id(u.trigger))).collect();
+        assert_eq!(used, [(Group::Water, "h".to_string())]);
+        assert_eq!(e.unused.len(), 1);
+        assert_eq!(e.unused[0].edge, "d1");
+        assert!(e.unused[0].reason.contains("cannot be told apart"));
     }
 
     #[test]
