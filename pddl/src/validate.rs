@@ -390,16 +390,18 @@ impl<'t> Validator<'t> {
                 for ax in rules {
                     let mut heads = Vec::new();
                     let mut env: Vec<Binding<'t>> = Vec::new();
-                    let context = format!("derived predicate {}", ax.predicate);
                     let head = head_terms(ax);
+                    let mut key = Vec::with_capacity(head.len() + 1);
                     self.bindings(&ax.params, &mut env, &mut |env| {
-                        let key = self.ground_key(&ax.predicate, &head, env)?;
+                        self.write_key(&ax.predicate, &head, env, &mut key)?;
                         if !atoms.contains(&key) && self.eval(&ax.body, env, atoms)? {
-                            heads.push(key);
+                            heads.push(key.clone());
                         }
                         Ok(true)
                     })
-                    .map_err(|e| self.eval_error(e, &context, 0, ""))?;
+                    .map_err(|e| {
+                        self.eval_error(e, &format!("derived predicate {}", ax.predicate), 0, "")
+                    })?;
                     for k in heads {
                         changed |= atoms.insert(k);
                     }
@@ -578,7 +580,7 @@ impl<'t> Validator<'t> {
                 Some((_, id)) => Ok(*id),
                 None => Err(EvalError::Unbound(v.as_str().to_string())),
             },
-            Term::Const(c) => Ok(self.objects.get_index_of(&c.key()).map(|i| i as ObjId)),
+            Term::Const(c) => Ok(index_of(&self.objects, c).map(|i| i as ObjId)),
         }
     }
 
@@ -589,17 +591,47 @@ impl<'t> Validator<'t> {
         env: &[Binding<'t>],
     ) -> Result<Key, EvalError> {
         let mut key = Vec::with_capacity(args.len() + 1);
-        key.push(
-            self.symbols
-                .get_index_of(&symbol.key())
-                .unwrap_or(usize::MAX) as u32,
-        );
+        self.write_key(symbol, args, env, &mut key)?;
+        Ok(key)
+    }
+
+    /// Writes the key of `symbol` applied to `args` under `env` into `key`
+    /// (cleared first).
+    fn write_key(
+        &self,
+        symbol: &Name,
+        args: &[Term],
+        env: &[Binding<'t>],
+        key: &mut Vec<u32>,
+    ) -> Result<(), EvalError> {
+        key.clear();
+        key.push(index_of(&self.symbols, symbol).unwrap_or(usize::MAX) as u32);
         for t in args {
             // Interning in `new` makes every constant known; a quantified
             // variable printed as `?x` never reaches evaluation.
             key.push(self.term(t, env)?.unwrap_or(u32::MAX));
         }
-        Ok(key)
+        Ok(())
+    }
+
+    /// Whether the ground atom `a` under `env` is in `atoms`, without
+    /// allocating a key for atoms of up to 7 arguments.
+    fn holds(
+        &self,
+        a: &Atom,
+        env: &[Binding<'t>],
+        atoms: &FxHashSet<Key>,
+    ) -> Result<bool, EvalError> {
+        const MAX: usize = 8;
+        if a.args.len() >= MAX {
+            return Ok(atoms.contains(&self.ground_key(&a.predicate, &a.args, env)?));
+        }
+        let mut buf = [0u32; MAX];
+        buf[0] = index_of(&self.symbols, &a.predicate).unwrap_or(usize::MAX) as u32;
+        for (slot, t) in buf[1..].iter_mut().zip(&a.args) {
+            *slot = self.term(t, env)?.unwrap_or(u32::MAX);
+        }
+        Ok(atoms.contains(&buf[..=a.args.len()]))
     }
 
     fn eval(
@@ -609,7 +641,7 @@ impl<'t> Validator<'t> {
         atoms: &FxHashSet<Key>,
     ) -> Result<bool, EvalError> {
         Ok(match f {
-            Formula::Atom(a) => atoms.contains(&self.ground_key(&a.predicate, &a.args, env)?),
+            Formula::Atom(a) => self.holds(a, env, atoms)?,
             Formula::Eq(a, b) => self.term(a, env)? == self.term(b, env)?,
             Formula::Not(g) => !self.eval(g, env, atoms)?,
             Formula::And(gs) => {
@@ -659,7 +691,7 @@ impl<'t> Validator<'t> {
         let Some((first, rest)) = vars.split_first() else {
             return visit(env);
         };
-        for id in self.objects_of(&first.ty) {
+        for &id in self.objects_of(&first.ty).iter() {
             env.push((&first.name, Some(id)));
             let go_on = self.bindings(rest, env, visit);
             env.pop();
@@ -670,9 +702,16 @@ impl<'t> Validator<'t> {
         Ok(true)
     }
 
-    fn objects_of(&self, ty: &Type) -> Vec<ObjId> {
+    fn objects_of(&self, ty: &Type) -> std::borrow::Cow<'_, [ObjId]> {
+        use std::borrow::Cow;
         match ty {
-            Type::Named(n) => self.by_type.get(&n.key()).cloned().unwrap_or_default(),
+            Type::Named(n) => Cow::Borrowed(
+                match lowercase(n) {
+                    Some(k) => self.by_type.get(k),
+                    None => self.by_type.get(&n.key()),
+                }
+                .map_or(&[][..], Vec::as_slice),
+            ),
             Type::Either(ns) => {
                 let mut ids: Vec<ObjId> = ns
                     .iter()
@@ -682,7 +721,7 @@ impl<'t> Validator<'t> {
                     .collect();
                 ids.sort_unstable();
                 ids.dedup();
-                ids
+                Cow::Owned(ids)
             }
         }
     }
@@ -950,6 +989,21 @@ fn rule_groups(domain: &Domain) -> Vec<(Vec<&crate::Axiom>, bool)> {
         out.push((rules, recursive));
     }
     out
+}
+
+/// The text of `name` when it is already lowercase (its key, without
+/// allocating one).
+fn lowercase(name: &Name) -> Option<&str> {
+    let t = name.as_str();
+    (!t.bytes().any(|b| b.is_ascii_uppercase())).then_some(t)
+}
+
+/// The index of `name`'s key in an interner keyed by lowercase text.
+fn index_of<V>(map: &IndexMap<String, V, FxBuildHasher>, name: &Name) -> Option<usize> {
+    match lowercase(name) {
+        Some(k) => map.get_index_of(k),
+        None => map.get_index_of(&name.key()),
+    }
 }
 
 /// The head of a `:derived` rule as terms (its variables).

@@ -249,11 +249,28 @@ impl Axioms {
     }
 
     fn run<B: Bits + ?Sized>(&self, s: &mut B) {
+        // The counters and the queue reuse one buffer per thread: an
+        // evaluation per generated state should not allocate.
+        thread_local! {
+            static SCRATCH: std::cell::RefCell<(Vec<u32>, Vec<FactId>)> =
+                const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
+        }
+        SCRATCH.with(|scratch| match scratch.try_borrow_mut() {
+            Ok(mut b) => {
+                let (count, queue) = &mut *b;
+                self.run_with(s, count, queue);
+            }
+            Err(_) => self.run_with(s, &mut Vec::new(), &mut Vec::new()),
+        });
+    }
+
+    fn run_with<B: Bits + ?Sized>(&self, s: &mut B, count: &mut Vec<u32>, queue: &mut Vec<FactId>) {
         for &d in &self.derived {
             s.put(d, false);
         }
-        let mut count = self.pending.clone();
-        let mut queue: Vec<FactId> = Vec::new();
+        count.clear();
+        count.extend_from_slice(&self.pending);
+        queue.clear();
         for k in 0..self.layer_start.len().saturating_sub(1) {
             let range = self.layer_start[k]..self.layer_start[k + 1];
             for ((c, n), r) in self.fixed[range.clone()]

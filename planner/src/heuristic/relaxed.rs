@@ -55,6 +55,11 @@ pub(crate) struct RelaxedTask {
     pub num_real_ops: usize,
     /// Per fact, whether it is derived (empty without axioms).
     pub derived: Vec<bool>,
+    /// Per relaxed operator, its number of preconditions (the counters an
+    /// exploration starts from).
+    pub pre_len: Vec<u32>,
+    /// The relaxed operators without preconditions.
+    pub no_pre: Vec<u32>,
 }
 
 impl RelaxedTask {
@@ -161,7 +166,13 @@ impl RelaxedTask {
         let integral = ops
             .iter()
             .all(|r| r.cost.fract() == 0.0 && r.cost >= 0.0 && r.cost < 1e6);
+        let pre_len = ops.iter().map(|r| r.pre.len() as u32).collect();
+        let no_pre = (0..ops.len() as u32)
+            .filter(|&i| ops[i as usize].pre.is_empty())
+            .collect();
         RelaxedTask {
+            pre_len,
+            no_pre,
             ops,
             pre_of,
             goal_mask,
@@ -360,27 +371,25 @@ impl RelaxedHeuristic {
         self.fact_cost.fill(f64::INFINITY);
         self.supporter.fill(NONE);
         self.heap.clear();
-        for (i, r) in rt.ops.iter().enumerate() {
-            self.unsat[i] = r.pre.len() as u32;
-            self.op_cost[i] = 0.0;
-        }
+        self.unsat.copy_from_slice(&rt.pre_len);
+        self.op_cost.fill(0.0);
         rt.true_in(state, &mut self.init);
         for &f in &self.init {
             self.fact_cost[f as usize] = 0.0;
             self.heap.push(0.0, f);
         }
-        for (i, r) in rt.ops.iter().enumerate() {
-            if r.pre.is_empty() {
-                for &e in &r.eff {
-                    let c = r.cost;
-                    if c < self.fact_cost[e as usize] {
-                        self.fact_cost[e as usize] = c;
-                        self.supporter[e as usize] = i as u32;
-                        self.heap.push(c, e);
-                    }
+        for &i in &rt.no_pre {
+            let r = &rt.ops[i as usize];
+            for &e in &r.eff {
+                let c = r.cost;
+                if c < self.fact_cost[e as usize] {
+                    self.fact_cost[e as usize] = c;
+                    self.supporter[e as usize] = i;
+                    self.heap.push(c, e);
                 }
             }
         }
+        let max = self.kind == RelaxedKind::Max;
         if rt.goal.is_empty() {
             return true;
         }
@@ -402,9 +411,10 @@ impl RelaxedHeuristic {
             }
             for &oi in &rt.pre_of[f as usize] {
                 let oi = oi as usize;
-                self.op_cost[oi] = match self.kind {
-                    RelaxedKind::Max => self.op_cost[oi].max(c),
-                    _ => self.op_cost[oi] + c,
+                self.op_cost[oi] = if max {
+                    self.op_cost[oi].max(c)
+                } else {
+                    self.op_cost[oi] + c
                 };
                 self.unsat[oi] -= 1;
                 if self.unsat[oi] == 0 {
