@@ -394,16 +394,24 @@ impl RelaxedHeuristic {
             return true;
         }
         let mut goals_left = rt.goal.len();
+        // Plain slices in the loop: the compiler keeps them in registers
+        // instead of reloading each field through `self` on every step.
+        let fact_cost = &mut self.fact_cost[..];
+        let supporter = &mut self.supporter[..];
+        let unsat = &mut self.unsat[..];
+        let op_cost = &mut self.op_cost[..];
+        let goal_done = &mut self.goal_done[..];
+        let heap = &mut self.heap;
         for &g in &rt.goal {
-            self.goal_done[g as usize] = false;
+            goal_done[g as usize] = false;
         }
-        while let Some((k, f)) = self.heap.pop() {
-            let c = self.fact_cost[f as usize];
+        while let Some((k, f)) = heap.pop() {
+            let c = fact_cost[f as usize];
             if c != k {
                 continue;
             }
-            if rt.goal_mask[f as usize] && !self.goal_done[f as usize] {
-                self.goal_done[f as usize] = true;
+            if rt.goal_mask[f as usize] && !goal_done[f as usize] {
+                goal_done[f as usize] = true;
                 goals_left -= 1;
                 if goals_left == 0 {
                     return true;
@@ -411,20 +419,21 @@ impl RelaxedHeuristic {
             }
             for &oi in &rt.pre_of[f as usize] {
                 let oi = oi as usize;
-                self.op_cost[oi] = if max {
-                    self.op_cost[oi].max(c)
+                let oc = if max {
+                    op_cost[oi].max(c)
                 } else {
-                    self.op_cost[oi] + c
+                    op_cost[oi] + c
                 };
-                self.unsat[oi] -= 1;
-                if self.unsat[oi] == 0 {
+                op_cost[oi] = oc;
+                unsat[oi] -= 1;
+                if unsat[oi] == 0 {
                     let r = &rt.ops[oi];
-                    let nc = self.op_cost[oi] + r.cost;
+                    let nc = oc + r.cost;
                     for &e in &r.eff {
-                        if nc < self.fact_cost[e as usize] {
-                            self.fact_cost[e as usize] = nc;
-                            self.supporter[e as usize] = oi as u32;
-                            self.heap.push(nc, e);
+                        if nc < fact_cost[e as usize] {
+                            fact_cost[e as usize] = nc;
+                            supporter[e as usize] = oi as u32;
+                            heap.push(nc, e);
                         }
                     }
                 }
