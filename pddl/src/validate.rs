@@ -1277,6 +1277,37 @@ mod tests {
     }
 
     #[test]
+    fn names_match_whatever_their_case_in_axioms_quantifiers_and_steps() {
+        // Lowercase names take the look-up without a key; mixed-case ones
+        // (in the domain, the problem and the plan) must find the same ids.
+        let domain = crate::parse_domain(
+            "(define (domain Lamps) (:requirements :typing :derived-predicates)
+               (:types Lamp)
+               (:predicates (On ?l - Lamp) (lit ?l - lamp) (all-lit))
+               (:derived (LIT ?l - LAMP) (on ?l))
+               (:derived (All-Lit) (forall (?l - lamp) (Lit ?l)))
+               (:action switch :parameters (?l - LAMP) :precondition (not (ON ?l))
+                 :effect (on ?l)))",
+        )
+        .unwrap();
+        let problem = crate::parse_problem(
+            "(define (problem p) (:domain lamps) (:objects A b - lamp) (:init (ON a))
+               (:goal (ALL-LIT)))",
+        )
+        .unwrap();
+        let v = Validator::new(&domain, &problem);
+        assert_eq!(v.validate(&plan("(SWITCH B)\n")).unwrap().steps, 1);
+        assert!(matches!(
+            v.validate(&plan("(switch a)\n")),
+            Err(ValidationError::PreconditionUnsatisfied { step: 1, .. })
+        ));
+        assert!(matches!(
+            v.validate(&plan("")),
+            Err(ValidationError::GoalNotSatisfied { .. })
+        ));
+    }
+
+    #[test]
     fn delete_then_add_keeps_the_atom() {
         let (d, p) = transport();
         // `wait` deletes and adds (at c1 a); drive from a must still work.
