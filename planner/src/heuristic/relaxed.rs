@@ -55,6 +55,11 @@ pub(crate) struct RelaxedTask {
     pub num_real_ops: usize,
     /// Per fact, whether it is derived (empty without axioms).
     pub derived: Vec<bool>,
+    /// Per relaxed operator, its number of preconditions (the counters an
+    /// exploration starts from).
+    pub pre_len: Vec<u32>,
+    /// The relaxed operators without preconditions.
+    pub no_pre: Vec<u32>,
 }
 
 impl RelaxedTask {
@@ -161,7 +166,13 @@ impl RelaxedTask {
         let integral = ops
             .iter()
             .all(|r| r.cost.fract() == 0.0 && r.cost >= 0.0 && r.cost < 1e6);
+        let pre_len = ops.iter().map(|r| r.pre.len() as u32).collect();
+        let no_pre = (0..ops.len() as u32)
+            .filter(|&i| ops[i as usize].pre.is_empty())
+            .collect();
         RelaxedTask {
+            pre_len,
+            no_pre,
             ops,
             pre_of,
             goal_mask,
@@ -360,41 +371,47 @@ impl RelaxedHeuristic {
         self.fact_cost.fill(f64::INFINITY);
         self.supporter.fill(NONE);
         self.heap.clear();
-        for (i, r) in rt.ops.iter().enumerate() {
-            self.unsat[i] = r.pre.len() as u32;
-            self.op_cost[i] = 0.0;
-        }
+        self.unsat.copy_from_slice(&rt.pre_len);
+        self.op_cost.fill(0.0);
         rt.true_in(state, &mut self.init);
         for &f in &self.init {
             self.fact_cost[f as usize] = 0.0;
             self.heap.push(0.0, f);
         }
-        for (i, r) in rt.ops.iter().enumerate() {
-            if r.pre.is_empty() {
-                for &e in &r.eff {
-                    let c = r.cost;
-                    if c < self.fact_cost[e as usize] {
-                        self.fact_cost[e as usize] = c;
-                        self.supporter[e as usize] = i as u32;
-                        self.heap.push(c, e);
-                    }
+        for &i in &rt.no_pre {
+            let r = &rt.ops[i as usize];
+            for &e in &r.eff {
+                let c = r.cost;
+                if c < self.fact_cost[e as usize] {
+                    self.fact_cost[e as usize] = c;
+                    self.supporter[e as usize] = i;
+                    self.heap.push(c, e);
                 }
             }
         }
+        let max = self.kind == RelaxedKind::Max;
         if rt.goal.is_empty() {
             return true;
         }
         let mut goals_left = rt.goal.len();
+        // Plain slices in the loop: the compiler keeps them in registers
+        // instead of reloading each field through `self` on every step.
+        let fact_cost = &mut self.fact_cost[..];
+        let supporter = &mut self.supporter[..];
+        let unsat = &mut self.unsat[..];
+        let op_cost = &mut self.op_cost[..];
+        let goal_done = &mut self.goal_done[..];
+        let heap = &mut self.heap;
         for &g in &rt.goal {
-            self.goal_done[g as usize] = false;
+            goal_done[g as usize] = false;
         }
-        while let Some((k, f)) = self.heap.pop() {
-            let c = self.fact_cost[f as usize];
+        while let Some((k, f)) = heap.pop() {
+            let c = fact_cost[f as usize];
             if c != k {
                 continue;
             }
-            if rt.goal_mask[f as usize] && !self.goal_done[f as usize] {
-                self.goal_done[f as usize] = true;
+            if rt.goal_mask[f as usize] && !goal_done[f as usize] {
+                goal_done[f as usize] = true;
                 goals_left -= 1;
                 if goals_left == 0 {
                     return true;
@@ -402,19 +419,21 @@ impl RelaxedHeuristic {
             }
             for &oi in &rt.pre_of[f as usize] {
                 let oi = oi as usize;
-                self.op_cost[oi] = match self.kind {
-                    RelaxedKind::Max => self.op_cost[oi].max(c),
-                    _ => self.op_cost[oi] + c,
+                let oc = if max {
+                    op_cost[oi].max(c)
+                } else {
+                    op_cost[oi] + c
                 };
-                self.unsat[oi] -= 1;
-                if self.unsat[oi] == 0 {
+                op_cost[oi] = oc;
+                unsat[oi] -= 1;
+                if unsat[oi] == 0 {
                     let r = &rt.ops[oi];
-                    let nc = self.op_cost[oi] + r.cost;
+                    let nc = oc + r.cost;
                     for &e in &r.eff {
-                        if nc < self.fact_cost[e as usize] {
-                            self.fact_cost[e as usize] = nc;
-                            self.supporter[e as usize] = oi as u32;
-                            self.heap.push(nc, e);
+                        if nc < fact_cost[e as usize] {
+                            fact_cost[e as usize] = nc;
+                            supporter[e as usize] = oi as u32;
+                            heap.push(nc, e);
                         }
                     }
                 }
