@@ -9,7 +9,9 @@ in the venv of scripts/qwen-fixture-venv.sh).
         SPEC: {"input_ids": [...], "images": [paths], "new_tokens": N,
         "repeats": R, "threads": T}; prints JSON {"prefill_s", "decode_s"}:
         the best of R prefill passes and of R greedy decodes of exactly N
-        tokens after it (prefill time subtracted), f32, eager attention.
+        tokens after it (prefill time subtracted), and of R passes of the
+        vision tower alone ("vision_s", 0 without images), f32, eager
+        attention, torch.set_num_threads(T).
 """
 
 import json
@@ -43,9 +45,13 @@ def timing(ckpt, spec_path):
         out = proc(images=[Image.open(p).convert("RGB") for p in spec["images"]], return_tensors="pt")
         kwargs.update(pixel_values=out["pixel_values"], image_grid_thw=out["image_grid_thw"])
     n = spec["new_tokens"]
-    prefill, total = [], []
+    prefill, total, vision = [], [], []
     with torch.no_grad():
         for _ in range(spec["repeats"]):
+            if spec["images"]:
+                t = time.perf_counter()
+                model.model.visual(kwargs["pixel_values"], grid_thw=kwargs["image_grid_thw"])
+                vision.append(time.perf_counter() - t)
             t = time.perf_counter()
             model(**kwargs)
             prefill.append(time.perf_counter() - t)
@@ -53,7 +59,12 @@ def timing(ckpt, spec_path):
             model.generate(**kwargs, max_new_tokens=n, min_new_tokens=n, do_sample=False)
             total.append(time.perf_counter() - t)
     p = min(prefill)
-    print(json.dumps({"prefill_s": p, "decode_s": max(min(total) - p, 1e-9)}))
+    print(json.dumps({
+        "prefill_s": p,
+        "decode_s": max(min(total) - p, 1e-9),
+        "vision_s": min(vision) if vision else 0.0,
+        "torch_threads": torch.get_num_threads(),
+    }))
 
 
 if __name__ == "__main__":

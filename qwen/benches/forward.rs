@@ -47,8 +47,10 @@ fn venv_python() -> Option<PathBuf> {
     venv.join(".momagraph-qwen-v1").is_file().then_some(py)
 }
 
+/// The threads candle's CPU matmul and rayon use (`RAYON_NUM_THREADS`, else
+/// the cores); transformers is given the same (`torch.set_num_threads`).
 fn threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
+    candle_core::utils::get_num_threads()
 }
 
 struct Timing {
@@ -56,6 +58,8 @@ struct Timing {
     new_tokens: usize,
     prefill_s: f64,
     decode_s: f64,
+    /// The vision tower alone (part of prefill).
+    vision_s: f64,
 }
 
 fn ours(dir: &Path, image: &Path, new_tokens: usize) -> (Timing, Vec<u32>) {
@@ -73,8 +77,14 @@ fn ours(dir: &Path, image: &Path, new_tokens: usize) -> (Timing, Vec<u32>) {
         max_new_tokens: new_tokens,
         ..GenerateOptions::default()
     };
-    let (mut prefill, mut total) = (f64::MAX, f64::MAX);
+    let (mut prefill, mut total, mut vision) = (f64::MAX, f64::MAX, f64::MAX);
     for _ in 0..REPEATS {
+        let t = Instant::now();
+        ckpt.model
+            .vision()
+            .forward(&pixels.pixel_values, &pixels.grids)
+            .unwrap();
+        vision = vision.min(t.elapsed().as_secs_f64());
         let t = Instant::now();
         ckpt.model.prefill(&ids, Some(&pixels), 1).unwrap();
         prefill = prefill.min(t.elapsed().as_secs_f64());
@@ -88,6 +98,7 @@ fn ours(dir: &Path, image: &Path, new_tokens: usize) -> (Timing, Vec<u32>) {
         new_tokens,
         prefill_s: prefill,
         decode_s: (total - prefill).max(1e-9),
+        vision_s: vision,
     };
     (timing, ids)
 }
@@ -98,7 +109,7 @@ fn theirs(
     image: &Path,
     ids: &[u32],
     new_tokens: usize,
-) -> Option<(f64, f64)> {
+) -> Option<(f64, f64, f64)> {
     let spec = serde_json::json!({
         "input_ids": ids, "images": [image], "new_tokens": new_tokens,
         "repeats": REPEATS, "threads": threads(),
@@ -121,7 +132,18 @@ fn theirs(
     }
     let text = String::from_utf8_lossy(&out.stdout);
     let v: serde_json::Value = serde_json::from_str(text.lines().last()?).ok()?;
-    Some((v["prefill_s"].as_f64()?, v["decode_s"].as_f64()?))
+    let torch_threads = v["torch_threads"].as_u64()?;
+    if torch_threads as usize != threads() {
+        eprintln!(
+            "transformers ran on {torch_threads} threads, ours on {}",
+            threads()
+        );
+    }
+    Some((
+        v["prefill_s"].as_f64()?,
+        v["decode_s"].as_f64()?,
+        v["vision_s"].as_f64()?,
+    ))
 }
 
 fn report(name: &str, dir: &Path, image: &Path, new_tokens: usize, py: Option<&Path>) {
@@ -132,13 +154,24 @@ fn report(name: &str, dir: &Path, image: &Path, new_tokens: usize, py: Option<&P
         "{name}: {} prompt tokens, {} new; ours: prefill {prefill_tps:.1} tok/s, decode {decode_tps:.1} tok/s",
         t.prompt_tokens, t.new_tokens
     );
-    if let Some((pp, pd)) = py.and_then(|py| theirs(py, dir, image, &ids, new_tokens)) {
+    println!(
+        "{name}: ours: prefill {:.1} ms = vision tower {:.1} ms + decoder and head {:.1} ms",
+        t.prefill_s * 1e3,
+        t.vision_s * 1e3,
+        (t.prefill_s - t.vision_s) * 1e3
+    );
+    if let Some((pp, pd, pv)) = py.and_then(|py| theirs(py, dir, image, &ids, new_tokens)) {
         let (their_prefill, their_decode) = (t.prompt_tokens as f64 / pp, t.new_tokens as f64 / pd);
         println!(
             "{name}: transformers: prefill {their_prefill:.1} tok/s, decode {their_decode:.1} tok/s; \
              ratio ours/transformers: prefill {:.2}, decode {:.2} (>= 1: not slower)",
             prefill_tps / their_prefill,
             decode_tps / their_decode
+        );
+        println!(
+            "{name}: speed ratio ours/transformers by stage: vision tower {:.2}, decoder and head {:.2}",
+            pv / t.vision_s,
+            (pp - pv) / (t.prefill_s - t.vision_s)
         );
     }
 }
