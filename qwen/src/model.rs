@@ -199,11 +199,13 @@ impl Model {
         let (positions, rope_delta) = self.rope_positions(ids, grids)?;
         let embeds = self.embed(ids, pixels)?;
         let mut cache = KvCache::new();
-        let hidden = self.text.forward(&embeds, &positions, &mut cache)?;
+        // Only the last `last` rows reach the output head, so the last layer
+        // computes only those (its keys and values are cached for all).
         let last = last.clamp(1, ids.len());
-        let logits = self
-            .lm_head
-            .forward(&hidden.narrow(0, ids.len() - last, last)?)?;
+        let hidden = self
+            .text
+            .forward_last(&embeds, &positions, &mut cache, last)?;
+        let logits = self.lm_head.forward(&hidden)?;
         Ok((logits, Prefix { cache, rope_delta }))
     }
 

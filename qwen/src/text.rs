@@ -12,7 +12,7 @@ use candle_nn::Linear;
 use crate::config::TextConfig;
 use crate::error::{QwenError, Result};
 use crate::vision::Mlp;
-use crate::weights::{RmsNorm, Weights, apply_rotary};
+use crate::weights::{RmsNorm, Weights};
 
 /// Rotary positions of one token: temporal, height, width.
 pub type Position = [i64; 3];
@@ -45,7 +45,10 @@ impl Attention {
         })
     }
 
-    /// `xs`: `(1, seq, hidden)`; `cos`/`sin`: `(seq, head_dim)`.
+    /// `xs`: `(1, seq, hidden)`; `cos`/`sin`: `(seq, head_dim / 2)`;
+    /// `mask`: `(seq, past + seq)` or none. Keys and values are computed
+    /// (and cached) for all `seq` tokens, queries and the output only for
+    /// the last `keep`: `(1, keep, hidden)`.
     fn forward(
         &self,
         xs: &Tensor,
@@ -53,18 +56,30 @@ impl Attention {
         sin: &Tensor,
         mask: Option<&Tensor>,
         cache: &mut Option<(Tensor, Tensor)>,
+        keep: usize,
     ) -> Result<Tensor> {
         let (b, seq, _) = xs.dims3()?;
-        let shape = |t: Tensor, n: usize| -> Result<Tensor> {
-            Ok(t.reshape((b, seq, n, self.head_dim))?
+        let heads = |t: Tensor, n: usize| -> Result<Tensor> {
+            let rows = t.dim(1)?;
+            Ok(t.reshape((b, rows, n, self.head_dim))?
                 .transpose(1, 2)?
                 .contiguous()?)
         };
-        let q = shape(self.q.forward(xs)?, self.heads)?;
-        let k = shape(self.k.forward(xs)?, self.kv_heads)?;
-        let v = shape(self.v.forward(xs)?, self.kv_heads)?;
-        let q = apply_rotary(&q, cos, sin)?;
-        let k = apply_rotary(&k, cos, sin)?;
+        let first = seq - keep;
+        let xq = if keep == seq {
+            xs.clone()
+        } else {
+            xs.narrow(1, first, keep)?
+        };
+        let q = heads(self.q.forward(&xq)?, self.heads)?;
+        let k = heads(self.k.forward(xs)?, self.kv_heads)?;
+        let v = heads(self.v.forward(xs)?, self.kv_heads)?;
+        let q = rope(
+            &q,
+            &cos.narrow(0, first, keep)?,
+            &sin.narrow(0, first, keep)?,
+        )?;
+        let k = rope(&k, cos, sin)?;
         let (k, v) = match cache.take() {
             None => (k, v),
             Some((pk, pv)) => (Tensor::cat(&[&pk, &k], 2)?, Tensor::cat(&[&pv, &v], 2)?),
@@ -76,18 +91,33 @@ impl Attention {
         let scale = (self.head_dim as f64).powf(-0.5);
         let mut scores = (q.matmul(&k.t()?)? * scale)?;
         if let Some(mask) = mask {
-            scores = scores.broadcast_add(mask)?;
+            scores = scores.broadcast_add(&mask.narrow(0, first, keep)?)?;
         }
         let dtype = scores.dtype();
-        let probs =
-            candle_nn::ops::softmax_last_dim(&scores.to_dtype(DType::F32)?)?.to_dtype(dtype)?;
+        let probs = if dtype == DType::F32 {
+            candle_nn::ops::softmax_last_dim(&scores)?
+        } else {
+            candle_nn::ops::softmax_last_dim(&scores.to_dtype(DType::F32)?)?.to_dtype(dtype)?
+        };
         let out =
             probs
                 .matmul(&v)?
                 .transpose(1, 2)?
-                .reshape((b, seq, self.heads * self.head_dim))?;
+                .reshape((b, keep, self.heads * self.head_dim))?;
         Ok(self.o.forward(&out)?)
     }
+}
+
+/// The rotary embedding in the reference's "rotate half" convention on
+/// `(1, heads, seq, head_dim)`, with `cos`/`sin` `(seq, head_dim / 2)`: candle's
+/// fused kernel (it needs a contiguous input and tables of the input's type).
+pub(crate) fn rope(x: &Tensor, cos: &Tensor, sin: &Tensor) -> Result<Tensor> {
+    let x = x.contiguous()?;
+    Ok(candle_nn::rotary_emb::rope(
+        &x,
+        &cos.contiguous()?,
+        &sin.contiguous()?,
+    )?)
 }
 
 fn repeat_kv(x: &Tensor, rep: usize) -> Result<Tensor> {
@@ -202,7 +232,8 @@ impl TextModel {
         Ok(self.embed_tokens.index_select(&ids, 0)?)
     }
 
-    /// cos and sin `(seq, head_dim)` of the multimodal rotary angles.
+    /// cos and sin `(seq, head_dim / 2)` of the multimodal rotary angles (the
+    /// second half of a head uses the same angles).
     fn rotary(
         &self,
         positions: &[Position],
@@ -211,8 +242,8 @@ impl TextModel {
     ) -> Result<(Tensor, Tensor)> {
         let half = self.inv_freq.len();
         let [t_len, h_len, _] = self.cfg.mrope_section;
-        let mut cos = Vec::with_capacity(positions.len() * 2 * half);
-        let mut sin = Vec::with_capacity(positions.len() * 2 * half);
+        let mut cos = Vec::with_capacity(positions.len() * half);
+        let mut sin = Vec::with_capacity(positions.len() * half);
         let mut angles = vec![0f32; half];
         for p in positions {
             for (j, (a, f)) in angles.iter_mut().zip(&self.inv_freq).enumerate() {
@@ -225,12 +256,10 @@ impl TextModel {
                 };
                 *a = p[section] as f32 * f;
             }
-            for _ in 0..2 {
-                cos.extend(angles.iter().map(|a| a.cos()));
-                sin.extend(angles.iter().map(|a| a.sin()));
-            }
+            cos.extend(angles.iter().map(|a| a.cos()));
+            sin.extend(angles.iter().map(|a| a.sin()));
         }
-        let shape = (positions.len(), 2 * half);
+        let shape = (positions.len(), half);
         Ok((
             Tensor::from_vec(cos, shape, device)?.to_dtype(dtype)?,
             Tensor::from_vec(sin, shape, device)?.to_dtype(dtype)?,
@@ -246,6 +275,20 @@ impl TextModel {
         positions: &[Position],
         cache: &mut KvCache,
     ) -> Result<Tensor> {
+        self.forward_last(embeds, positions, cache, positions.len())
+    }
+
+    /// As [`TextModel::forward`], but returns only the hidden states of the
+    /// last `keep` tokens `(keep, hidden)` (clamped to 1..=seq): the last
+    /// layer computes its queries, attention output and MLP for those rows
+    /// only (every layer still caches the keys and values of all tokens).
+    pub fn forward_last(
+        &self,
+        embeds: &Tensor,
+        positions: &[Position],
+        cache: &mut KvCache,
+        keep: usize,
+    ) -> Result<Tensor> {
         let (seq, _) = embeds.dims2()?;
         if seq != positions.len() || seq == 0 {
             return Err(QwenError::Prompt(format!(
@@ -253,6 +296,7 @@ impl TextModel {
                 positions.len()
             )));
         }
+        let keep = keep.clamp(1, seq);
         let device = embeds.device();
         let dtype = self.embed_tokens.dtype();
         let (cos, sin) = self.rotary(positions, device, dtype)?;
@@ -272,19 +316,28 @@ impl TextModel {
             cache.layers = vec![None; self.layers.len()];
         }
         let mut xs = embeds.to_dtype(dtype)?.unsqueeze(0)?;
-        for (layer, kv) in self.layers.iter().zip(cache.layers.iter_mut()) {
+        let last = self.layers.len().saturating_sub(1);
+        for (i, (layer, kv)) in self.layers.iter().zip(cache.layers.iter_mut()).enumerate() {
+            let rows = if i == last { keep } else { seq };
             let h = layer.attn.forward(
                 &layer.input_norm.forward(&xs)?,
                 &cos,
                 &sin,
                 mask.as_ref(),
                 kv,
+                rows,
             )?;
+            if rows != xs.dim(1)? {
+                xs = xs.narrow(1, seq - rows, rows)?;
+            }
             xs = (xs + h)?;
             let h = layer.mlp.forward(&layer.post_norm.forward(&xs)?)?;
             xs = (xs + h)?;
         }
         cache.len += seq;
+        if xs.dim(1)? != keep {
+            xs = xs.narrow(1, seq - keep, keep)?;
+        }
         self.norm.forward(&xs.squeeze(0)?)
     }
 }

@@ -10,7 +10,8 @@ use candle_nn::Linear;
 
 use crate::config::VisionConfig;
 use crate::error::{QwenError, Result};
-use crate::weights::{RmsNorm, Weights, apply_rotary};
+use crate::text::rope;
+use crate::weights::{RmsNorm, Weights};
 
 struct VisionAttention {
     qkv: Linear,
@@ -31,7 +32,8 @@ impl VisionAttention {
     }
 
     /// `xs`: `(seq, hidden)`; `segments`: `[start, end)` ranges attending
-    /// among themselves; `cos`/`sin`: `(seq, 1, head_dim)` in f32.
+    /// among themselves, in order and covering `seq`; `cos`/`sin`:
+    /// `(seq, head_dim / 2)` in f32.
     fn forward(
         &self,
         xs: &Tensor,
@@ -41,32 +43,64 @@ impl VisionAttention {
     ) -> Result<Tensor> {
         let (seq, hidden) = xs.dims2()?;
         let dtype = xs.dtype();
+        // (3, heads, seq, head_dim) in one copy.
         let qkv = self
             .qkv
             .forward(xs)?
-            .reshape((seq, 3, self.num_heads, self.head_dim))?;
-        let part = |i: usize| -> Result<Tensor> { Ok(qkv.narrow(1, i, 1)?.squeeze(1)?) };
-        let rope = |t: Tensor| -> Result<Tensor> {
-            Ok(apply_rotary(&t.to_dtype(DType::F32)?, cos, sin)?.to_dtype(dtype)?)
+            .reshape((seq, 3, self.num_heads, self.head_dim))?
+            .permute((1, 2, 0, 3))?
+            .contiguous()?;
+        let rotate = |t: Tensor| -> Result<Tensor> {
+            let t = t.unsqueeze(0)?.to_dtype(DType::F32)?;
+            Ok(rope(&t, cos, sin)?.squeeze(0)?.to_dtype(dtype)?)
         };
         // (heads, seq, head_dim)
-        let q = rope(part(0)?)?.transpose(0, 1)?.contiguous()?;
-        let k = rope(part(1)?)?.transpose(0, 1)?.contiguous()?;
-        let v = part(2)?.transpose(0, 1)?.contiguous()?;
+        let q = rotate(qkv.get(0)?)?;
+        let k = rotate(qkv.get(1)?)?;
+        let v = qkv.get(2)?;
         let scale = (self.head_dim as f64).powf(-0.5);
-        let mut outs = Vec::with_capacity(segments.len());
-        for &(start, end) in segments {
+        // Consecutive segments of one length (all the full windows of an
+        // image, its frames) go through one batched matmul.
+        let mut outs = Vec::new();
+        let mut i = 0;
+        while i < segments.len() {
+            let (start, end) = segments[i];
             let len = end - start;
-            let qs = q.narrow(1, start, len)?;
-            let ks = k.narrow(1, start, len)?;
-            let vs = v.narrow(1, start, len)?;
-            let scores = (qs.matmul(&ks.t()?)? * scale)?.to_dtype(DType::F32)?;
-            let probs = candle_nn::ops::softmax_last_dim(&scores)?.to_dtype(dtype)?;
-            outs.push(probs.matmul(&vs)?);
+            let mut n = 1;
+            while i + n < segments.len() && segments[i + n] == (end + (n - 1) * len, end + n * len)
+            {
+                n += 1;
+            }
+            let part = |t: &Tensor| -> Result<Tensor> {
+                Ok(t.narrow(1, start, n * len)?
+                    .reshape((self.num_heads, n, len, self.head_dim))?)
+            };
+            let (qs, ks, vs) = (part(&q)?, part(&k)?, part(&v)?);
+            let scores = (qs.matmul(&ks.t()?)? * scale)?;
+            let probs = if dtype == DType::F32 {
+                candle_nn::ops::softmax_last_dim(&scores)?
+            } else {
+                candle_nn::ops::softmax_last_dim(&scores.to_dtype(DType::F32)?)?.to_dtype(dtype)?
+            };
+            outs.push(
+                probs
+                    .matmul(&vs)?
+                    .reshape((self.num_heads, n * len, self.head_dim))?,
+            );
+            i += n;
         }
-        let out = Tensor::cat(&outs, 1)?
-            .transpose(0, 1)?
-            .reshape((seq, hidden))?;
+        let out = if outs.len() == 1 {
+            outs.remove(0)
+        } else {
+            Tensor::cat(&outs, 1)?
+        };
+        if out.dim(1)? != seq {
+            return Err(QwenError::Image(format!(
+                "attention segments cover {} of {seq} patches",
+                out.dim(1)?
+            )));
+        }
+        let out = out.transpose(0, 1)?.reshape((seq, hidden))?;
         Ok(self.proj.forward(&out)?)
     }
 }
@@ -309,14 +343,14 @@ impl VisionModel {
         Ok(merged.index_select(&reverse, 0)?)
     }
 
-    /// cos and sin of the 2-D rotary angles, `(seq, 1, head_dim)`, in window order.
+    /// cos and sin of the 2-D rotary angles, `(seq, head_dim / 2)` (the
+    /// second half of a head uses the same angles), in window order.
     fn rotary(&self, layout: &Layout, device: &Device) -> Result<(Tensor, Tensor)> {
         let unit = self.cfg.spatial_merge_size * self.cfg.spatial_merge_size;
         let q = self.inv_freq.len();
-        let head_dim = 4 * q;
         let seq = layout.positions.len();
-        let mut cos = Vec::with_capacity(seq * head_dim);
-        let mut sin = Vec::with_capacity(seq * head_dim);
+        let mut cos = Vec::with_capacity(seq * 2 * q);
+        let mut sin = Vec::with_capacity(seq * 2 * q);
         let mut angles = vec![0f32; 2 * q];
         for &g in &layout.window_index {
             for u in 0..unit {
@@ -325,15 +359,13 @@ impl VisionModel {
                     angles[k] = row as f32 * f;
                     angles[q + k] = col as f32 * f;
                 }
-                for _half in 0..2 {
-                    cos.extend(angles.iter().map(|a| a.cos()));
-                    sin.extend(angles.iter().map(|a| a.sin()));
-                }
+                cos.extend(angles.iter().map(|a| a.cos()));
+                sin.extend(angles.iter().map(|a| a.sin()));
             }
         }
         Ok((
-            Tensor::from_vec(cos, (seq, 1, head_dim), device)?,
-            Tensor::from_vec(sin, (seq, 1, head_dim), device)?,
+            Tensor::from_vec(cos, (seq, 2 * q), device)?,
+            Tensor::from_vec(sin, (seq, 2 * q), device)?,
         ))
     }
 }

@@ -95,19 +95,17 @@ impl RmsNorm {
     /// Normalizes over the last dimension.
     pub fn forward(&self, xs: &Tensor) -> Result<Tensor> {
         let dtype = xs.dtype();
+        if dtype == candle_core::DType::F32 && self.weight.dtype() == dtype {
+            // candle's fused kernel: one pass, the same arithmetic in f32.
+            return Ok(candle_nn::ops::rms_norm(
+                &xs.contiguous()?,
+                &self.weight,
+                self.eps as f32,
+            )?);
+        }
         let x = xs.to_dtype(candle_core::DType::F32)?;
         let var = x.sqr()?.mean_keepdim(candle_core::D::Minus1)?;
         let x = x.broadcast_div(&(var + self.eps)?.sqrt()?)?;
         Ok(x.to_dtype(dtype)?.broadcast_mul(&self.weight)?)
     }
-}
-
-/// Rotates a `(…, d)` tensor by `cos`/`sin` of `(seq, d)` (broadcast over the
-/// leading dimensions), in the reference's "rotate half" convention.
-pub fn apply_rotary(x: &Tensor, cos: &Tensor, sin: &Tensor) -> Result<Tensor> {
-    let d = x.dim(candle_core::D::Minus1)?;
-    let x1 = x.narrow(candle_core::D::Minus1, 0, d / 2)?;
-    let x2 = x.narrow(candle_core::D::Minus1, d / 2, d / 2)?;
-    let rotated = Tensor::cat(&[&x2.neg()?, &x1], candle_core::D::Minus1)?;
-    Ok((x.broadcast_mul(cos)? + rotated.broadcast_mul(sin)?)?)
 }

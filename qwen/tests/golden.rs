@@ -232,6 +232,36 @@ fn logits_match_transformers_in_f32() {
     check_logits(&open(DType::F32).model, 1e-4);
 }
 
+/// Prefill computes the last layer only for the rows the head needs: the
+/// logits of the last token and the next step's logits (which read every
+/// layer's cached keys and values) are those of a prefill of all rows.
+#[test]
+fn prefill_of_the_last_row_matches_prefill_of_all_rows() {
+    let ckpt = open(DType::F32);
+    for name in CASES {
+        let c = case(name);
+        let ids = ids_of(&c["input_ids"]);
+        let pixels = ref_pixels(name, &c);
+        let (all, mut all_prefix) = ckpt
+            .model
+            .prefill(&ids, pixels.as_ref(), ids.len())
+            .unwrap();
+        let (one, mut one_prefix) = ckpt.model.prefill(&ids, pixels.as_ref(), 1).unwrap();
+        assert_eq!(
+            all.dims(),
+            &[ids.len(), ckpt.model.config().text.vocab_size]
+        );
+        assert_eq!(one.dim(0).unwrap(), 1);
+        let diff = max_abs_diff(&all.narrow(0, ids.len() - 1, 1).unwrap(), &one);
+        assert!(diff < 1e-5, "{name}: last-row logits differ by {diff}");
+        let token = ids[0];
+        let a = ckpt.model.step(token, &mut all_prefix).unwrap();
+        let b = ckpt.model.step(token, &mut one_prefix).unwrap();
+        let diff = max_abs_diff(&a, &b);
+        assert!(diff < 1e-5, "{name}: next-step logits differ by {diff}");
+    }
+}
+
 #[test]
 fn greedy_decoding_gives_the_reference_tokens() {
     let ckpt = open(DType::F32);
