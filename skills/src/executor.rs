@@ -74,6 +74,15 @@ pub enum ExecError {
     /// A plan step does not make a skill call: a bug in the domain knowledge.
     #[error("internal: {0}")]
     Skill(#[from] SkillError),
+    /// A graph has no plan where one was needed (the truth of a world, for
+    /// [`crate::World::implied_actions`]).
+    #[error("{source_name}: no plan ({status})")]
+    NoPlan {
+        /// The graph's name.
+        source_name: String,
+        /// How planning ended (`unsolvable`, `time-limit`).
+        status: String,
+    },
 }
 
 /// What the robot saw after one step, in words.

@@ -623,3 +623,156 @@ impl SkillAdapter for Simulator {
         }
     }
 }
+
+/// The most skill calls a fail-free run of a belief on a world should take,
+/// derived from the world's truth and the belief's hypotheses
+/// ([`World::implied_actions`]), with what each count comes from.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ImpliedActions {
+    /// The steps of the plan on the truth (the world graph as the belief).
+    pub true_plan: usize,
+    /// Failed pulls or pushes of stuck doors the true plan opens.
+    pub stuck: usize,
+    /// Actions spent on wrong first choices, one entry each: a hypothesis
+    /// more confident than the true edge (its navigation when it stands
+    /// elsewhere, its manipulation, and turning back what it changed), or
+    /// the belief plan's steps up to one touching a node the truth lacks.
+    pub tries: Vec<(String, usize)>,
+}
+
+impl ImpliedActions {
+    /// The bound: the true plan, the stuck pulls and every try.
+    pub fn total(&self) -> usize {
+        self.true_plan + self.stuck + self.tries.iter().map(|(_, n)| n).sum::<usize>()
+    }
+}
+
+/// The place the robot stands at to touch `node` (or a whole of it) in a
+/// compiled task.
+fn place_in(
+    trace: &momagraph_compiler::compile::Trace,
+    graph: &TaskGraph,
+    node: &str,
+) -> Option<String> {
+    let mut chain = vec![node.to_string()];
+    let mut at = graph.node(node);
+    while let Some(w) = at.and_then(|n| n.part_of.clone()) {
+        if chain.contains(&w) {
+            break;
+        }
+        chain.push(w.clone());
+        at = graph.node(&w);
+    }
+    trace
+        .objects
+        .iter()
+        .filter(|o| o.pddl_type == momagraph_compiler::compile::ObjectType::Place)
+        .find(|o| o.place_of.iter().any(|n| chain.contains(n)))
+        .map(|o| o.name.clone())
+}
+
+/// The plan of a graph as skill calls, with its compiled trace.
+fn calls_of(
+    graph: &TaskGraph,
+    source_name: &str,
+) -> Result<(Vec<SkillCall>, momagraph_compiler::compile::Trace), crate::ExecError> {
+    use momagraph_pipeline::{Solution, prepare};
+    let prepared = prepare(graph.clone(), source_name)?;
+    let solution = prepared.solve_as_compiled(
+        momagraph_planner::default_search(),
+        momagraph_planner::Limits::default(),
+    )?;
+    let s = match solution {
+        Solution::Solved(s) => s,
+        Solution::Unsolvable { .. } => {
+            return Err(crate::ExecError::NoPlan {
+                source_name: source_name.to_string(),
+                status: "unsolvable".into(),
+            });
+        }
+        Solution::LimitReached { which, .. } => {
+            return Err(crate::ExecError::NoPlan {
+                source_name: source_name.to_string(),
+                status: format!("{which}-limit"),
+            });
+        }
+    };
+    let trace = prepared.compiled.trace.clone();
+    let calls = s
+        .steps
+        .iter()
+        .map(|m| SkillCall::from_step(m, &trace))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((calls, trace))
+}
+
+impl World {
+    /// The most skill calls a fail-free run of `belief` on this world
+    /// should take: the plan on the truth, each stuck door's failed pulls,
+    /// and for every target the true plan acts on through an edge, each
+    /// hypothesis of the belief on that target more confident than the
+    /// true one (tried first, in confidence order): its manipulation, a
+    /// navigation when its part stands at another place than the true
+    /// part, and one action per other node the truth says it changes (to
+    /// turn it back). When the belief's own plan touches a node the truth
+    /// lacks (a missing first choice), its steps up to that one count too.
+    pub fn implied_actions(&self, belief: &TaskGraph) -> Result<ImpliedActions, crate::ExecError> {
+        let (truth_calls, _) = calls_of(&self.graph, &self.source_name)?;
+        let (belief_calls, belief_trace) = calls_of(belief, &self.source_name)?;
+        let mut out = ImpliedActions {
+            true_plan: truth_calls.len(),
+            ..ImpliedActions::default()
+        };
+        for c in &truth_calls {
+            for n in c.touched() {
+                out.stuck += self.sim.get(&n).map_or(0, |s| s.stuck as usize);
+            }
+        }
+        for c in truth_calls.iter().filter(|c| c.edge.is_some()) {
+            let (Some(x), Some(part)) = (&c.target, &c.part) else {
+                continue;
+            };
+            let group: Vec<&Edge> = belief
+                .edges
+                .iter()
+                .filter(|e| e.hypothesis && &e.object2.id == x)
+                .collect();
+            let Some(truth_edge) = group.iter().find(|e| &e.object1.id == part) else {
+                continue;
+            };
+            let true_place = place_in(&belief_trace, belief, part);
+            let conf = |e: &Edge| e.confidence.unwrap_or(0.0);
+            let mut tried: Vec<&&Edge> = group
+                .iter()
+                .filter(|e| conf(e) > conf(truth_edge))
+                .collect();
+            tried.sort_by(|a, b| conf(b).total_cmp(&conf(a)));
+            for h in tried {
+                let p = &h.object1.id;
+                let nav = usize::from(
+                    true_place.is_none() || place_in(&belief_trace, belief, p) != true_place,
+                );
+                let undo = self
+                    .graph
+                    .edges
+                    .iter()
+                    .filter(|e| &e.object1.id == p && &e.object2.id != x && e.functional.is_some())
+                    .count();
+                out.tries.push((format!("{p} for {x}"), nav + 1 + undo));
+            }
+        }
+        if let Some(i) = belief_calls
+            .iter()
+            .position(|c| c.touched().iter().any(|n| self.graph.node(n).is_none()))
+        {
+            let gone: Vec<String> = belief_calls[i]
+                .touched()
+                .into_iter()
+                .filter(|n| self.graph.node(n).is_none())
+                .collect();
+            out.tries
+                .push((format!("missing {}", gone.join(", ")), i + 1));
+        }
+        Ok(out)
+    }
+}

@@ -1,6 +1,9 @@
 //! Every world in `examples/worlds/` with 10 seeds: 100% success at fail
-//! rate 0 within the world's action bound, at least 95% at fail rate 0.1
-//! with bounded retries. Prints the table (`--nocapture`).
+//! rate 0 within the action bound the truth and the confidence order of the
+//! belief's hypotheses imply ([`World::implied_actions`], derived, not
+//! hand-set), at least 95% at fail rate 0.1 with bounded retries. Prints
+//! the table (`--nocapture`), with each world's hand-set `max_actions` next
+//! to the derived bound.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -27,7 +30,9 @@ struct Row {
     actions: Vec<usize>,
     replans: Vec<usize>,
     session: Vec<usize>,
-    bound: Option<usize>,
+    bound: usize,
+    /// What the bound is made of, in words.
+    why: String,
     failures: Vec<String>,
 }
 
@@ -39,6 +44,14 @@ fn sweep(path: &Path, fail_rate: f64, seeds: u64) -> Row {
         .join(world.belief.as_deref().expect("sim.belief"));
     let belief = load_graph(&belief_path).unwrap();
     world.check_against(&belief).unwrap();
+    let implied = world.implied_actions(&belief).unwrap();
+    let mut why = format!("plan {}", implied.true_plan);
+    if implied.stuck > 0 {
+        why.push_str(&format!(" + stuck {}", implied.stuck));
+    }
+    for (t, n) in &implied.tries {
+        why.push_str(&format!(" + {t} {n}"));
+    }
     let mut row = Row {
         name: path.file_stem().unwrap().to_string_lossy().into_owned(),
         ok: 0,
@@ -46,7 +59,8 @@ fn sweep(path: &Path, fail_rate: f64, seeds: u64) -> Row {
         actions: Vec::new(),
         replans: Vec::new(),
         session: Vec::new(),
-        bound: world.max_actions,
+        bound: implied.total(),
+        why,
         failures: Vec::new(),
     };
     for seed in 0..seeds {
@@ -70,10 +84,6 @@ fn sweep(path: &Path, fail_rate: f64, seeds: u64) -> Row {
                 r.reason
             ));
         }
-        if fail_rate == 0.0 && row.bound.is_none() {
-            // Belief and truth agree: exactly the first plan's steps.
-            row.bound = Some(r.first_plan.len());
-        }
         row.actions.push(r.actions);
         row.replans.push(r.replans);
         row.session.push(r.session_replans);
@@ -92,17 +102,20 @@ fn issue14_every_world_succeeds_at_fail_rate_0_and_95_percent_at_0_1() {
     let (mut ok0, mut n0, mut ok1, mut n1) = (0, 0, 0, 0);
     let mut problems = Vec::new();
     println!(
-        "| world | actions (p=0) | bound | re-plans (p=0) | success p=0 | success p=0.1 | mean actions p=0.1 | re-plans p=0.1 (through the session) |"
+        "| world | actions (p=0) | bound (derived) | hand-set | re-plans (p=0) | success p=0 | success p=0.1 | mean actions p=0.1 | re-plans p=0.1 (through the session) |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut bounds = Vec::new();
     for f in &files {
         let a = sweep(f, 0.0, 10);
         let b = sweep(f, 0.1, 10);
+        let world = World::load(f).unwrap();
         println!(
-            "| {} | {} | {} | {} | {}/{} | {}/{} | {:.1} | {} ({}) |",
+            "| {} | {} | {} | {} | {} | {}/{} | {}/{} | {:.1} | {} ({}) |",
             a.name,
             a.actions[0],
-            a.bound.map_or("-".into(), |b| b.to_string()),
+            a.bound,
+            world.max_actions.map_or("-".into(), |b| b.to_string()),
             a.replans[0],
             a.ok,
             a.runs,
@@ -115,11 +128,19 @@ fn issue14_every_world_succeeds_at_fail_rate_0_and_95_percent_at_0_1() {
         if a.ok != a.runs {
             problems.push(format!("{}: {:?}", a.name, a.failures));
         }
-        if let Some(bound) = a.bound {
-            if a.actions.iter().any(|&n| n > bound) {
+        bounds.push(format!("{}: {} = {}", a.name, a.bound, a.why));
+        if a.actions.iter().any(|&n| n > a.bound) {
+            problems.push(format!(
+                "{}: {:?} actions, bound {} ({})",
+                a.name, a.actions, a.bound, a.why
+            ));
+        }
+        // The hand-set bounds (reasoned per world) agree with the derived ones.
+        if let Some(hand) = world.max_actions {
+            if hand != a.bound {
                 problems.push(format!(
-                    "{}: {:?} actions, bound {bound}",
-                    a.name, a.actions
+                    "{}: hand-set bound {hand}, derived {} ({})",
+                    a.name, a.bound, a.why
                 ));
             }
         }
@@ -129,6 +150,10 @@ fn issue14_every_world_succeeds_at_fail_rate_0_and_95_percent_at_0_1() {
         (ok0, n0, ok1, n1) = (ok0 + a.ok, n0 + a.runs, ok1 + b.ok, n1 + b.runs);
     }
     println!("total: p=0 {ok0}/{n0}, p=0.1 {ok1}/{n1}");
+    println!("derived bounds:");
+    for b in &bounds {
+        println!("  {b}");
+    }
     assert!(problems.is_empty(), "{problems:#?}");
     assert_eq!(ok0, n0);
     assert!(ok1 * 100 >= n1 * 95, "{ok1}/{n1} at fail rate 0.1");
