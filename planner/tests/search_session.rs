@@ -6,6 +6,7 @@
 
 use momagraph_pddl::{Atom, InitElem, Name, Problem, Term, parse_domain, parse_problem};
 use momagraph_planner::PlannerError;
+use momagraph_planner::session::ReplanKind;
 use momagraph_planner::task::FactName;
 use momagraph_planner::{Limits, Outcome, PlanStep, Session, find_search, validate_plan};
 
@@ -145,11 +146,13 @@ fn a_focused_session_widens_until_solved_and_proves_unsolvability_on_the_whole_t
     if let Outcome::Solved { plan, .. } = &out {
         validate_plan(&d, &s.current_problem(), plan).unwrap();
     }
-    // From r5 the first level suffices.
+    // From r5 the rest of the last plan (its last step) still reaches the
+    // goal: reused, no search.
     s.set_state(&[fact("at", &["r5"])]).unwrap();
     let out = s.replan(Limits::default());
     assert_eq!(solved_len(&out), 1);
-    assert_eq!(focus_levels_tried(&out), 1);
+    assert_eq!(s.last_kind, ReplanKind::Reused);
+    assert_eq!(focus_levels_tried(&out), 0);
     if let Outcome::Solved { plan, .. } = &out {
         validate_plan(&d, &s.current_problem(), plan).unwrap();
         assert_eq!(plan.steps[0], step("move", &["r5", "r6"]));
@@ -200,10 +203,12 @@ fn a_session_on_a_taskography_task_replans_mid_way_and_its_plan_validates() {
     );
     assert_eq!(s.current_state(), before);
     let out = s.replan(Limits::default());
-    assert_eq!(focus_levels_tried(&out), 1);
+    // The state is the one the plan predicted: its rest is reused.
+    assert_eq!(s.last_kind, ReplanKind::Reused);
     let Outcome::Solved { plan: rest, .. } = &out else {
         panic!("no plan from mid-way: {out:?}");
     };
+    assert_eq!(rest.steps, plan.steps[half..]);
     validate_plan(&d, &s.current_problem(), rest).unwrap();
     assert!(
         rest.steps.len() < plan.steps.len(),
