@@ -105,6 +105,14 @@ fn issue14_missing_remote_ends_with_the_tv_on_through_its_button() {
         "{:?}",
         grasp.update
     );
+    // The robot stays where it stood when the remote was found missing:
+    // the re-plan starts from the remote's place, not from `start`.
+    assert_eq!(
+        grasp.replan_steps.first().map(String::as_str),
+        Some("(navigate near-remote near-tv)"),
+        "{:?}",
+        grasp.replan_steps
+    );
     let last = r.timeline.last().unwrap();
     assert_eq!(last.call.part.as_deref(), Some("tv_power_button"));
     assert_eq!(sim.truth().node("tv").unwrap().state.power, Some(OnOff::On));
