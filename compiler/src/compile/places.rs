@@ -282,12 +282,228 @@ pub fn distance_dm(a: Option<[f64; 3]>, b: Option<[f64; 3]>, default_dm: u32) ->
 /// place to or from it can cost. The task focus relies on this
 /// (`compile::focus`): dropping the places a plan only passes through
 /// never makes it cheaper.
+#[cfg(test)]
 pub fn travel_dm(a: Option<[f64; 3]>, b: Option<[f64; 3]>, default_dm: u32, detour: bool) -> u32 {
     let d = distance_dm(a, b, default_dm);
     if detour && a.is_some() && b.is_some() {
         d.min(default_dm.saturating_mul(2))
     } else {
         d
+    }
+}
+
+/// Two places whose centres are at most this many metres apart (over the
+/// floor) are linked in the place graph: the robot drives between them
+/// directly.
+pub const LINK_M: f64 = 8.0;
+
+/// Most links a place with a position makes itself (its nearest within
+/// [`LINK_M`]; others may still link to it): a bound on the links of a
+/// crowded spot.
+pub const MAX_LINKS: usize = 32;
+
+/// The place graph: where the robot can drive directly, with the travel
+/// cost of each link in decimetres.
+///
+/// Places are numbered by the caller. Two places with known centres are
+/// linked when their centres are within [`LINK_M`] (each place links at
+/// most its [`MAX_LINKS`] nearest), and the link costs the floor distance
+/// ([`distance_dm`]). When these links leave the known places in more than
+/// one piece, the closest pair of places between a piece and the rest is
+/// linked too, until the graph is connected (so every place stays
+/// reachable, as with a direct trip between every two places). A place of
+/// unknown position is linked to every other place at `default_dm`.
+///
+/// Travel between two places costs the shortest way over the links
+/// ([`PlaceGraph::distances_from`]). That is a metric (the triangle
+/// inequality holds for shortest ways), and on a graph whose known places
+/// lie within [`LINK_M`] of each other and number at most
+/// `MAX_LINKS + 1` it is the direct trip's `travel_dm`: the links are
+/// every pair, and a shortest way is a direct link or a detour through a
+/// place of unknown position (`2 * default_dm`). Every example graph is
+/// such a graph.
+///
+/// *Size*: a link joins places within [`LINK_M`] and a place makes at
+/// most [`MAX_LINKS`] of them, so a house has a few links per place: the
+/// graph is linear in the places (plus one link per pair that involves a
+/// place of unknown position). Building it is linear too (a grid of
+/// [`LINK_M`] cells), except that joining pieces that the radius leaves
+/// apart compares every pair of places once per round (rounds halve the
+/// pieces).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PlaceGraph {
+    /// Neighbours of each place with the link's cost, by neighbour.
+    adj: Vec<Vec<(usize, u32)>>,
+}
+
+impl PlaceGraph {
+    /// The place graph over places at `pos` (`None`: unknown position).
+    pub fn new(pos: &[Option<[f64; 3]>], default_dm: u32) -> PlaceGraph {
+        let n = pos.len();
+        let known: Vec<(usize, [f64; 2])> = pos
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| p.map(|p| (i, [p[0], p[1]])))
+            .collect();
+        let floor =
+            |a: [f64; 2], b: [f64; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+        let cell = |p: [f64; 2]| {
+            (
+                (p[0] / LINK_M).floor() as i64,
+                (p[1] / LINK_M).floor() as i64,
+            )
+        };
+        let mut grid: FxHashMap<(i64, i64), Vec<usize>> = FxHashMap::default();
+        for (k, &(_, p)) in known.iter().enumerate() {
+            grid.entry(cell(p)).or_default().push(k);
+        }
+        let mut pairs: Vec<(usize, usize)> = Vec::new();
+        let mut near: Vec<(f64, usize)> = Vec::new();
+        for (k, &(_, p)) in known.iter().enumerate() {
+            near.clear();
+            let (cx, cy) = cell(p);
+            for dx in -1..=1i64 {
+                for dy in -1..=1i64 {
+                    let key = (cx.saturating_add(dx), cy.saturating_add(dy));
+                    for &m in grid.get(&key).into_iter().flatten() {
+                        let d = floor(p, known[m].1);
+                        if m != k && d <= LINK_M {
+                            near.push((d, m));
+                        }
+                    }
+                }
+            }
+            near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            near.dedup_by_key(|x| x.1);
+            for &(_, m) in near.iter().take(MAX_LINKS) {
+                pairs.push((k.min(m), k.max(m)));
+            }
+        }
+        // Join the pieces: each round links every piece to its closest
+        // place outside it.
+        let mut dsu = Dsu::new(known.len());
+        for &(a, b) in &pairs {
+            dsu.union(a, b);
+        }
+        loop {
+            let roots: Vec<usize> = (0..known.len()).map(|k| dsu.find(k)).collect();
+            if roots.iter().all(|&r| r == roots[0]) {
+                break;
+            }
+            let mut best: FxHashMap<usize, (f64, usize, usize)> = FxHashMap::default();
+            for a in 0..known.len() {
+                for b in a + 1..known.len() {
+                    if roots[a] == roots[b] {
+                        continue;
+                    }
+                    let d = floor(known[a].1, known[b].1);
+                    for r in [roots[a], roots[b]] {
+                        let e = best.entry(r).or_insert((f64::INFINITY, a, b));
+                        if d < e.0 {
+                            *e = (d, a, b);
+                        }
+                    }
+                }
+            }
+            let mut joins: Vec<(usize, usize)> = best.values().map(|&(_, a, b)| (a, b)).collect();
+            joins.sort_unstable();
+            for (a, b) in joins {
+                dsu.union(a, b);
+                pairs.push((a, b));
+            }
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        let mut adj: Vec<Vec<(usize, u32)>> = vec![Vec::new(); n];
+        for (a, b) in pairs {
+            let (i, j) = (known[a].0, known[b].0);
+            let d = distance_dm(pos[i], pos[j], default_dm);
+            adj[i].push((j, d));
+            adj[j].push((i, d));
+        }
+        for u in (0..n).filter(|&u| pos[u].is_none()) {
+            for v in 0..n {
+                // Pairs of two unknown places once, from the lower index.
+                if v != u && (pos[v].is_some() || v > u) {
+                    adj[u].push((v, default_dm));
+                    adj[v].push((u, default_dm));
+                }
+            }
+        }
+        for a in &mut adj {
+            a.sort_unstable();
+        }
+        PlaceGraph { adj }
+    }
+
+    /// Number of places.
+    pub fn place_count(&self) -> usize {
+        self.adj.len()
+    }
+
+    /// The links out of place `p` with their costs, by neighbour.
+    pub fn links(&self, p: usize) -> &[(usize, u32)] {
+        &self.adj[p]
+    }
+
+    /// Number of links, each direction counted.
+    #[cfg(test)]
+    pub fn link_count(&self) -> usize {
+        self.adj.iter().map(Vec::len).sum()
+    }
+
+    /// The cost of the shortest way from `s` to every place (Dijkstra over
+    /// the links; `u32::MAX` for a place out of reach, which a connected
+    /// graph has none of).
+    #[cfg(test)]
+    pub fn distances_from(&self, s: usize) -> Vec<u32> {
+        let all: Vec<usize> = (0..self.adj.len()).collect();
+        self.distances_to(s, &all)
+    }
+
+    /// The cost of the shortest way from `s` to each place of `targets`,
+    /// at their indices of the result (Dijkstra that stops once every
+    /// target is settled; other entries are upper bounds or `u32::MAX`).
+    pub fn distances_to(&self, s: usize, targets: &[usize]) -> Vec<u32> {
+        use std::cmp::Reverse;
+        use std::collections::BinaryHeap;
+        let n = self.adj.len();
+        let mut dist = vec![u64::MAX; n];
+        let mut want = vec![false; n];
+        let mut left = 0usize;
+        for &t in targets {
+            if t < n && !want[t] {
+                want[t] = true;
+                left += 1;
+            }
+        }
+        let mut heap = BinaryHeap::new();
+        if s < n {
+            dist[s] = 0;
+            heap.push(Reverse((0u64, s)));
+        }
+        while let Some(Reverse((d, u))) = heap.pop() {
+            if d > dist[u] {
+                continue;
+            }
+            if want[u] {
+                want[u] = false;
+                left -= 1;
+                if left == 0 {
+                    break;
+                }
+            }
+            for &(v, c) in &self.adj[u] {
+                let nd = d + u64::from(c);
+                if nd < dist[v] {
+                    dist[v] = nd;
+                    heap.push(Reverse((nd, v)));
+                }
+            }
+        }
+        dist.into_iter()
+            .map(|d| u32::try_from(d).unwrap_or(u32::MAX))
+            .collect()
     }
 }
 
@@ -402,6 +618,87 @@ mod tests {
             travel_dm(Some([0.0; 3]), Some([12.0, 0.0, 0.0]), 30, false),
             120
         );
+    }
+
+    /// Deterministic points in `[0, side)^2` (a linear congruential
+    /// generator).
+    fn points(n: usize, side: f64, seed: u64) -> Vec<Option<[f64; 3]>> {
+        let mut state = seed;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as f64 / (1u64 << 31) as f64
+        };
+        (0..n)
+            .map(|_| Some([next() * side, next() * side, 0.0]))
+            .collect()
+    }
+
+    #[test]
+    fn on_a_small_area_the_place_graph_gives_the_direct_trip_cost() {
+        for seed in 0..20 {
+            // Up to MAX_LINKS + 1 places within LINK_M of each other (a
+            // 5 m square), the start at the origin, and with seeds >= 10
+            // two places of unknown position.
+            let mut pos = vec![Some([0.0; 3])];
+            pos.extend(points(3 + seed as usize, 5.0, seed));
+            if seed >= 10 {
+                pos.insert(2, None);
+                pos.push(None);
+            }
+            assert!(pos.len() <= MAX_LINKS + 1);
+            let detour = pos.iter().any(Option::is_none);
+            let g = PlaceGraph::new(&pos, 30);
+            for (a, pa) in pos.iter().enumerate() {
+                let d = g.distances_from(a);
+                for (b, pb) in pos.iter().enumerate() {
+                    let want = if a == b {
+                        0
+                    } else {
+                        travel_dm(*pa, *pb, 30, detour)
+                    };
+                    assert_eq!(d[b], want, "seed {seed}: {a} -> {b}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_long_row_of_places_links_neighbours_only_and_stays_connected() {
+        // 60 places 6 m apart along x, then a second row 100 m away: the
+        // radius links each place to its two neighbours, and one link
+        // joins the rows.
+        let mut pos: Vec<Option<[f64; 3]>> =
+            (0..60).map(|i| Some([i as f64 * 6.0, 0.0, 0.0])).collect();
+        pos.extend((0..5).map(|i| Some([i as f64 * 6.0, 100.0, 0.0])));
+        let g = PlaceGraph::new(&pos, 30);
+        // 59 + 4 links in the rows, 1 between them, both directions.
+        assert_eq!(g.link_count(), 2 * (59 + 4 + 1));
+        assert_eq!(g.links(1), [(0, 60), (2, 60)]);
+        let d = g.distances_from(0);
+        assert_eq!(d[59], 59 * 60);
+        assert_eq!(d[60], 1000, "the rows join at their first places");
+        assert!(d.iter().all(|&x| x < u32::MAX));
+        // Shortest ways satisfy the triangle inequality.
+        let d5 = g.distances_from(5);
+        for b in 0..pos.len() {
+            assert!(d[b] <= d[5] + d5[b]);
+        }
+    }
+
+    #[test]
+    fn a_crowded_spot_links_each_place_to_its_nearest_only() {
+        let pos = points(400, 3.0, 11);
+        let g = PlaceGraph::new(&pos, 30);
+        // Each place makes at most MAX_LINKS links; others' links to it
+        // at most double that.
+        assert!(g.link_count() <= 2 * MAX_LINKS * pos.len());
+        let d = g.distances_from(0);
+        assert!(d.iter().all(|&x| x < u32::MAX));
+        for (b, pb) in pos.iter().enumerate() {
+            assert!(d[b] >= distance_dm(pos[0], *pb, 30) || b == 0);
+        }
     }
 
     #[test]

@@ -83,7 +83,20 @@ pub fn build(graph: &TaskGraph, opts: &CompileOptions) -> Result<Built, CompileE
         }
     };
     let placement = placement::place_with(&cx, &objs, &levels, part);
-    let costs = costs::costs(&cx, &edges.uses);
+    // The whole task's places: its objects, what the options keep and where
+    // the robot stands.
+    let mut whole = whole_object.clone();
+    for &i in keep.iter().chain(&stand) {
+        whole[i] = true;
+    }
+    let travel = costs::travel(&cx, &placement, &whole);
+    if opts.focus && travel.links {
+        // A focus with that many places saves little: the whole task drives
+        // over the place graph's links instead.
+        return build(graph, &opts.unfocused());
+    }
+    let mut costs = costs::costs(&cx, &edges.uses);
+    costs.links = costs.on && travel.links;
     let selection = schemas::select(&cx, &edges, &goal, &levels);
     let chains = power::chains(&edges.uses, &fluents);
     let schemas = schemas::instantiate(
@@ -116,12 +129,8 @@ pub fn build(graph: &TaskGraph, opts: &CompileOptions) -> Result<Built, CompileE
         },
     );
     let (objects, trace_objects) = declare::objects(&cx, &objs, &placement, &levels);
-    // A place of the whole task with unknown position makes every trip
-    // between known places cost at most two default trips.
-    let detour = (0..graph.nodes.len())
-        .any(|i| whole_object[i] && placement.part.position[placement.part.component[i]].is_none());
     let (numeric, numeric_trace) =
-        costs::numeric_init(&cx, &costs, &edges.uses, &objs, &placement, detour);
+        costs::numeric_init(&cx, &costs, &edges.uses, &objs, &placement, &travel);
     init.elems.extend(numeric);
     init.trace.extend(numeric_trace);
     let goal_atoms = declare::goal_atoms(&goal, &objs, &placement);

@@ -22,6 +22,9 @@ pub(crate) struct Costs {
     /// The relation predicates with a hypothesis edge: their schemas cost
     /// `(edge-cost ?t ?x)`.
     pub hyp_preds: IndexSet<&'static str>,
+    /// Whether `navigate` needs `(adjacent ?from ?to)`: the task drives
+    /// over the place graph's links ([`Travel::links`]).
+    pub links: bool,
 }
 
 /// Decides the cost model: the option, else boxes or hypotheses.
@@ -37,7 +40,11 @@ pub(crate) fn costs(cx: &Cx<'_>, uses: &[Use]) -> Costs {
         .opts
         .action_costs
         .unwrap_or_else(|| !hyp_preds.is_empty() || graph.nodes.iter().any(|n| n.bbox.is_some()));
-    Costs { on, hyp_preds }
+    Costs {
+        on,
+        hyp_preds,
+        links: false,
+    }
 }
 
 /// The cost of using edge `u` in a relation with hypotheses: 1 when it is
@@ -66,17 +73,75 @@ pub(crate) fn edge_cost(cx: &Cx<'_>, u: &Use) -> (f64, String) {
     }
 }
 
+/// A task with more places than this drives over the place graph's links
+/// (`(adjacent ?from ?to)`, linear in the places); one with at most this
+/// many has a `distance` for every pair of its places (the shortest way
+/// over the whole task's place graph), so a plan drives straight from one
+/// place where it acts to the next.
+pub(crate) const CLOSURE_MAX: usize = 128;
+
+/// How the task's places are joined: the place graph of the whole task's
+/// places ([`places::PlaceGraph`]) and which of them the task has.
+#[derive(Debug, Clone)]
+pub(crate) struct Travel {
+    /// The place graph over the whole task's places: `start` (0), then the
+    /// components that hold an object of the whole task, in node order.
+    pub graph: places::PlaceGraph,
+    /// The whole task's place of each of the task's places, in
+    /// [`Placement::place_list`] order.
+    pub of_task: Vec<usize>,
+    /// Whether navigation runs over the links (`adjacent`) instead of a
+    /// `distance` for every pair of the task's places.
+    pub links: bool,
+}
+
+/// The place graph of the whole task: its places are `start` and the
+/// components of the nodes in `whole` (the whole task's objects, with what
+/// the options keep and where the robot stands); the task's places are
+/// those of `placement`. Links (`Travel::links`) when the task has more
+/// than [`CLOSURE_MAX`] places; the task is then the whole task, since a
+/// focused one with that many places is compiled whole (`rules::build`).
+pub(crate) fn travel(cx: &Cx<'_>, placement: &Placement, whole: &[bool]) -> Travel {
+    let part = &placement.part;
+    let mut index: rustc_hash::FxHashMap<usize, usize> = rustc_hash::FxHashMap::default();
+    let mut pos = vec![Some([0.0; 3])];
+    for (i, &w) in whole.iter().enumerate() {
+        let c = part.component[i];
+        if w && !index.contains_key(&c) {
+            index.insert(c, pos.len());
+            pos.push(part.position[c]);
+        }
+    }
+    let mut of_task = vec![0];
+    for c in placement.place_of_comp.keys() {
+        let next = pos.len();
+        let k = *index.entry(*c).or_insert(next);
+        if k == next {
+            // A place the whole task lacks (never: every object of the task
+            // is one of the whole task's), kept reachable all the same.
+            pos.push(part.position[*c]);
+        }
+        of_task.push(k);
+    }
+    let graph = places::PlaceGraph::new(&pos, cx.opts.default_distance_dm);
+    let links = of_task.len() > CLOSURE_MAX;
+    Travel {
+        graph,
+        of_task,
+        links,
+    }
+}
+
 /// The numeric init facts of a task with costs, with their trace entries:
-/// `(= (total-cost) 0)`, the edge costs, the travel costs between places
-/// ([`places::travel_dm`]; `detour`: the whole task has a place of unknown
-/// position).
+/// `(= (total-cost) 0)`, the edge costs, and the travel costs
+/// ([`travel_facts`]).
 pub(crate) fn numeric_init(
     cx: &Cx<'_>,
     costs: &Costs,
     uses: &[Use],
     objs: &Objects,
     placement: &Placement,
-    detour: bool,
+    travel: &Travel,
 ) -> (Vec<InitElem>, Vec<TraceFact>) {
     let mut elems = Vec::new();
     let mut trace = Vec::new();
@@ -119,44 +184,100 @@ pub(crate) fn numeric_init(
         });
         elems.push(InitElem::Numeric(NumericFact { function: f, value }));
     }
+    travel_facts(cx, placement, travel, &mut elems, &mut trace);
+    (elems, trace)
+}
+
+/// The travel facts: with links, `(adjacent p q)` and its `distance` for
+/// each link of the place graph; else the `distance` of every ordered pair
+/// of the task's places, the shortest way over the whole task's place
+/// graph.
+fn travel_facts(
+    cx: &Cx<'_>,
+    placement: &Placement,
+    travel: &Travel,
+    elems: &mut Vec<InitElem>,
+    trace: &mut Vec<TraceFact>,
+) {
     let default_dm = cx.opts.default_distance_dm;
     let place_list = placement.place_list();
-    for (p, pp) in &place_list {
-        for (q, qp) in &place_list {
-            if p == q {
-                continue;
-            }
-            let d = places::travel_dm(*pp, *qp, default_dm, detour);
-            let f = FunctionTerm {
-                function: Name::new("distance"),
-                args: vec![
-                    Term::Const(Name::new(p.clone())),
-                    Term::Const(Name::new(q.clone())),
-                ],
-            };
-            let detail = if pp.is_some() && qp.is_some() {
-                if d < places::distance_dm(*pp, *qp, default_dm) {
-                    format!("through a place of unknown position: 2 x {default_dm} dm")
-                } else {
-                    "floor distance between place centres, decimetres".to_string()
-                }
-            } else {
-                format!("no boxes: default distance {default_dm} dm")
+    let mut push = |p: &str, q: &str, d: u32, detail: String, link: bool| {
+        let args = vec![
+            Term::Const(Name::new(p.to_string())),
+            Term::Const(Name::new(q.to_string())),
+        ];
+        if link {
+            let a = crate::pddl::Atom {
+                predicate: Name::new("adjacent"),
+                args: args.clone(),
             };
             trace.push(TraceFact {
-                fact: format!("(= {f} {d})"),
+                fact: a.to_string(),
                 source: FactSource::Geometry,
                 nodes: vec![],
                 edges: vec![],
-                detail,
+                detail: detail.clone(),
             });
-            elems.push(InitElem::Numeric(NumericFact {
-                function: f,
-                value: f64::from(d),
-            }));
+            elems.push(InitElem::Atom(a));
+        }
+        let f = FunctionTerm {
+            function: Name::new("distance"),
+            args,
+        };
+        trace.push(TraceFact {
+            fact: format!("(= {f} {d})"),
+            source: FactSource::Geometry,
+            nodes: vec![],
+            edges: vec![],
+            detail,
+        });
+        elems.push(InitElem::Numeric(NumericFact {
+            function: f,
+            value: f64::from(d),
+        }));
+    };
+    let direct = |pp: Option<[f64; 3]>, qp: Option<[f64; 3]>, d: u32| -> String {
+        match (pp, qp) {
+            (Some(_), Some(_)) if d == places::distance_dm(pp, qp, default_dm) => {
+                "floor distance between place centres, decimetres".to_string()
+            }
+            (Some(_), Some(_)) if d == default_dm.saturating_mul(2) => {
+                format!("through a place of unknown position: 2 x {default_dm} dm")
+            }
+            (Some(_), Some(_)) => format!(
+                "shortest way over the place graph (places within {} m linked), decimetres",
+                places::LINK_M
+            ),
+            _ => format!("no boxes: default distance {default_dm} dm"),
+        }
+    };
+    if travel.links {
+        // The task is the whole task: its places are the graph's.
+        let mut name_of = vec![None; travel.graph.place_count()];
+        for (k, (name, at)) in travel.of_task.iter().zip(&place_list) {
+            name_of[*k] = Some((name.as_str(), *at));
+        }
+        for (u, nu) in name_of.iter().enumerate() {
+            let Some((p, pp)) = *nu else { continue };
+            for &(v, d) in travel.graph.links(u) {
+                let Some((q, qp)) = name_of[v] else { continue };
+                let detail = format!("place graph link: {}", direct(pp, qp, d));
+                push(p, q, d, detail, true);
+            }
+        }
+        return;
+    }
+    let targets: Vec<usize> = travel.of_task.clone();
+    for (a, (p, pp)) in place_list.iter().enumerate() {
+        let dist = travel.graph.distances_to(travel.of_task[a], &targets);
+        for (b, (q, qp)) in place_list.iter().enumerate() {
+            if a == b {
+                continue;
+            }
+            let d = dist[travel.of_task[b]];
+            push(p, q, d, direct(*pp, *qp, d), false);
         }
     }
-    (elems, trace)
 }
 
 #[cfg(test)]

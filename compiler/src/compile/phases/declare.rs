@@ -183,6 +183,16 @@ pub(crate) fn predicates(
             });
         }
     }
+    if used.contains("adjacent") {
+        // The place graph's links (`costs::Travel::links`).
+        predicates.push(PredicateDecl {
+            name: Name::new("adjacent"),
+            params: vec![
+                Typed::new("from", named("place")),
+                Typed::new("to", named("place")),
+            ],
+        });
+    }
     if needs {
         predicates.push(PredicateDecl {
             name: Name::new("needs-paired"),
@@ -292,6 +302,7 @@ mod tests {
         let costs = Costs {
             on: true,
             hyp_preds: ["adjusts"].into_iter().collect(),
+            links: false,
         };
         let (r, f) = requirements(&costs, true, true);
         assert_eq!(

@@ -213,9 +213,11 @@ pub(crate) fn propagate_schema(a: &mut Action, on: bool) {
 }
 
 /// Gives a schema its cost in a task with `:action-costs`: `navigate` the
-/// `(distance ?from ?to)` (and `?from` differs from `?to`), a schema over a
-/// relation in `hyp_preds` its `(edge-cost ...)`, every other 1.
-pub(crate) fn cost_schema(a: &mut Action, hyp_preds: &IndexSet<&'static str>) {
+/// `(distance ?from ?to)` (and `?from` differs from `?to`; with `links`, it
+/// also needs `(adjacent ?from ?to)`: the task drives over the place
+/// graph's links), a schema over a relation in `hyp_preds` its
+/// `(edge-cost ...)`, every other 1.
+pub(crate) fn cost_schema(a: &mut Action, hyp_preds: &IndexSet<&'static str>, links: bool) {
     let navigate = a.name.is("navigate");
     let amount = if navigate {
         NumExpr::Function(FunctionTerm {
@@ -249,6 +251,10 @@ pub(crate) fn cost_schema(a: &mut Action, hyp_preds: &IndexSet<&'static str>) {
             Term::Var(Name::new("to")),
         )));
         push_preconditions(a, [ne]);
+        if links {
+            let adjacent = Formula::Atom(var_atom("adjacent", &["from", "to"]));
+            push_preconditions(a, [adjacent]);
+        }
     }
 }
 
@@ -404,7 +410,7 @@ mod tests {
     #[test]
     fn costs_strip_and_relations() {
         let mut nav = template("base", "navigate");
-        cost_schema(&mut nav, &IndexSet::new());
+        cost_schema(&mut nav, &IndexSet::new(), false);
         let text = nav.to_string();
         assert!(
             text.contains("(increase (total-cost) (distance ?from ?to))"),
@@ -420,14 +426,14 @@ mod tests {
                 vec!["k".to_string(), "b".to_string()]
             ))
         );
-        cost_schema(&mut burner, &["adjusts"].into_iter().collect());
+        cost_schema(&mut burner, &["adjusts"].into_iter().collect(), false);
         assert!(
             burner
                 .to_string()
                 .contains("(increase (total-cost) (edge-cost ?k ?b))")
         );
         let mut on = template("control", "switch-on");
-        cost_schema(&mut on, &["adjusts"].into_iter().collect());
+        cost_schema(&mut on, &["adjusts"].into_iter().collect(), false);
         assert!(on.to_string().contains("(increase (total-cost) 1)"));
 
         assert!(pre(&on).contains("powered"));

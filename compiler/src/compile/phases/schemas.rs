@@ -177,7 +177,7 @@ fn patch_one(a: &mut Action, sel: &Selection, inp: &PatchInput<'_>) -> bool {
         }
     }
     if inp.costs.on {
-        patch::cost_schema(a, &inp.costs.hyp_preds);
+        patch::cost_schema(a, &inp.costs.hyp_preds, inp.costs.links);
     }
     adl_effects
 }
