@@ -11,7 +11,10 @@
 //! rooms with the same goal rooms' contents (the focused task does not grow
 //! with the house, only the linear passes over the graph do), and, on a
 //! small house (`MG_WHOLE_ROOMS`, default 16), the whole-graph task (focus
-//! off) against the focused one.
+//! off) against the focused one. On the whole house it compiles the
+//! whole graph (focus off) and counts its navigation facts (the place
+//! graph's links against one distance for every pair of places);
+//! `MG_WHOLE_PLAN=1` also plans it (60 s limit).
 //!
 //! The peer, in the same run when the pinned venv exists
 //! (`scripts/peers.sh`), is Fast Downward (`fast-downward.py --alias
@@ -248,6 +251,61 @@ fn main() {
         tf.prepared.compiled.problem.init.len(),
         tw.total.as_secs_f64() / tf.total.as_secs_f64()
     );
+
+    // Navigation on the whole house (focus off): the place graph's links
+    // instead of a distance for every pair of places.
+    let whole_opts = opts.unfocused();
+    let t = Instant::now();
+    let pw = prepare_with(g3.clone(), "house", whole_opts.clone()).expect("prepares whole");
+    let t_whole = t.elapsed();
+    let init = &pw.compiled.problem.init;
+    let count = |pred: &str| {
+        pw.compiled
+            .trace
+            .init
+            .iter()
+            .filter(|f| f.fact.starts_with(pred))
+            .count()
+    };
+    let places = pw
+        .compiled
+        .trace
+        .objects
+        .iter()
+        .filter(|o| o.pddl_type == momagraph::compiler::compile::ObjectType::Place)
+        .count();
+    let (links, distances) = (count("(adjacent "), count("(= (distance "));
+    println!(
+        "whole graph, {rooms} rooms (focus off): validate+compile+verify {:.1} ms, {places} places, {} init facts: {distances} distances over {links} place-graph links ({:.1} a place), against {} for every pair of places ({:.0}x fewer)",
+        ms(t_whole),
+        init.len(),
+        links as f64 / places.max(1) as f64,
+        places * places.saturating_sub(1),
+        (places * places.saturating_sub(1)) as f64 / distances.max(1) as f64
+    );
+    if std::env::var_os("MG_WHOLE_PLAN").is_some() {
+        let mut pw = pw;
+        let t = Instant::now();
+        let limits = Limits {
+            time: Some(Duration::from_secs(60)),
+            ..Limits::default()
+        };
+        let out = pw.solve(default_search(), limits).expect("solves");
+        match out {
+            Solution::Solved(s) => println!(
+                "  planned on the whole graph in {:.1} ms: cost {} ({} steps) against {} focused",
+                ms(t.elapsed()),
+                s.cost,
+                s.plan.steps.len(),
+                t3.cost
+            ),
+            other => println!(
+                "  no plan on the whole graph in {:.1} ms: {:?}",
+                ms(t.elapsed()),
+                std::mem::discriminant(&other)
+            ),
+        }
+    }
 
     // Peer: Fast Downward (lama-first) on the same focused PDDL.
     let Some((py, fd)) = venv::venv_dir().and_then(|v| venv::fast_downward_in(&v)) else {

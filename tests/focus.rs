@@ -245,3 +245,106 @@ fn an_unsolvable_focused_task_is_proven_unsolvable_on_the_whole_graph() {
     assert!(!p.is_focused(), "the verdict is the whole graph's");
     assert!(p.compiled.focus.is_none());
 }
+
+/// The one situation the focus's proof leaves open (`compile::focus`, "a
+/// kept portable set down outside the focus"): the remote lies 7.9 m
+/// south of a crossing, the TV 7.9 m north of it, a lamp 3 m east and one
+/// 3 m west of it, and at the crossing stands a fan the goal does not need
+/// (a place of the whole task only). Every way between the remote, the
+/// lamps and the TV runs through the crossing (the place graph links
+/// places within 8 m). The whole task's best plan carries the remote to
+/// the fan, sets it down there to switch both lamps on, and fetches it on
+/// the way to the TV; the focused task has no such place and sets the
+/// remote down at each lamp instead: the same travel, two steps more.
+fn depot_house(unit: bool) -> TaskGraph {
+    let node = |id: &str, label: &str, at: [f64; 2], power: bool| {
+        format!(
+            r#"{{"id": "{id}", "label": "{label}", "state": {}, "bbox": {{"center": [{}, {}, 0.5], "size": [0.3, 0.3, 0.3]}}}}"#,
+            if power { r#"{"power": "off"}"# } else { "{}" },
+            at[0],
+            at[1]
+        )
+    };
+    let edge = |id: &str, a: &str, b: &str, spatial: &str| {
+        format!(
+            r#"{{"relation_id": "{id}", "functional_relationship": "control", "object1": {{"id": "{a}", "label": "{a}"}}, "object2": {{"id": "{b}", "label": "{b}"}}, "spatial_relations": [{spatial}], "is_touching": false}}"#
+        )
+    };
+    let nodes = [
+        node("remote", "remote", [0.0, 2.1], false),
+        node("tv", "tv", [0.0, 17.9], true),
+        node("lamp_e", "lamp", [3.0, 10.0], true),
+        node("switch_e", "switch", [3.2, 10.0], false),
+        node("lamp_w", "lamp", [-3.0, 10.0], true),
+        node("switch_w", "switch", [-3.2, 10.0], false),
+        node("fan", "fan", [0.0, 10.0], true),
+        node("switch_f", "switch", [0.2, 10.0], false),
+    ];
+    let edges = [
+        edge("e1", "remote", "tv", r#""far""#),
+        edge("e2", "switch_e", "lamp_e", r#""close""#),
+        edge("e3", "switch_w", "lamp_w", r#""close""#),
+        edge("e4", "switch_f", "fan", r#""close""#),
+    ];
+    let json = format!(
+        r#"{{"task_instruction": "Turn on the TV and both lamps.", "nodes": [{}], "edges": [{}]}}"#,
+        nodes.join(","),
+        edges.join(",")
+    );
+    let mut g = momagraph::graph::json::parse_graph(&json).unwrap();
+    if unit {
+        for n in &mut g.nodes {
+            n.bbox = None;
+        }
+    }
+    let on = NodeState {
+        power: Some(OnOff::On),
+        ..NodeState::default()
+    };
+    g.goal = Some(
+        ["tv", "lamp_e", "lamp_w"]
+            .iter()
+            .map(|n| GoalSpec {
+                node: (*n).into(),
+                state: on.clone(),
+            })
+            .collect(),
+    );
+    g
+}
+
+#[test]
+fn a_portable_set_down_outside_the_focus_is_the_proofs_one_gap() {
+    // With unit navigation costs a place outside the focus is never a
+    // better depot than the place the robot goes to next (the module
+    // docs' proof): the costs are equal.
+    let g = depot_house(true);
+    let f = compile_with(&g, &CompileOptions::default()).unwrap();
+    let w = compile_with(&g, &whole()).unwrap();
+    assert!(f.focus.as_ref().unwrap().left_out_anything());
+    let (a, b) = (optimum(&Ok(f)), optimum(&Ok(w)));
+    assert_eq!(a, b);
+    assert!(a.unwrap().is_some());
+
+    // With travel costs the whole task sets the remote down at the fan.
+    let g = depot_house(false);
+    let f = compile_with(&g, &CompileOptions::default()).unwrap();
+    let w = compile_with(&g, &whole()).unwrap();
+    let pw = optimal_plan(&w).unwrap();
+    let fan_place = pw
+        .steps
+        .iter()
+        .find(|(a, _)| a == "put-down")
+        .map(|(_, args)| args[1].clone());
+    assert_eq!(fan_place.as_deref(), Some("near-fan"), "{:?}", pw.steps);
+    let (a, b) = (
+        optimum(&Ok(f)).unwrap().unwrap(),
+        optimum(&Ok(w)).unwrap().unwrap(),
+    );
+    // Solvability is the same and the focused cost is an upper bound;
+    // here it is strictly higher (the gap the module docs name).
+    assert!(b < a, "focused {a}, whole {b}");
+    // The bound of the module docs: one portable, two free-hand steps
+    // while it lies at the depot: at most 2 x (2 - 1) more.
+    assert_eq!(a - b, 2.0);
+}

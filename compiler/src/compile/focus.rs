@@ -22,8 +22,10 @@
 //! goal's nodes), so they are `R`; the place partition is computed on the
 //! whole graph (a chain of `close` links through a left-out node still
 //! joins two places), and only the places that hold a kept object exist.
-//! Travel costs between those places are the whole task's
-//! (`places::travel_dm`).
+//! Travel costs between those places are the shortest ways over the
+//! *whole* task's place graph (`places::PlaceGraph`, `phases::costs`): a
+//! focused task has a `distance` for every pair of its places, the cost of
+//! the whole task's cheapest way between them.
 //!
 //! # Why nothing left out changes the optimal plan (one case aside)
 //!
@@ -34,9 +36,12 @@
 //! it are the same in `F` and `T`.
 //!
 //! *A plan of `F` is a plan of `T` with the same cost.* Each action of `F`
-//! is an action of `T` with the same preconditions, effects and cost (the
-//! same edges, places and distances); by induction on the plan, `T`'s
-//! state restricted to `F`'s facts equals `F`'s state, so every step is
+//! other than `navigate` is an action of `T` with the same preconditions,
+//! effects and cost (the same edges and places); a navigation of `F`
+//! between two places is a cheapest way between them in `T` (one
+//! navigation, or one per link of the place graph when `T` drives over
+//! links), of the same cost. By induction on the plan, `T`'s state
+//! restricted to `F`'s facts equals `F`'s state, so every step is
 //! applicable in `T` and the goal (over `R`) holds at the end. Hence
 //! `opt(T) <= opt(F)`, and `T` is solvable when `F` is.
 //!
@@ -54,30 +59,67 @@
 //! navigations that is left is replaced by one navigation from its first
 //! place to its last place (nothing when they are equal); both are places
 //! of `F` (the robot starts at `start`, and every kept step stands at the
-//! place of a node in `R`), and travel costs satisfy the triangle
-//! inequality (`places::travel_dm`), so the one step costs no
-//! more than the run. The result is a plan of `F` that costs at most
-//! `cost(P)`: `opt(F) <= opt(T)`, and `F` is solvable when `T` is.
+//! place of a node in `R`), and the run costs at least the shortest way
+//! between them, which is `F`'s cost of that navigation. The result is a
+//! plan of `F` that costs at most `cost(P)`: `opt(F) <= opt(T)`, and `F`
+//! is solvable when `T` is.
 //!
-//! *The one case this does not cover: a portable of `R` left at a place
-//! outside `F`.* `put-down` works at any place, so an optimal plan of `T`
-//! may carry a kept portable (a remote, a cup to pair) to a place `q`
+//! *The one case this does not cover: a portable of `R` set down at a
+//! place outside `F`* (a *depot*). `put-down` works at any place, so `P`
+//! may carry a kept portable `x` (a remote, a cup to pair) to a place `q`
 //! that holds no kept object, leave it there to free the hand, and fetch
 //! it from `q` later, because `q` lies on the robot's way. `F` has no such
-//! `q`; leaving the portable at a place of `F` instead keeps the plan valid
-//! but may cost more, since the robot must come back for it there. (A
-//! portable left behind for good is no case: it is put down at the last
-//! place of `F` the robot stood at instead.) So, exactly: solvability is
-//! always the same, `opt(T) <= opt(F)` always, and `opt(F) = opt(T)` when
-//! no optimal plan of `T` uses a place outside `F` as such a depot; on the
-//! generated houses of `tests/focus.rs` and on every example the costs
-//! were equal. Keeping every place of `T` as a possible depot would make
-//! the travel costs quadratic again.
+//! `q`. (A portable left behind for good is no case: it is set down at
+//! the last place of `F` the robot stood at instead.) What holds:
 //!
-//! So, depots aside, `opt(F) = opt(T)`, and both are solvable or neither. The compiler
-//! still falls back to the whole graph when the focused task fails
-//! verification, and the pipeline does when the planner proves the focused
-//! task unsolvable, so an unsolvable verdict is always the whole graph's.
+//! - *Solvability is always the same* (both directions above need no
+//!   depot: a plan of `T` with depots becomes one of `F` by setting `x`
+//!   down at the next place of `F` the robot stands at, where it stays
+//!   until fetched), and `opt(T) <= opt(F)` always.
+//! - *Unit costs (no boxes), one portable in `R`: `opt(F) = opt(T)`.* Set
+//!   `x` down at `f`, the first place of `F` the robot stands at after
+//!   `q`, and fetch it there on leaving the last place of `F` before it
+//!   returns to `q`: the trips `p -> q -> ... -> f` and `g -> ... -> q ->
+//!   p'` (at least four navigations) become `p -> f` and `g -> f -> p'`
+//!   (at most three); the hand is free wherever `P`'s is.
+//! - *Travel costs, one portable in `R`: `opt(F) <= opt(T) + 2 (k - 1)`*
+//!   for a depot interval with `k` kept steps that need a free hand:
+//!   carry `x` along instead (skip the trips to `q`, which by the
+//!   triangle inequality costs no more travel) and set it down and pick it
+//!   up again around each of those `k` steps (two steps of cost 1 each,
+//!   against the two at `q`). The difference is in manipulation steps,
+//!   never in travel. `tests/focus.rs` builds exactly this case (ways
+//!   that all run through a depot at a crossing): the focused plan costs
+//!   2 more.
+//! - *Several portables in `R` with travel costs:* no bound is proven here
+//!   (carrying one portable along may block the hand for another).
+//!
+//! Making the depot case exact needs the places of `T` that an optimal
+//! plan could use as depots: any place `q` with `d(start, p_x) + d(p_x,
+//! q) + 2 < opt(F)` for a kept portable `x` at `p_x` could be one. Keeping
+//! them (a second, larger focused task after the first is solved) is not
+//! done: on a house they are the rooms around the goal's, and the second
+//! compile and search would double the time of every task with a remote.
+//! On every example and on the generated houses of `tests/focus.rs` the
+//! costs are equal.
+//!
+//! The compiler still falls back to the whole graph when the focused task
+//! fails verification, and the pipeline does when the planner proves the
+//! focused task unsolvable, so an unsolvable verdict is always the whole
+//! graph's.
+//!
+//! # Re-planning
+//!
+//! The executor's re-plan compiles the updated belief graph again with
+//! the focus seeded by what the robot holds and where it stands
+//! (`CompileOptions::keep`, `stand`), so the focus is recomputed from
+//! scratch on every update. It is not updated incrementally: the focus
+//! itself is one pass over the used edges and a worklist over `R`, which
+//! the benchmark `benches/house.rs` times on the 10,800-node house
+//! ("focus phase") as a small part of compiling the focused task; the
+//! linear passes over the whole graph that a re-plan pays for anyway
+//! (validation, classifying the edges, the place partition) cost more
+//! than it.
 //!
 //! # Cost
 //!
