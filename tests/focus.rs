@@ -348,3 +348,42 @@ fn a_portable_set_down_outside_the_focus_is_the_proofs_one_gap() {
     // while it lies at the depot: at most 2 x (2 - 1) more.
     assert_eq!(a - b, 2.0);
 }
+
+#[test]
+fn a_whole_house_drives_over_the_place_graph_at_the_focused_tasks_optimal_cost() {
+    // 24 rooms: more places than a task gets every pair of (128), so the
+    // whole task drives over the place graph's links; a goal in room 1.
+    let spec = House {
+        rooms: 24,
+        columns: Some(6),
+        goal_rooms: vec![1],
+        seed: 20,
+    };
+    let g = house(&spec);
+    let w = compile_with(&g, &whole()).unwrap();
+    let f = compile_with(&g, &CompileOptions::default()).unwrap();
+    let count = |c: &Compiled, pred: &str| {
+        c.trace
+            .init
+            .iter()
+            .filter(|t| t.fact.starts_with(pred))
+            .count()
+    };
+    let places = w
+        .trace
+        .objects
+        .iter()
+        .filter(|o| o.pddl_type == momagraph::compiler::compile::ObjectType::Place)
+        .count();
+    assert!(places > 128, "{places} places");
+    let links = count(&w, "(adjacent ");
+    assert_eq!(count(&w, "(= (distance "), links);
+    // A few links a place, far fewer than every pair.
+    assert!(links <= 40 * places, "{links} links over {places} places");
+    assert!(w.domain.to_string().contains("(adjacent ?from ?to)"));
+    // The focused task has every pair of its few places, no links.
+    assert_eq!(count(&f, "(adjacent "), 0);
+    let (a, b) = (optimum(&Ok(f)), optimum(&Ok(w)));
+    assert_eq!(a, b);
+    assert!(a.unwrap().is_some());
+}

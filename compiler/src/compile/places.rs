@@ -480,7 +480,9 @@ impl PlaceGraph {
         let mut heap = BinaryHeap::new();
         if s < n {
             dist[s] = 0;
-            heap.push(Reverse((0u64, s)));
+            if left > 0 {
+                heap.push(Reverse((0u64, s)));
+            }
         }
         while let Some(Reverse((d, u))) = heap.pop() {
             if d > dist[u] {

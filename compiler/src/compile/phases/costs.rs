@@ -267,15 +267,27 @@ fn travel_facts(
         }
         return;
     }
-    let targets: Vec<usize> = travel.of_task.clone();
-    for (a, (p, pp)) in place_list.iter().enumerate() {
-        let dist = travel.graph.distances_to(travel.of_task[a], &targets);
-        for (b, (q, qp)) in place_list.iter().enumerate() {
-            if a == b {
-                continue;
-            }
+    // Links go both ways at one cost, so the way from a to b costs the way
+    // from b to a: each search reaches only the places after its own (the
+    // first, from `start`, reaches all of them).
+    let k = place_list.len();
+    let mut table = vec![0u32; k * k];
+    for a in 0..k {
+        let dist = travel
+            .graph
+            .distances_to(travel.of_task[a], &travel.of_task[a + 1..]);
+        for b in a + 1..k {
             let d = dist[travel.of_task[b]];
-            push(p, q, d, direct(*pp, *qp, d), false);
+            table[a * k + b] = d;
+            table[b * k + a] = d;
+        }
+    }
+    for (a, (p, pp)) in place_list.iter().enumerate() {
+        for (b, (q, qp)) in place_list.iter().enumerate() {
+            if a != b {
+                let d = table[a * k + b];
+                push(p, q, d, direct(*pp, *qp, d), false);
+            }
         }
     }
 }
