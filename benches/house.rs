@@ -24,7 +24,8 @@
 //! Run: `cargo bench --bench house`. `MG_ROOMS=N` changes the house size,
 //! `MG_ROUNDS=N` the number of timed rounds (default 7), `MG_WRITE=DIR`
 //! writes the focused three-room task, `MOMAGRAPH_VENV=/nonexistent` skips
-//! the peer.
+//! the peer, `MG_PROFILE_ONE=N` times only the one-room goal, `N` rounds
+//! (for a profiler).
 
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a benchmark binary: a failure should stop it
 
@@ -185,6 +186,12 @@ fn main() {
         spec1.goal_rooms
     );
     let opts = CompileOptions::default();
+    if let Some(n) = std::env::var("MG_PROFILE_ONE").ok().and_then(|x| x.parse().ok()) {
+        // Only the one-room goal, `n` rounds (for a profiler).
+        let t1 = timed(&g1, &opts, n);
+        describe("one room", &g1, &t1, n, "; target < 100 ms");
+        return;
+    }
     let base_rss = rss_mb();
     let peak_ok = reset_peak();
     let t3 = timed(&g3, &opts, rounds);
