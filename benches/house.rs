@@ -186,7 +186,10 @@ fn main() {
         spec1.goal_rooms
     );
     let opts = CompileOptions::default();
-    if let Some(n) = std::env::var("MG_PROFILE_ONE").ok().and_then(|x| x.parse().ok()) {
+    if let Some(n) = std::env::var("MG_PROFILE_ONE")
+        .ok()
+        .and_then(|x| x.parse().ok())
+    {
         // Only the one-room goal, `n` rounds (for a profiler).
         let t1 = timed(&g1, &opts, n);
         describe("one room", &g1, &t1, n, "; target < 100 ms");

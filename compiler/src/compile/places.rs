@@ -373,9 +373,16 @@ impl PlaceGraph {
                     }
                 }
             }
-            near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            near.dedup_by_key(|x| x.1);
-            for &(_, m) in near.iter().take(MAX_LINKS) {
+            // Only a crowded spot needs its nearest picked out (duplicates,
+            // possible only at the far ends of the coordinates, are dropped
+            // with the pairs').
+            if near.len() > MAX_LINKS {
+                near.select_nth_unstable_by(MAX_LINKS - 1, |a, b| {
+                    a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
+                });
+                near.truncate(MAX_LINKS);
+            }
+            for &(_, m) in &near {
                 pairs.push((k.min(m), k.max(m)));
             }
         }
