@@ -114,12 +114,14 @@
 //! the focus seeded by what the robot holds and where it stands
 //! (`CompileOptions::keep`, `stand`), so the focus is recomputed from
 //! scratch on every update. It is not updated incrementally: the focus
-//! itself is one pass over the used edges and a worklist over `R`, which
-//! the benchmark `benches/house.rs` times on the 10,800-node house
-//! ("focus phase") as a small part of compiling the focused task; the
-//! linear passes over the whole graph that a re-plan pays for anyway
-//! (validation, classifying the edges, the place partition) cost more
-//! than it.
+//! itself is one pass over the used edges and a worklist over `R`. A
+//! `perf` profile of the one-room goal on the 10,800-node house
+//! (`MG_PROFILE_ONE=30 cargo bench --bench house`) finds no sample in the
+//! focus function itself; `rules::build`, into which it and other phases
+//! are inlined, has 3.2% of the samples, against 4.3% for validating the
+//! graph, 4.1% for the place partition and 5.8% for the place graph: the
+//! linear passes over the whole graph that a re-plan pays for anyway cost
+//! more than recomputing the focus.
 //!
 //! # Cost
 //!
