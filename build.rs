@@ -7,7 +7,5 @@
 mod venv;
 
 fn main() {
-    // rerun recordings are opt-in (viz/Cargo.toml): RUSTFLAGS="--cfg momagraph_rerun".
-    println!("cargo::rustc-check-cfg=cfg(momagraph_rerun)");
     venv::emit_build_directives("build.rs", "planner/tests/peers/venv.rs");
 }

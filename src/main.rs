@@ -53,7 +53,7 @@ enum Command {
     Run(cli::run::RunArgs),
     /// Serve the remote skill protocol on a TCP port, backed by the simulator over a world file.
     SkillServer(cli::skill_server::SkillServerArgs),
-    /// Write a rerun recording of a task scene graph (opt-in build: RUSTFLAGS="--cfg momagraph_rerun").
+    /// Write a rerun recording (.rrd) of a task scene graph, or open it in a rerun viewer.
     Viz(cli::viz::VizArgs),
     /// Dataset statistics of graph files: a table and SVG/PNG plots.
     Stats(cli::stats::StatsArgs),

@@ -22,9 +22,9 @@ fn scratch(test: &str) -> PathBuf {
     d
 }
 
-#[cfg(momagraph_rerun)]
+#[cfg(feature = "rerun")]
 const KNOBS: &str = "examples/worlds/beliefs/kitchen_t4_light_burner_four_knobs.json";
-#[cfg(momagraph_rerun)]
+#[cfg(feature = "rerun")]
 const KNOBS_WORLD: &str = "examples/worlds/kitchen_t4_true_knob_third.json";
 const THREE_KNOBS: &str = "examples/graphs/kitchen_t4_light_burner_three_knobs.json";
 
@@ -32,7 +32,7 @@ fn is_rrd(path: &Path) -> bool {
     std::fs::read(path).is_ok_and(|b| b.len() > 200 && &b[..4] == b"RRF2")
 }
 
-#[cfg(momagraph_rerun)]
+#[cfg(feature = "rerun")]
 #[test]
 fn issue18_recordings_of_a_graph_a_plan_a_run_and_the_demo() {
     let d = scratch("rrd");
@@ -96,16 +96,16 @@ fn issue18_recording_errors_are_clear() {
     let (code, out, err) = run(&["viz", &p(THREE_KNOBS), "--rrd", bad.to_str().unwrap()]);
     assert_eq!(
         code,
-        if cfg!(momagraph_rerun) { 1 } else { 2 },
+        if cfg!(feature = "rerun") { 1 } else { 2 },
         "{out}{err}"
     );
-    if cfg!(momagraph_rerun) {
+    if cfg!(feature = "rerun") {
         assert!(err.contains("does not exist"), "{err}");
     }
     assert!(!bad.exists());
     // --spawn with no viewer anywhere: the recording is written, the error
     // says how to get a viewer.
-    if cfg!(momagraph_rerun) {
+    if cfg!(feature = "rerun") {
         let out = d.join("spawned.rrd");
         let res = Command::new(env!("CARGO_BIN_EXE_momagraph"))
             .args([
@@ -117,6 +117,7 @@ fn issue18_recording_errors_are_clear() {
             ])
             .env("PATH", "")
             .env("HOME", &d)
+            .env_remove("MOMAGRAPH_RERUN_VENV")
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&res.stderr);

@@ -131,7 +131,7 @@ fn target(record: &RecordArgs, verb: &str) -> PathBuf {
 }
 
 /// Writes `stories` where `record` says and opens a viewer for --spawn.
-#[cfg(momagraph_rerun)]
+#[cfg(feature = "rerun")]
 pub fn write(record: &RecordArgs, stories: &[Story], verb: &str) -> Result<Written, Failure> {
     let path = target(record, verb);
     let fail = |e: &momagraph_viz::VizError, p: &std::path::Path| {
@@ -151,13 +151,13 @@ pub fn write(record: &RecordArgs, stories: &[Story], verb: &str) -> Result<Writt
     })
 }
 
-/// Without the opt-in cfg `momagraph_rerun` there are no recordings.
-#[cfg(not(momagraph_rerun))]
+/// Without the cargo feature `rerun` there are no recordings.
+#[cfg(not(feature = "rerun"))]
 pub fn write(record: &RecordArgs, _stories: &[Story], verb: &str) -> Result<Written, Failure> {
     let path = target(record, verb);
     Err(Failure::usage(
-        "this momagraph was built without rerun recordings: they are opt-in and not yet \
-             verified; build with RUSTFLAGS=\"--cfg momagraph_rerun\" (viz/README.md)",
+        "this momagraph was built without rerun recordings (cargo feature `rerun`, on by \
+         default): rebuild with `--features rerun` (viz/README.md)",
     )
     .at(path.display().to_string()))
 }

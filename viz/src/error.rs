@@ -13,6 +13,14 @@ pub enum VizError {
         /// What went wrong.
         message: String,
     },
+    /// A recording could not be read back.
+    #[error("cannot read the recording {path}: {message}")]
+    ReadRecording {
+        /// The recording file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
     /// `--spawn` found no viewer.
     #[error(
         "no rerun viewer found: put `rerun` on PATH (`pip install rerun-sdk==0.36.3`, or run \
@@ -64,6 +72,7 @@ impl VizError {
     pub fn code(&self) -> &'static str {
         match self {
             VizError::Record { .. } => "write-recording",
+            VizError::ReadRecording { .. } => "read-recording",
             VizError::NoViewer => "no-viewer",
             VizError::Spawn { .. } => "spawn-viewer",
             VizError::Plot { .. } => "write-plot",

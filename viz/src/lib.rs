@@ -5,8 +5,9 @@
 //!   relation, the boxes in the robot frame, the places and the robot's
 //!   path, the plan, log lines of skill calls, observations, graph updates
 //!   and re-plans), built from a graph, a plan or an executor report;
-//! - `rrd` (opt-in: `RUSTFLAGS="--cfg momagraph_rerun"`; not yet run): a story written to a rerun recording
-//!   (`.rrd`) and opened in a viewer; the entity paths are listed there;
+//! - `rrd` (feature `rerun`, on by default): a story written to a rerun
+//!   recording (`.rrd`), read back, and opened in a viewer; the entity
+//!   paths and timelines are listed there;
 //! - [`stats`]: dataset statistics of graph files (room types, tiers,
 //!   action × function types, relation and label frequencies, sizes) and
 //!   their tables;
@@ -15,7 +16,7 @@
 pub mod error;
 #[cfg(feature = "plots")]
 pub mod plots;
-#[cfg(momagraph_rerun)]
+#[cfg(feature = "rerun")]
 pub mod rrd;
 pub mod scene;
 pub mod stats;

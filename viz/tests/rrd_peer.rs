@@ -5,7 +5,7 @@
 //! step. Ignored when the venv is absent; a failure then under
 //! `MOMAGRAPH_REQUIRE_PEERS=1`.
 
-#![cfg(momagraph_rerun)]
+#![cfg(feature = "rerun")]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
