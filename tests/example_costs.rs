@@ -4,8 +4,9 @@
 //! under `examples/graphs` (and `referring/`) that has boxes, the optimal
 //! cost (the planner's `astar-lmcut`) and the `lama` cost of the task that
 //! `compile` gives, as main computed them before the place graph replaced
-//! the all-pairs distances (commit 78f8c4c; `-` when the graph does not
-//! compile or the task is unsolvable). This test compiles every such
+//! the all-pairs distances (commit 78f8c4c, and c930317 for the referring
+//! graphs added with the drain and clause-order grounding; `-` when the
+//! graph does not compile or the task is unsolvable). This test compiles every such
 //! example, with and without the task focus, plans it with both searches,
 //! replays the optimal plan on the lifted PDDL and compares the costs.
 //!
