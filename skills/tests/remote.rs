@@ -493,6 +493,11 @@ impl Restarting {
         let sim = old.shutdown().unwrap();
         let l = TcpListener::bind(self.addr).unwrap();
         self.server = Some(serve(l, sim, cfg_with_token()).unwrap());
+        // A real restart takes far longer than the client's reader needs to
+        // see the old connection close; without a pause, a loaded machine
+        // can send the next request into the closed connection first, and
+        // the client then (rightly) stops with an unknown outcome.
+        std::thread::sleep(std::time::Duration::from_millis(300));
     }
 }
 
