@@ -99,20 +99,29 @@ fn token_file(dir: &str, token: &str) -> PathBuf {
     f
 }
 
+/// `momagraph run BELIEF --robot URL --token-file TOKEN [--json]`.
+fn run_robot(url: &str, token: &Path, json: bool) -> (i32, String, String) {
+    let (belief, token) = (p(BELIEF), token.to_str().unwrap());
+    let mut args = vec![
+        "run",
+        belief.as_str(),
+        "--robot",
+        url,
+        "--token-file",
+        token,
+    ];
+    if json {
+        args.push("--json");
+    }
+    momagraph(&args)
+}
+
 #[test]
 fn issue17_run_through_the_skill_server_is_the_simulator_run() {
     let tok = token_file("same", "cli-token-4242");
     let server = Server::start(WORLD, &tok);
     let url = format!("tcp://{}", server.addr);
-    let (code, out, err) = momagraph(&[
-        "run",
-        &p(BELIEF),
-        "--robot",
-        &url,
-        "--token-file",
-        tok.to_str().unwrap(),
-        "--json",
-    ]);
+    let (code, out, err) = run_robot(&url, &tok, true);
     assert_eq!(code, 0, "{out}{err}");
     let remote: Value = serde_json::from_str(&out).unwrap();
     let (code, out, err) = momagraph(&["run", &p(BELIEF), "--world", &p(WORLD), "--json"]);
@@ -133,14 +142,7 @@ fn issue17_run_through_the_skill_server_is_the_simulator_run() {
         );
     }
     // The text form runs too, and says it reached the goal.
-    let (code, out, _) = momagraph(&[
-        "run",
-        &p(BELIEF),
-        "--robot",
-        &url,
-        "--token-file",
-        tok.to_str().unwrap(),
-    ]);
+    let (code, out, _) = run_robot(&url, &tok, false);
     assert_eq!(code, 0);
     assert!(out.contains("success: goal reached"), "{out}");
 }
@@ -177,15 +179,7 @@ fn issue17_skill_server_with_failure_injection_is_the_simulator_run_with_the_sam
         .expect("a seed in 0..20 with a failed step at fail rate 0.2");
     let tok = token_file("seeded", "cli-token-seeded");
     let server = Server::start_with(WORLD, &tok, &["--seed", &seed, "--fail-rate", "0.2"]);
-    let (code, out, err) = momagraph(&[
-        "run",
-        &p(BELIEF),
-        "--robot",
-        &format!("tcp://{}", server.addr),
-        "--token-file",
-        tok.to_str().unwrap(),
-        "--json",
-    ]);
+    let (code, out, err) = run_robot(&format!("tcp://{}", server.addr), &tok, true);
     assert_eq!(code, 0, "{out}{err}");
     let remote: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(remote, local, "seed {seed}");
@@ -201,15 +195,7 @@ fn issue17_run_with_a_wrong_token_is_refused_nothing_runs_and_the_token_is_not_l
     let wrong = token_file("wrong", "a-wrong-token-88");
     let server = Server::start(WORLD, &tok);
     let url = format!("tcp://{}", server.addr);
-    let (code, out, _) = momagraph(&[
-        "run",
-        &p(BELIEF),
-        "--robot",
-        &url,
-        "--token-file",
-        wrong.to_str().unwrap(),
-        "--json",
-    ]);
+    let (code, out, _) = run_robot(&url, &wrong, true);
     assert_eq!(code, 1, "{out}");
     let v: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["error"]["code"], "robot-refused", "{v}");
