@@ -4,6 +4,7 @@
 //! # API
 //!
 //! Every module here is public API: [`model`] (the graph types),
+//! [`delta`] (what changed between two versions of a graph, for caches),
 //! [`vocab`] (lenient spellings in, canonical out), [`diagnostic`] (a problem
 //! with its JSON path), [`json`] (read and write both forms; its
 //! submodules are private and their API is re-exported from [`json`]),
@@ -13,13 +14,14 @@
 //!
 //! # Layers
 //!
-//! Imports point one way, down this list: [`diagnostic`] and [`model`] at
+//! Imports point one way, down this list: [`delta`], [`diagnostic`] and [`model`] at
 //! the bottom, [`vocab`] on the model; then [`json`] (source → schema →
 //! interpret → read, and write); then [`mod@validate`], which uses [`json`]'s
 //! schema (known keys, derived ids) but never interprets a value: it
 //! reports the problems the reader recorded; [`geometry`] and [`view`] need
 //! only the model (and diagnostics).
 
+pub mod delta;
 pub mod diagnostic;
 pub mod generate;
 pub mod geometry;
@@ -30,6 +32,7 @@ pub mod validate;
 pub mod view;
 pub mod vocab;
 
+pub use delta::Delta;
 pub use diagnostic::{Diagnostic, Severity, has_errors};
 pub use json::{GraphError, load_graph, parse_graph, to_canonical_json};
 pub use model::*;

@@ -214,6 +214,24 @@ impl UpdateRecord {
         self.changes.is_empty()
     }
 
+    /// What changed, for caches ([`crate::Delta`]): the nodes whose states
+    /// were set when nothing else changed (a failed attempt recorded on an
+    /// edge changes the edge's `extra`, so it is no state change).
+    pub fn delta(&self) -> crate::Delta {
+        let mut nodes: Vec<String> = Vec::new();
+        for c in &self.changes {
+            match c {
+                Change::StateSet { node, .. } => {
+                    if !nodes.contains(node) {
+                        nodes.push(node.clone());
+                    }
+                }
+                _ => return crate::Delta::Unknown,
+            }
+        }
+        crate::Delta::States(nodes)
+    }
+
     /// Whether the graph's structure changed (nodes or edges added or
     /// removed, hypotheses confirmed), not only facts.
     pub fn structural(&self) -> bool {

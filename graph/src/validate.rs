@@ -39,6 +39,8 @@
 
 use rustc_hash::FxHashMap;
 
+use crate::delta::Delta;
+
 pub use crate::diagnostic::{Diagnostic, Severity, has_errors};
 use crate::json::{EDGE_KEYS, GRAPH_KEYS, NODE_KEYS, STATE_KEYS, derive_id};
 use crate::model::{Extra, FunctionalRelation, NodeKind, NodeState, SpatialRelation, TaskGraph};
@@ -50,8 +52,97 @@ pub fn validate(g: &TaskGraph) -> Vec<Diagnostic> {
         out: Vec::new(),
         ids: FxHashMap::default(),
     };
-    v.run();
+    v.run(false);
     v.out
+}
+
+/// Validation of successive versions of one graph (a closed loop's
+/// belief): [`validate`]'s findings, with those that cannot change kept
+/// between versions whose structure stays the same.
+///
+/// Every check but three reads only what a [`Delta::States`] update leaves
+/// alone (nodes' ids, kinds, `part_of`, boxes and `extra`, the edges, the
+/// reader's problems of their fields): a node's state is checked by its
+/// `state` fields alone (unknown state fields, the reader's problems of
+/// known ones), the top-level fields by themselves, and the goal against
+/// the node ids. So after a [`Delta::States`] update only the changed
+/// nodes' state checks, the top-level checks and the goal's run again, and
+/// the kept findings of the rest are put back in document order: the
+/// result is [`validate`]'s (`tests/recompile.rs` checks it on random
+/// updates). Any other delta, a different node count or a graph with
+/// duplicate ids validates the whole graph.
+#[derive(Debug, Clone, Default)]
+pub struct Revalidator {
+    kept: Option<Kept>,
+}
+
+/// The findings of the last whole validation that no state update changes.
+#[derive(Debug, Clone)]
+struct Kept {
+    /// First index of each node id.
+    ids: FxHashMap<Box<str>, usize>,
+    /// Number of nodes.
+    nodes: usize,
+    /// Whether two nodes share an id (a state update by id is ambiguous).
+    duplicates: bool,
+    /// For each node with findings: those before its state, its state's,
+    /// and those after.
+    per_node: std::collections::BTreeMap<usize, [Vec<Diagnostic>; 3]>,
+    /// The findings after the nodes' and before the goal's: `part_of`
+    /// cycles, edges, hypothesis groups.
+    rest: Vec<Diagnostic>,
+}
+
+impl Revalidator {
+    /// A revalidator that keeps nothing yet.
+    pub fn new() -> Revalidator {
+        Revalidator::default()
+    }
+
+    /// [`validate`]`(g)`, where `delta` says what changed since the last
+    /// graph this revalidator was given. A wrong delta gives wrong findings.
+    pub fn validate(&mut self, g: &TaskGraph, delta: &Delta) -> Vec<Diagnostic> {
+        match (self.kept.as_mut(), delta) {
+            (Some(k), Delta::States(changed)) if k.nodes == g.nodes.len() && !k.duplicates => {
+                let mut v = Validator {
+                    g,
+                    out: Vec::new(),
+                    ids: FxHashMap::default(),
+                };
+                for id in changed {
+                    let Some(&i) = k.ids.get(id.as_str()) else {
+                        continue;
+                    };
+                    v.node_state(i);
+                    let found = std::mem::take(&mut v.out);
+                    let entry = k.per_node.entry(i).or_default();
+                    entry[1] = found;
+                    if entry.iter().all(Vec::is_empty) {
+                        k.per_node.remove(&i);
+                    }
+                }
+                v.top();
+                for blocks in k.per_node.values() {
+                    for b in blocks {
+                        v.out.extend_from_slice(b);
+                    }
+                }
+                v.out.extend_from_slice(&k.rest);
+                let ids = &k.ids;
+                v.goal_with(&|id| ids.contains_key(id));
+                v.out
+            }
+            _ => {
+                let mut v = Validator {
+                    g,
+                    out: Vec::new(),
+                    ids: FxHashMap::default(),
+                };
+                self.kept = v.run(true);
+                v.out
+            }
+        }
+    }
 }
 
 struct Validator<'a> {
@@ -86,15 +177,29 @@ impl<'a> Validator<'a> {
         self.out.push(Diagnostic::warning(path, code, message));
     }
 
-    fn run(&mut self) {
+    /// Runs every check, in document order; with `keep`, returns the
+    /// findings a state update cannot change ([`Revalidator`]).
+    fn run(&mut self, keep: bool) -> Option<Kept> {
         let g = self.g;
         for (i, n) in g.nodes.iter().enumerate() {
             self.ids.entry(n.id.as_str()).or_insert(i);
         }
         self.top();
+        let mut per_node = std::collections::BTreeMap::new();
         for i in 0..g.nodes.len() {
-            self.node(i);
+            let a = self.out.len();
+            self.node_before_state(i);
+            let b = self.out.len();
+            self.node_state(i);
+            let c = self.out.len();
+            self.node_after_state(i);
+            let d = self.out.len();
+            if keep && d > a {
+                let o = &self.out;
+                per_node.insert(i, [o[a..b].to_vec(), o[b..c].to_vec(), o[c..d].to_vec()]);
+            }
         }
+        let rest_from = self.out.len();
         self.part_of_cycles();
         let mut rel_ids: FxHashMap<&str, usize> = FxHashMap::default();
         for (i, e) in g.edges.iter().enumerate() {
@@ -113,7 +218,18 @@ impl<'a> Validator<'a> {
             }
         }
         self.hypothesis_groups();
-        self.goal();
+        let rest_to = self.out.len();
+        let ids = std::mem::take(&mut self.ids);
+        self.goal_with(&|id| ids.contains_key(id));
+        let kept = keep.then(|| Kept {
+            ids: ids.iter().map(|(&id, &i)| (Box::from(id), i)).collect(),
+            nodes: g.nodes.len(),
+            duplicates: ids.len() < g.nodes.len(),
+            per_node,
+            rest: self.out[rest_from..rest_to].to_vec(),
+        });
+        self.ids = ids;
+        kept
     }
 
     /// Reports the reader's problems of the known fields kept raw in
@@ -196,7 +312,8 @@ impl<'a> Validator<'a> {
         }
     }
 
-    fn node(&mut self, i: usize) {
+    /// The checks of node `i` that read no state.
+    fn node_before_state(&mut self, i: usize) {
         let n = &self.g.nodes[i];
         let base = format!("nodes[{i}]");
         if n.id.is_empty() {
@@ -246,8 +363,18 @@ impl<'a> Validator<'a> {
                 );
             }
         }
-        self.state(&format!("{base}.state"), &n.state);
-        self.raw_fields(&base, &n.extra, NODE_KEYS);
+    }
+
+    /// The checks of node `i`'s state.
+    fn node_state(&mut self, i: usize) {
+        let n = &self.g.nodes[i];
+        self.state(&format!("nodes[{i}].state"), &n.state);
+    }
+
+    /// The checks of node `i`'s other fields, after its state's.
+    fn node_after_state(&mut self, i: usize) {
+        let n = &self.g.nodes[i];
+        self.raw_fields(&format!("nodes[{i}]"), &n.extra, NODE_KEYS);
     }
 
     fn part_of_cycles(&mut self) {
@@ -422,10 +549,11 @@ impl<'a> Validator<'a> {
         }
     }
 
-    fn goal(&mut self) {
+    /// The goal's checks; `has` says whether a node id exists.
+    fn goal_with(&mut self, has: &dyn Fn(&str) -> bool) {
         let Some(goal) = &self.g.goal else { return };
         for (i, spec) in goal.iter().enumerate() {
-            if !self.ids.contains_key(spec.node.as_str()) {
+            if !has(spec.node.as_str()) {
                 let msg = self.unknown_node_message("goal node", &spec.node);
                 self.err(format!("goal[{i}].node"), "unknown-node", msg);
             }

@@ -2,12 +2,19 @@
 //! validate it, compile and verify it ([`prepare`]), then plan, validate the
 //! plan independently and explain each step on the graph ([`Prepared::solve`]).
 //!
+//! A closed loop prepares each updated belief graph through a [`Preparer`],
+//! which keeps the work that reads only the graph's structure between
+//! versions and gives [`prepare_with`]'s result.
+//!
 //! The command line (`plan`, `compile`, `demo`), the executor (`skills`) and
 //! the benchmark harness call these functions; they print nothing. Failures are
 //! a typed [`PipelineError`]; a search that ends without a plan is an
 //! [`Solution`] variant, not an error.
 
 use std::path::Path;
+
+mod again;
+pub use again::Preparer;
 
 use momagraph_compiler::compile::{
     CompileOptions, Compiled, MapBackError, ObjectType, StepMeaning, compile_with, map_back,

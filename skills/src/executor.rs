@@ -11,7 +11,11 @@
 //! another burner), or the observation corrected the belief. On divergence
 //! it re-plans from the current belief: through the planner's [`Session`]
 //! (the ground task kept, its state set to the updated belief's facts) when
-//! only facts changed, else by recompiling the updated graph; either way
+//! only facts changed, else by recompiling the updated graph (each re-plan
+//! prepares the belief through one [`Preparer`]: validation checks only the
+//! nodes whose states the updates since the last re-plan set, and the
+//! compiler keeps the structure-only work while the graph's structure
+//! stays the same); either way
 //! with the robot's place and what it holds carried into the task, and the
 //! plan checked by the validator against the updated belief's task. Unintended changes are undone: the goal is
 //! pinned to explicit node states at the start, and each side effect adds
@@ -32,9 +36,9 @@ use momagraph_compiler::compile::CompileOptions;
 use momagraph_compiler::compile::{ObjectType, Trace};
 use momagraph_compiler::pddl::{Atom, InitElem, Name, Term};
 use momagraph_graph::update::{Change, Executed, Observation, is_missing, state_fields, update};
-use momagraph_graph::{GoalSpec, NodeState, OnOff, OpenClosed, TaskGraph};
+use momagraph_graph::{Delta, GoalSpec, NodeState, OnOff, OpenClosed, TaskGraph};
 use momagraph_pipeline::{
-    PipelineError, Prepared, Solution, Solved, explain_plan, prepare, prepare_with,
+    PipelineError, Prepared, Preparer, Solution, Solved, explain_plan, prepare,
 };
 use momagraph_planner::task::FactName;
 use momagraph_planner::{Limits, Outcome, Session, default_search, validate_plan};
@@ -301,6 +305,11 @@ struct Loop<'a> {
     /// Whether the last step changed the graph's structure or the goal.
     structural: bool,
     session_replans: usize,
+    /// Prepares each re-plan's belief, keeping the structure-only work
+    /// between re-plans.
+    preparer: Preparer,
+    /// What changed in the belief since the last re-plan's.
+    delta: Delta,
 }
 
 enum Stop {
@@ -341,6 +350,8 @@ pub fn run(
         last_update: Duration::ZERO,
         structural: true,
         session_replans: 0,
+        preparer: Preparer::new(),
+        delta: Delta::Unknown,
     };
     let stop = lp.go(source_name, adapter)?;
     let goal = lp
@@ -476,7 +487,14 @@ impl Loop<'_> {
                 stand: self.robot.at.clone(),
                 ..CompileOptions::default()
             };
-            let mut prepared = match prepare_with(self.belief.clone(), source_name, options) {
+            // Only what the updates since the last re-plan changed is
+            // validated again, and the compiler keeps the structure-only
+            // work while the structure stays (`Preparer`).
+            let delta = std::mem::replace(&mut self.delta, Delta::none());
+            let prepared =
+                self.preparer
+                    .prepare(self.belief.clone(), source_name, options, &delta);
+            let mut prepared = match prepared {
                 Ok(p) => p,
                 Err(e) => {
                     return Ok(Stop::Safe(format!(
@@ -627,6 +645,7 @@ impl Loop<'_> {
         let (after, rec) = update(&before, &ex, obs);
         self.last_update = t0.elapsed();
         self.belief = after;
+        self.delta = std::mem::take(&mut self.delta).then(rec.delta());
         self.updates += rec.changes.len();
         let mut divergence = Vec::new();
         let mut failed = false;

@@ -112,17 +112,33 @@
 //!
 //! The executor's re-plan compiles the updated belief graph again with
 //! the focus seeded by what the robot holds and where it stands
-//! (`CompileOptions::keep`, `stand`), so the focus is recomputed from
-//! scratch on every update. It is not updated incrementally: the focus
-//! itself is one pass over the used edges and a worklist over `R`. A
-//! `perf` profile of the one-room goal on the 10,800-node house
-//! (`MG_PROFILE_ONE=30 cargo bench --bench house`) finds no sample in the
-//! focus function itself; `rules::build`, into which it and other phases
-//! are inlined, has 3.2% of the samples, against 4.3% for validating the
-//! graph, 4.1% for the place partition and 5.8% for the place graph: the
-//! linear passes over the whole graph that a re-plan pays for anyway cost
-//! more than recomputing the focus.
+//! (`CompileOptions::keep`, `stand`). It goes through one
+//! `compile::cache::Recompiler` for the whole run (by way of the
+//! pipeline's `Preparer`), which keeps what depends only on the graph's
+//! structure: the node index and categories, the edge classification,
+//! this focus's index of the used edges by target ([`FocusIndex`], with
+//! each use's left-out entry), the place partition, and the whole task's
+//! place graph with the shortest ways already searched on it. After an
+//! update that only set node states (the graph update's record says so,
+//! or the recompiler compares the structure itself) the focus is
+//! recomputed from the new goal and seeds by the worklist alone, over the
+//! kept index ([`focus_on`]): the goal may change with the states (a
+//! derived goal, an undone side effect), so the focus is not patched but
+//! re-run, at the cost of the goal's closure plus one pass that keeps or
+//! leaves out each use. Validation likewise checks only the changed nodes'
+//! states (`graph::validate::Revalidator`). A structural change (an edge
+//! dropped, a node added or missing, a box moved) builds the kept
+//! structure again.
 //!
+//! What a re-plan still pays for the whole graph is what its output holds
+//! for the whole graph: the trace's `unused_edges` and `omitted_nodes`
+//! (one entry per left-out edge and per node that is no object) and the
+//! objects' name table; `benches/loop_house.rs` measures the re-plan
+//! against a from-scratch one on the same updates (its numbers are in
+//! `benches/README.md`), and `tests/recompile.rs` checks on random updates
+//! of generated houses that the re-planned task equals the from-scratch
+//! one.
+
 //! # Cost
 //!
 //! One pass over the used edges to index them by target, then a worklist
@@ -181,39 +197,91 @@ pub(crate) struct Focused {
     pub report: FocusReport,
 }
 
+/// The focus's index of the used edges: which end at each node, and which
+/// pairings end at a part of each node; with the ends of the used edges
+/// and the reason each use would be left out. It depends only on the
+/// graph's structure and the edge classification, so the re-planning cache
+/// (`compile::cache`) keeps it between compilations.
+#[derive(Debug, Clone)]
+pub(crate) struct FocusIndex {
+    /// Used edges (by use index) by target.
+    into: Vec<Vec<usize>>,
+    /// `pair_with` uses by the whole of their target.
+    pairs_into_whole: Vec<Vec<usize>>,
+    /// Whether each node is an end of a used edge.
+    ends: Vec<bool>,
+    /// The entry of each use in `unused_edges` when the focus leaves it out.
+    left_out: Vec<UnusedEdge>,
+}
+
+impl FocusIndex {
+    /// One pass over the used edges of `edges`.
+    pub fn new(graph: &TaskGraph, index: &super::NodeIndex, edges: &Edges) -> FocusIndex {
+        let n = graph.nodes.len();
+        let mut into: Vec<Vec<usize>> = vec![Vec::new(); n];
+        let mut pairs_into_whole: Vec<Vec<usize>> = vec![Vec::new(); n];
+        let mut ends = vec![false; n];
+        let mut left_out = Vec::with_capacity(edges.uses.len());
+        for (k, u) in edges.uses.iter().enumerate() {
+            into[u.target].push(k);
+            ends[u.trigger] = true;
+            ends[u.target] = true;
+            if u.group == Group::Pair {
+                if let Some(&w) = graph.nodes[u.target]
+                    .part_of
+                    .as_deref()
+                    .and_then(|w| index.get(w))
+                {
+                    pairs_into_whole[w].push(k);
+                }
+            }
+            left_out.push(UnusedEdge {
+                edge: graph.edges[u.edge].relation_id.clone(),
+                relation: u.rel.as_str().into(),
+                reason: format!(
+                    "outside the task focus: {} is no goal node, and no trigger, part, power or pairing chain leads from the goal to it",
+                    graph.nodes[u.target].id
+                ),
+            });
+        }
+        FocusIndex {
+            into,
+            pairs_into_whole,
+            ends,
+            left_out,
+        }
+    }
+}
+
 /// Focuses `edges` on what the goal needs, seeded with the goal, the
 /// filled drains' water outlets (`fills`) and `keep`.
+#[cfg(test)]
 pub(crate) fn focus(
     graph: &TaskGraph,
+    index: &super::NodeIndex,
     edges: Edges,
+    goal: &GoalPlan,
+    fills: &[(usize, usize)],
+    keep: &[usize],
+) -> Focused {
+    let ix = FocusIndex::new(graph, index, &edges);
+    focus_on(graph, &ix, &edges, goal, fills, keep)
+}
+
+/// [`focus`] over the index `ix` of `edges`: a worklist from the seeds
+/// over the uses into each relevant node, then one pass that keeps or
+/// leaves out each use.
+pub(crate) fn focus_on(
+    graph: &TaskGraph,
+    ix: &FocusIndex,
+    edges: &Edges,
     goal: &GoalPlan,
     fills: &[(usize, usize)],
     keep: &[usize],
 ) -> Focused {
     let n = graph.nodes.len();
     let uses_total = edges.uses.len();
-    // Used edges by target; pairings also by the whole of their target.
-    let mut into: Vec<Vec<usize>> = vec![Vec::new(); n];
-    let mut pairs_into_whole: Vec<Vec<usize>> = vec![Vec::new(); n];
-    let mut whole_index: rustc_hash::FxHashMap<&str, usize> = rustc_hash::FxHashMap::default();
-    for (i, nd) in graph.nodes.iter().enumerate() {
-        whole_index.insert(nd.id.as_str(), i);
-    }
-    let mut whole_object = vec![false; n];
-    for (k, u) in edges.uses.iter().enumerate() {
-        into[u.target].push(k);
-        whole_object[u.trigger] = true;
-        whole_object[u.target] = true;
-        if u.group == Group::Pair {
-            if let Some(&w) = graph.nodes[u.target]
-                .part_of
-                .as_deref()
-                .and_then(|w| whole_index.get(w))
-            {
-                pairs_into_whole[w].push(k);
-            }
-        }
-    }
+    let mut whole_object = ix.ends.clone();
     let mut relevant = vec![false; n];
     let mut work: Vec<usize> = Vec::new();
     let add = |i: usize, relevant: &mut Vec<bool>, work: &mut Vec<usize>| {
@@ -236,8 +304,10 @@ pub(crate) fn focus(
         add(i, &mut relevant, &mut work);
     }
     let mut kept = vec![false; uses_total];
+    let mut relevant_count = 0usize;
     while let Some(i) = work.pop() {
-        for &k in into[i].iter().chain(&pairs_into_whole[i]) {
+        relevant_count += 1;
+        for &k in ix.into[i].iter().chain(&ix.pairs_into_whole[i]) {
             kept[k] = true;
             let u = &edges.uses[k];
             add(u.trigger, &mut relevant, &mut work);
@@ -247,27 +317,19 @@ pub(crate) fn focus(
             }
         }
     }
-    let Edges { uses, mut unused } = edges;
-    let mut kept_uses = Vec::with_capacity(uses.len());
-    for (k, u) in uses.into_iter().enumerate() {
+    let mut unused = edges.unused.clone();
+    let mut kept_uses = Vec::new();
+    for (k, u) in edges.uses.iter().enumerate() {
         if kept[k] {
-            kept_uses.push(u);
+            kept_uses.push(u.clone());
         } else {
-            let e = &graph.edges[u.edge];
-            unused.push(UnusedEdge {
-                edge: e.relation_id.clone(),
-                relation: u.rel.as_str().into(),
-                reason: format!(
-                    "outside the task focus: {} is no goal node, and no trigger, part, power or pairing chain leads from the goal to it",
-                    graph.nodes[u.target].id
-                ),
-            });
+            unused.push(ix.left_out[k].clone());
         }
     }
     let left_out_objects = (0..n).filter(|&i| whole_object[i] && !relevant[i]).count();
     let report = FocusReport {
         nodes: n,
-        relevant: relevant.iter().filter(|&&r| r).count(),
+        relevant: relevant_count,
         uses: uses_total,
         kept_uses: kept_uses.len(),
         left_out_objects,
@@ -331,7 +393,7 @@ mod tests {
         let cx = Cx::new(&g, testing::opts()).unwrap();
         let e = edges::classify(&cx);
         let goal = testing::derived_goal(&cx, &e);
-        let f = focus(&g, e, &goal, &[], &[]);
+        let f = focus(&g, cx.index, e, &goal, &[], &[]);
         let ids = |v: &[bool]| -> Vec<String> {
             (0..v.len()).filter(|&i| v[i]).map(|i| cx.id(i)).collect()
         };
@@ -361,7 +423,7 @@ mod tests {
         let cx = Cx::new(&g, testing::opts()).unwrap();
         let e = edges::classify(&cx);
         let goal = testing::derived_goal(&cx, &e);
-        let f = focus(&g, e, &goal, &[], &[cx.index["lamp2"]]);
+        let f = focus(&g, cx.index, e, &goal, &[], &[cx.index["lamp2"]]);
         assert_eq!(f.report.kept_uses, 5);
         assert!(!f.report.left_out_anything());
     }

@@ -212,7 +212,7 @@ pub struct GoalInput<'a> {
     /// Used pair_with edges as (A, B) node indices.
     pub pairs: &'a [(usize, usize)],
     /// Node id → index.
-    pub index: &'a FxHashMap<&'a str, usize>,
+    pub index: &'a super::NodeIndex,
 }
 
 fn has(inp: &GoalInput<'_>, node: usize, f: Fluent) -> bool {

@@ -7,7 +7,8 @@
 //! `domains/README.md`; the domain knowledge (schema templates, category
 //! table, skill mapping) is data under `domains/`, embedded at build time.
 //!
-//! **API boundary:** [`compile`], [`compile_with`], [`Compiled`], [`map_back`]
+//! **API boundary:** [`compile`], [`compile_with`], [`Compiled`], [`map_back`],
+//! [`Recompiler`] (the re-planning cache of [`cache`])
 //! and the re-exported error, trace and verification types are the API;
 //! the public modules `state` (node states to init facts, for executors),
 //! `trace`, `goal`, `refer`, `names`, `ground` and `verify` expose the parts
@@ -18,6 +19,7 @@
 mod strenum;
 
 mod adl;
+pub mod cache;
 mod categories;
 pub mod focus;
 pub mod goal;
@@ -39,6 +41,7 @@ use momagraph_graph::TaskGraph;
 
 use crate::pddl::{Domain, Problem};
 
+pub use cache::{RecompileStats, Recompiler};
 pub use focus::FocusReport;
 pub use goal::GoalError;
 pub use knowledge::{KnowledgeError, Skill};
@@ -47,6 +50,9 @@ pub use trace::{
     FactSource, GoalSource, MapBackError, ObjectType, Rule, StepMeaning, Trace, map_back,
 };
 pub use verify::{VerifyError, VerifyReport, verify};
+
+/// Node id → node index, as the phases look nodes up.
+pub type NodeIndex = rustc_hash::FxHashMap<Box<str>, usize>;
 
 /// Options of a compilation.
 #[derive(Debug, Clone, PartialEq)]
@@ -137,23 +143,7 @@ pub fn compile(graph: &TaskGraph) -> Result<Compiled, CompileError> {
 /// is compiled again without the focus, so that the error (or the task) is
 /// the whole graph's.
 pub fn compile_with(graph: &TaskGraph, opts: &CompileOptions) -> Result<Compiled, CompileError> {
-    let (domain, problem, trace, focus) = rules::build(graph, opts)?;
-    let focused = focus.as_ref().is_some_and(FocusReport::left_out_anything);
-    let mut c = Compiled {
-        domain,
-        problem,
-        trace,
-        report: None,
-        focus,
-    };
-    if opts.verify {
-        match verify(&c) {
-            Ok(r) => c.report = Some(r),
-            Err(_) if focused => return compile_with(graph, &opts.unfocused()),
-            Err(e) => return Err(e.into()),
-        }
-    }
-    Ok(c)
+    cache::compile_in(graph, opts, &mut cache::Structure::new(graph, false)?)
 }
 
 impl CompileOptions {

@@ -87,7 +87,7 @@ impl Partition {
 
 /// Partitions the nodes of `graph` into places. `index` maps node ids to
 /// node indices.
-pub fn partition(graph: &TaskGraph, index: &FxHashMap<&str, usize>) -> Partition {
+pub fn partition(graph: &TaskGraph, index: &super::NodeIndex) -> Partition {
     let n = graph.nodes.len();
     let mut dsu = Dsu::new(n);
     let mut why: Vec<(usize, Link)> = Vec::new();
@@ -544,11 +544,11 @@ mod tests {
     }
 
     fn components(graph: &TaskGraph) -> Vec<usize> {
-        let index: FxHashMap<&str, usize> = graph
+        let index: crate::compile::NodeIndex = graph
             .nodes
             .iter()
             .enumerate()
-            .map(|(i, n)| (n.id.as_str(), i))
+            .map(|(i, n)| (n.id.as_str().into(), i))
             .collect();
         partition(graph, &index).component
     }

@@ -385,7 +385,7 @@ pub struct Scene<'a> {
 
 impl<'a> Scene<'a> {
     /// The scene of a graph; `index` maps ids to node indices.
-    pub fn new(graph: &'a TaskGraph, index: &rustc_hash::FxHashMap<&str, usize>) -> Scene<'a> {
+    pub fn new(graph: &'a TaskGraph, index: &super::NodeIndex) -> Scene<'a> {
         let whole: Vec<Option<usize>> = graph
             .nodes
             .iter()
@@ -1144,11 +1144,11 @@ mod tests {
         plural: bool,
         cands: &[usize],
     ) -> Result<Vec<String>, ReferError> {
-        let index: rustc_hash::FxHashMap<&str, usize> = g
+        let index: crate::compile::NodeIndex = g
             .nodes
             .iter()
             .enumerate()
-            .map(|(i, n)| (n.id.as_str(), i))
+            .map(|(i, n)| (n.id.as_str().into(), i))
             .collect();
         let s = Scene::new(g, &index);
         let p = parse(&w(text), head.0, head.1, plural);
@@ -1407,11 +1407,11 @@ mod tests {
             pick(&g, "the red cup", (2, 3), false, &[0, 1]).unwrap(),
             ["p"]
         );
-        let index: rustc_hash::FxHashMap<&str, usize> = g
+        let index: crate::compile::NodeIndex = g
             .nodes
             .iter()
             .enumerate()
-            .map(|(i, n)| (n.id.as_str(), i))
+            .map(|(i, n)| (n.id.as_str().into(), i))
             .collect();
         let s = Scene::new(&g, &index);
         let p = parse(&w("the cup on the sink"), 1, 2, false);

@@ -1,6 +1,8 @@
 //! The compilation rules: graph nodes, edges and states to a PDDL domain,
-//! problem and trace. `domains/README.md` documents each rule; [`build`]
+//! problem and trace. `domains/README.md` documents each rule; [`build_in`]
 //! runs the phases of [`super::phases`] in order.
+
+use std::sync::Arc;
 
 use indexmap::IndexSet;
 use momagraph_graph::TaskGraph;
@@ -8,10 +10,10 @@ use momagraph_graph::TaskGraph;
 use super::focus::{self, FocusReport};
 use super::goal::{self, GoalInput};
 use super::phases::{
-    Cx, costs, declare, edges, filling, fluents, init, levels, objects, pairings, placement, power,
+    Cx, costs, declare, filling, fluents, init, levels, objects, pairings, placement, power,
     schemas,
 };
-use super::places;
+use super::cache::Structure;
 use super::trace::{GoalTrace, NameEntry, Trace};
 use super::{CompileError, CompileOptions};
 use crate::pddl::{
@@ -30,18 +32,36 @@ pub const HYPOTHESIS_PENALTY: f64 = 10.0;
 /// (`None` when the focus was off).
 pub type Built = (Domain, Problem, Trace, Option<FocusReport>);
 
-/// Compiles a graph (without verification).
-pub fn build(graph: &TaskGraph, opts: &CompileOptions) -> Result<Built, CompileError> {
-    let cx = Cx::new(graph, opts)?;
-    let edges = edges::classify(&cx);
-    let fluents = fluents::collect(&edges.uses);
+/// Compiles a graph (without verification) over `s`, the structure-only
+/// findings for `graph` ([`Structure::new`], or kept by the re-planning
+/// cache for a graph of the same structure): the node index, categories
+/// and types, the edge classification, the focus's index, the place
+/// partition and the whole task's place graph come from `s`; everything
+/// that reads node states, the goal or the options is computed here.
+pub(crate) fn build_in(
+    graph: &TaskGraph,
+    opts: &CompileOptions,
+    s: &mut Structure,
+) -> Result<Built, CompileError> {
+    let Structure {
+        facts,
+        edges: all_edges,
+        fluents: all_fluents,
+        pairs,
+        focus: focus_index,
+        part,
+        functional_edges,
+        unknown_labels,
+        places: place_memo,
+    } = s;
+    let cx = Cx::with(graph, opts, facts);
     let (mut goal, stages) = goal::derive_staged(&GoalInput {
         graph,
-        cats: &cx.cats,
+        cats: cx.cats,
         table: &cx.k.categories,
-        fluents: &fluents.of,
-        pairs: &fluents::pairs(&edges.uses),
-        index: &cx.index,
+        fluents: &all_fluents.of,
+        pairs,
+        index: cx.index,
     })?;
     let fills = filling::fills(&mut goal);
     // The task focus: only the edges the goal's functional closure needs
@@ -54,16 +74,18 @@ pub fn build(graph: &TaskGraph, opts: &CompileOptions) -> Result<Built, CompileE
     let (keep, stand) = (ids(&opts.keep), ids(&opts.stand));
     let seeds: Vec<usize> = keep.iter().chain(&stand).copied().collect();
     let (edges, whole_object, relevant, focus_report) = if opts.focus {
-        let f = focus::focus(graph, edges, &goal, &fills, &seeds);
+        let ix = focus_index
+            .get_or_insert_with(|| focus::FocusIndex::new(graph, cx.index, all_edges));
+        let f = focus::focus_on(graph, ix, all_edges, &goal, &fills, &seeds);
         (f.edges, f.whole_object, f.relevant, Some(f.report))
     } else {
-        let w = focus::whole_objects(graph, &edges, &goal);
-        (edges, w, vec![true; graph.nodes.len()], None)
+        let w = focus::whole_objects(graph, all_edges, &goal);
+        (all_edges.clone(), w, vec![true; graph.nodes.len()], None)
     };
     let fluents = fluents::collect(&edges.uses);
     let start_needs = pairings::start_needs(graph, &edges, &goal);
     let levels = levels::levels(graph, &goal);
-    let part = places::partition(graph, &cx.index);
+    let part = Arc::clone(part);
     let objs = {
         let kept = objects::select_with(graph, &edges.uses, &goal, &keep);
         // Where the robot stands keeps its place: the first such node of a
@@ -89,11 +111,11 @@ pub fn build(graph: &TaskGraph, opts: &CompileOptions) -> Result<Built, CompileE
     for &i in keep.iter().chain(&stand) {
         whole[i] = true;
     }
-    let travel = costs::travel(&cx, &placement, &whole);
+    let travel = costs::travel(&cx, &placement, &whole, place_memo);
     if opts.focus && travel.links {
         // A focus with that many places saves little: the whole task drives
         // over the place graph's links instead.
-        return build(graph, &opts.unfocused());
+        return build_in(graph, &opts.unfocused(), s);
     }
     let mut costs = costs::costs(&cx, &edges.uses);
     costs.links = costs.on && travel.links;
@@ -231,15 +253,10 @@ pub fn build(graph: &TaskGraph, opts: &CompileOptions) -> Result<Built, CompileE
             nodes: goal_nodes.into_iter().collect(),
         },
         hypotheses,
-        functional_edges: graph
-            .edges
-            .iter()
-            .filter(|e| e.functional.is_some())
-            .map(|e| e.relation_id.clone())
-            .collect(),
+        functional_edges: functional_edges.clone(),
         unused_edges: edges.unused,
         omitted_nodes: omitted,
-        unknown_labels: cx.unknown_labels(),
+        unknown_labels: unknown_labels.clone(),
         notes,
     };
     Ok((domain, problem, trace, focus_report))

@@ -3,6 +3,8 @@
 //! relation cost more for a less confident edge); this phase decides that
 //! and, at the end, gives the numeric init facts.
 
+use std::sync::Arc;
+
 use indexmap::IndexSet;
 
 use super::super::places;
@@ -86,13 +88,97 @@ pub(crate) const CLOSURE_MAX: usize = 128;
 pub(crate) struct Travel {
     /// The place graph over the whole task's places: `start` (0), then the
     /// components that hold an object of the whole task, in node order.
-    pub graph: places::PlaceGraph,
+    pub graph: Arc<places::PlaceGraph>,
     /// The whole task's place of each of the task's places, in
     /// [`Placement::place_list`] order.
     pub of_task: Vec<usize>,
     /// Whether navigation runs over the links (`adjacent`) instead of a
     /// `distance` for every pair of the task's places.
     pub links: bool,
+    /// Without links: the shortest way between the task's places `a` and
+    /// `b` (in `of_task` order) at `a * of_task.len() + b`.
+    pub table: Vec<u32>,
+}
+
+/// The whole task's place graph and the shortest ways found on it, kept
+/// between compilations of graphs with the same whole-task places (the
+/// re-planning cache, `compile::cache`). A fresh memo keeps nothing a
+/// compilation does not need.
+#[derive(Debug, Default)]
+pub(crate) struct PlaceMemo {
+    /// Whether to keep whole searches for later compilations (else each
+    /// search stops at its targets).
+    keep: bool,
+    /// The place positions and default distance the graph was built for.
+    key: Option<(Vec<Option<[f64; 3]>>, u32)>,
+    /// The place graph of `key`.
+    graph: Option<Arc<places::PlaceGraph>>,
+    /// The shortest ways from a place to every place, by source.
+    from: rustc_hash::FxHashMap<usize, Vec<u32>>,
+}
+
+impl PlaceMemo {
+    /// A memo that keeps the place graph and every search between
+    /// compilations.
+    pub fn kept() -> PlaceMemo {
+        PlaceMemo {
+            keep: true,
+            ..PlaceMemo::default()
+        }
+    }
+
+    /// The place graph over `pos`: the kept one when `pos` and
+    /// `default_dm` are the same as before.
+    fn graph(&mut self, pos: Vec<Option<[f64; 3]>>, default_dm: u32) -> Arc<places::PlaceGraph> {
+        if let (Some((p, d)), Some(g)) = (&self.key, &self.graph) {
+            if *p == pos && *d == default_dm {
+                return Arc::clone(g);
+            }
+        }
+        let g = Arc::new(places::PlaceGraph::new(&pos, default_dm));
+        self.from.clear();
+        if self.keep {
+            self.key = Some((pos, default_dm));
+            self.graph = Some(Arc::clone(&g));
+        }
+        g
+    }
+
+    /// The shortest way between every two of the places `of_task` over
+    /// `graph`, as a table (`a * k + b`). Ways are symmetric (every link
+    /// goes both ways at one cost), so a pair is read from a kept search
+    /// from either end; a kept memo searches the whole graph from a new
+    /// source once and keeps it.
+    fn table(&mut self, graph: &places::PlaceGraph, of_task: &[usize]) -> Vec<u32> {
+        let k = of_task.len();
+        let mut table = vec![0u32; k * k];
+        for a in 0..k {
+            let (s, rest) = (of_task[a], &of_task[a + 1..]);
+            let fresh;
+            let dist: Option<&Vec<u32>> = if self.from.contains_key(&s) {
+                self.from.get(&s)
+            } else if rest.iter().all(|t| self.from.contains_key(t)) {
+                None
+            } else if self.keep {
+                let all: Vec<usize> = (0..graph.place_count()).collect();
+                self.from.insert(s, graph.distances_to(s, &all));
+                self.from.get(&s)
+            } else {
+                fresh = graph.distances_to(s, rest);
+                Some(&fresh)
+            };
+            for b in a + 1..k {
+                let t = of_task[b];
+                let d = match dist {
+                    Some(v) => v[t],
+                    None => self.from.get(&t).map_or(u32::MAX, |v| v[s]),
+                };
+                table[a * k + b] = d;
+                table[b * k + a] = d;
+            }
+        }
+        table
+    }
 }
 
 /// The place graph of the whole task: its places are `start` and the
@@ -100,8 +186,13 @@ pub(crate) struct Travel {
 /// the options keep and where the robot stands); the task's places are
 /// those of `placement`. Links (`Travel::links`) when the task has more
 /// than [`CLOSURE_MAX`] places; the task is then the whole task, since a
-/// focused one with that many places is compiled whole (`rules::build`).
-pub(crate) fn travel(cx: &Cx<'_>, placement: &Placement, whole: &[bool]) -> Travel {
+/// focused one with that many places is compiled whole (`rules::build_in`).
+pub(crate) fn travel(
+    cx: &Cx<'_>,
+    placement: &Placement,
+    whole: &[bool],
+    memo: &mut PlaceMemo,
+) -> Travel {
     let part = &placement.part;
     let mut index: rustc_hash::FxHashMap<usize, usize> = rustc_hash::FxHashMap::default();
     let mut pos = vec![Some([0.0; 3])];
@@ -123,12 +214,18 @@ pub(crate) fn travel(cx: &Cx<'_>, placement: &Placement, whole: &[bool]) -> Trav
         }
         of_task.push(k);
     }
-    let graph = places::PlaceGraph::new(&pos, cx.opts.default_distance_dm);
+    let graph = memo.graph(pos, cx.opts.default_distance_dm);
     let links = of_task.len() > CLOSURE_MAX;
+    let table = if links {
+        Vec::new()
+    } else {
+        memo.table(&graph, &of_task)
+    };
     Travel {
         graph,
         of_task,
         links,
+        table,
     }
 }
 
@@ -267,21 +364,9 @@ fn travel_facts(
         }
         return;
     }
-    // Links go both ways at one cost, so the way from a to b costs the way
-    // from b to a: each search reaches only the places after its own (the
-    // first, from `start`, reaches all of them).
+    // The shortest ways between the task's places ([`PlaceMemo::table`]).
     let k = place_list.len();
-    let mut table = vec![0u32; k * k];
-    for a in 0..k {
-        let dist = travel
-            .graph
-            .distances_to(travel.of_task[a], &travel.of_task[a + 1..]);
-        for b in a + 1..k {
-            let d = dist[travel.of_task[b]];
-            table[a * k + b] = d;
-            table[b * k + a] = d;
-        }
-    }
+    let table = &travel.table;
     for (a, (p, pp)) in place_list.iter().enumerate() {
         for (b, (q, qp)) in place_list.iter().enumerate() {
             if a != b {

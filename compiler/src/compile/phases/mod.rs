@@ -1,4 +1,4 @@
-//! The phases of a compilation, in the order [`super::rules::build`] runs
+//! The phases of a compilation, in the order [`super::rules::build_in`] runs
 //! them. Each phase is a function from what the earlier phases found to a
 //! small named result; the driver threads them through and assembles the
 //! domain, problem and trace. `domains/README.md` documents the rules the
@@ -42,33 +42,32 @@ use rustc_hash::FxHashMap;
 use super::categories::{Categorized, CategorySource, categorize};
 use super::knowledge::Knowledge;
 use super::trace::{ObjectType, UnknownLabel};
-use super::{CompileError, CompileOptions};
+use super::{CompileError, CompileOptions, NodeIndex};
 
-/// What every phase reads: the graph, the options, the knowledge, and the
-/// first phase's findings about the nodes (index, categories, types).
-pub(crate) struct Cx<'g> {
-    /// The graph being compiled.
-    pub graph: &'g TaskGraph,
-    /// The options.
-    pub opts: &'g CompileOptions,
+/// The nodes phase's findings, which depend only on the graph's structure
+/// (ids, labels, kinds, edges): kept between compilations by
+/// [`super::cache`].
+#[derive(Debug, Clone)]
+pub(crate) struct NodeFacts {
     /// The embedded domain knowledge.
     pub k: &'static Knowledge,
     /// Node id → node index.
-    pub index: FxHashMap<&'g str, usize>,
+    pub index: NodeIndex,
     /// The categories of each node.
     pub cats: Vec<Categorized>,
     /// The PDDL type of each node.
     pub types: Vec<ObjectType>,
 }
 
-impl<'g> Cx<'g> {
+impl NodeFacts {
     /// The nodes phase: indexes the nodes (ids must be unique, edges must
     /// name existing nodes), categorizes them and gives each its type.
-    pub fn new(graph: &'g TaskGraph, opts: &'g CompileOptions) -> Result<Cx<'g>, CompileError> {
+    pub fn new(graph: &TaskGraph) -> Result<NodeFacts, CompileError> {
         let k = Knowledge::get()?;
-        let mut index: FxHashMap<&str, usize> = FxHashMap::default();
+        let mut index: NodeIndex = FxHashMap::default();
+        index.reserve(graph.nodes.len());
         for (i, n) in graph.nodes.iter().enumerate() {
-            if index.insert(n.id.as_str(), i).is_some() {
+            if index.insert(n.id.as_str().into(), i).is_some() {
                 return Err(CompileError::DuplicateNode {
                     path: format!("nodes[{i}].id"),
                     id: n.id.clone(),
@@ -93,14 +92,52 @@ impl<'g> Cx<'g> {
             .enumerate()
             .map(|(i, n)| k.categories.pddl_type(&cats[i].categories, n.kind))
             .collect();
-        Ok(Cx {
-            graph,
-            opts,
+        Ok(NodeFacts {
             k,
             index,
             cats,
             types,
         })
+    }
+}
+
+/// What every phase reads: the graph, the options, the knowledge, and the
+/// first phase's findings about the nodes (index, categories, types).
+pub(crate) struct Cx<'g> {
+    /// The graph being compiled.
+    pub graph: &'g TaskGraph,
+    /// The options.
+    pub opts: &'g CompileOptions,
+    /// The embedded domain knowledge.
+    pub k: &'static Knowledge,
+    /// Node id → node index.
+    pub index: &'g NodeIndex,
+    /// The categories of each node.
+    pub cats: &'g [Categorized],
+    /// The PDDL type of each node.
+    pub types: &'g [ObjectType],
+}
+
+impl<'g> Cx<'g> {
+    /// The phases' context over `facts`, the nodes phase's findings for
+    /// `graph` ([`NodeFacts::new`]).
+    pub fn with(graph: &'g TaskGraph, opts: &'g CompileOptions, facts: &'g NodeFacts) -> Cx<'g> {
+        Cx {
+            graph,
+            opts,
+            k: facts.k,
+            index: &facts.index,
+            cats: &facts.cats,
+            types: &facts.types,
+        }
+    }
+
+    /// The context of `graph` with its own nodes phase, for phase tests
+    /// (the findings are leaked: they live as long as the test).
+    #[cfg(test)]
+    pub fn new(graph: &'g TaskGraph, opts: &'g CompileOptions) -> Result<Cx<'g>, CompileError> {
+        let facts: &'static NodeFacts = Box::leak(Box::new(NodeFacts::new(graph)?));
+        Ok(Cx::with(graph, opts, facts))
     }
 
     /// Whether node `i` has category `c`.

@@ -3,6 +3,8 @@
 //! component's first whole object (`near-fridge`); setting levels get their
 //! PDDL names from the same table.
 
+use std::sync::Arc;
+
 use indexmap::IndexMap;
 use momagraph_graph::NodeKind;
 
@@ -15,8 +17,9 @@ use super::objects::Objects;
 /// The places phase's result.
 #[derive(Debug, Clone)]
 pub(crate) struct Placement {
-    /// The place partition of all nodes.
-    pub part: Partition,
+    /// The place partition of all nodes (shared with the re-planning
+    /// cache, `compile::cache`).
+    pub part: Arc<Partition>,
     /// Component → place name, for the components that hold an object, in
     /// order of their first object.
     pub place_of_comp: IndexMap<usize, String>,
@@ -52,7 +55,7 @@ pub(crate) fn place(cx: &Cx<'_>, objs: &Objects, levels: &Levels) -> Placement {
         cx,
         objs,
         levels,
-        super::super::places::partition(cx.graph, &cx.index),
+        Arc::new(super::super::places::partition(cx.graph, cx.index)),
     )
 }
 
@@ -61,7 +64,7 @@ pub(crate) fn place_with(
     cx: &Cx<'_>,
     objs: &Objects,
     levels: &Levels,
-    part: Partition,
+    part: Arc<Partition>,
 ) -> Placement {
     let graph = cx.graph;
     let mut place_names = NameTable::new();

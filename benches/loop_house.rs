@@ -1,0 +1,196 @@
+//! Benchmark: update + re-plan latency of the closed loop on a whole house
+//! (issue 20: "an update of the belief graph re-focuses incrementally, so
+//! the loop stays fast on a big graph"). On a generated house
+//! (`momagraph_graph::generate`, 27 nodes a room) with a one-room goal,
+//! each round sets one node state (a lamp, a door, a TV of the goal room or
+//! of another room, in turn) and re-plans, the way the executor's loop
+//! does, through two paths in the same run:
+//!
+//! - incremental: `Preparer::prepare` told the update
+//!   (`Delta::States`): validation checks only the changed node, the
+//!   compiler reuses the kept structure (node index, categories, edge
+//!   classification, focus index, place partition, place graph and its
+//!   searches);
+//! - from scratch: `prepare_with`, as every re-plan did before.
+//!
+//! Both then solve the task (`Prepared::solve`, default search). Both take
+//! the graph back from the last prepared task, so neither copies it.
+//! Prints medians over `MG_ROUNDS` rounds (default 41) of the prepare step
+//! (validate, compile, verify) and of the whole re-plan (update, prepare,
+//! solve), the ratio incremental / from scratch, and the same on a house
+//! of a quarter of the size (`MG_ROOMS`, default 400, and `MG_ROOMS / 4`):
+//! the incremental re-plan should stay roughly flat as the house grows.
+//! Every round checks that both paths give the same compiled task.
+//!
+//! Run: `cargo bench --bench loop_house`.
+
+#![allow(clippy::expect_used, clippy::unwrap_used)] // a benchmark binary: a failure should stop it
+
+use std::time::{Duration, Instant};
+
+use momagraph::compiler::compile::CompileOptions;
+use momagraph::graph::generate::{House, house, node_id};
+use momagraph::graph::{Delta, OnOff, OpenClosed, TaskGraph};
+use momagraph::pipeline::{Prepared, Preparer, Solution, prepare_with};
+use momagraph::planner::{Limits, default_search};
+
+fn env_or(name: &str, default: usize) -> usize {
+    std::env::var(name)
+        .ok()
+        .and_then(|x| x.parse().ok())
+        .unwrap_or(default)
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1000.0
+}
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+/// The update of round `k`: one state field of one node, alternating
+/// between the goal room and a room far from it. Returns the node's id.
+fn apply_update(g: &mut TaskGraph, goal_room: usize, other_room: usize, k: usize) -> String {
+    let room = if k % 2 == 0 { goal_room } else { other_room };
+    let what = ["ceiling_lamp", "window", "tv", "floor_lamp"][(k / 2) % 4];
+    let id = node_id(room, what);
+    let n = g
+        .nodes
+        .iter_mut()
+        .find(|n| n.id == id)
+        .expect("the house has the node");
+    let flip = (k / 8) % 2 == 0;
+    match what {
+        "window" => {
+            n.state.door = Some(if flip {
+                OpenClosed::Open
+            } else {
+                OpenClosed::Closed
+            })
+        }
+        _ => n.state.power = Some(if flip { OnOff::On } else { OnOff::Off }),
+    }
+    id
+}
+
+fn solve(p: &mut Prepared) -> usize {
+    match p
+        .solve(default_search(), Limits::default())
+        .expect("solves")
+    {
+        Solution::Solved(s) => s.plan.steps.len(),
+        _ => panic!("no plan"),
+    }
+}
+
+struct Row {
+    rooms: usize,
+    nodes: usize,
+    /// Medians: prepare incremental, prepare from scratch, re-plan
+    /// incremental, re-plan from scratch.
+    prep_inc: Duration,
+    prep_scratch: Duration,
+    replan_inc: Duration,
+    replan_scratch: Duration,
+    reused: usize,
+}
+
+fn measure(rooms: usize, rounds: usize) -> Row {
+    let spec = House::new(rooms, 1);
+    let goal_room = spec.goal_rooms[0];
+    let other_room = (goal_room + rooms / 2) % rooms;
+    let g = house(&spec);
+    let nodes = g.nodes.len();
+    // The robot stands in the goal room, as after its first navigation.
+    let opts = CompileOptions {
+        stand: vec![node_id(goal_room, "sofa")],
+        ..CompileOptions::default()
+    };
+    let mut preparer = Preparer::new();
+    let mut inc_graph = preparer
+        .prepare(g.clone(), "house", opts.clone(), &Delta::Unknown)
+        .expect("prepares")
+        .graph;
+    let mut scratch_graph = g;
+    let (mut prep_inc, mut prep_scratch, mut replan_inc, mut replan_scratch) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for k in 0..rounds {
+        // Incremental.
+        let t = Instant::now();
+        let id = apply_update(&mut inc_graph, goal_room, other_room, k);
+        let t_prep = Instant::now();
+        let mut p = preparer
+            .prepare(inc_graph, "house", opts.clone(), &Delta::States(vec![id]))
+            .expect("prepares");
+        prep_inc.push(t_prep.elapsed());
+        let steps_inc = solve(&mut p);
+        replan_inc.push(t.elapsed());
+        let inc = p;
+
+        // From scratch.
+        let t = Instant::now();
+        apply_update(&mut scratch_graph, goal_room, other_room, k);
+        let t_prep = Instant::now();
+        let mut p = prepare_with(scratch_graph, "house", opts.clone()).expect("prepares");
+        prep_scratch.push(t_prep.elapsed());
+        let steps_scratch = solve(&mut p);
+        replan_scratch.push(t.elapsed());
+
+        assert_eq!(
+            inc.compiled, p.compiled,
+            "round {k}: the incremental task differs"
+        );
+        assert_eq!(steps_inc, steps_scratch);
+        inc_graph = inc.graph;
+        scratch_graph = p.graph;
+    }
+    Row {
+        rooms,
+        nodes,
+        prep_inc: median(prep_inc),
+        prep_scratch: median(prep_scratch),
+        replan_inc: median(replan_inc),
+        replan_scratch: median(replan_scratch),
+        reused: preparer.stats().reused,
+    }
+}
+
+fn main() {
+    let rooms = env_or("MG_ROOMS", 400);
+    let rounds = env_or("MG_ROUNDS", 41).max(1);
+    // Warm-up: parses the embedded domain knowledge once.
+    let _ = prepare_with(house(&House::new(2, 1)), "warm-up", CompileOptions::default());
+    let mut rows = Vec::new();
+    for r in [(rooms / 4).max(2), rooms] {
+        let row = measure(r, rounds);
+        println!(
+            "loop_house: {} rooms ({} nodes), one state update a round, medians of {rounds}:",
+            row.rooms, row.nodes
+        );
+        println!(
+            "  prepare (validate+compile+verify): incremental {:.3} ms, from scratch {:.3} ms: incremental / from scratch = {:.3}",
+            ms(row.prep_inc),
+            ms(row.prep_scratch),
+            row.prep_inc.as_secs_f64() / row.prep_scratch.as_secs_f64()
+        );
+        println!(
+            "  update + re-plan (prepare+solve): incremental {:.3} ms, from scratch {:.3} ms: incremental / from scratch = {:.3} ({} of {rounds} compilations reused the kept structure)",
+            ms(row.replan_inc),
+            ms(row.replan_scratch),
+            row.replan_inc.as_secs_f64() / row.replan_scratch.as_secs_f64(),
+            row.reused
+        );
+        rows.push(row);
+    }
+    let (small, big) = (&rows[0], &rows[1]);
+    println!(
+        "growth {} -> {} rooms ({:.1}x the nodes): incremental re-plan {:.2}x, from scratch {:.2}x",
+        small.rooms,
+        big.rooms,
+        big.nodes as f64 / small.nodes as f64,
+        big.replan_inc.as_secs_f64() / small.replan_inc.as_secs_f64(),
+        big.replan_scratch.as_secs_f64() / small.replan_scratch.as_secs_f64()
+    );
+}
