@@ -22,7 +22,8 @@
 //! the incremental re-plan should stay roughly flat as the house grows.
 //! Every round checks that both paths give the same compiled task.
 //!
-//! Run: `cargo bench --bench loop_house`.
+//! Run: `cargo bench --bench loop_house`. `MG_PROFILE_INC=N` runs only
+//! `N` incremental rounds on the big house (for a profiler).
 
 #![allow(clippy::expect_used, clippy::unwrap_used)] // a benchmark binary: a failure should stop it
 
@@ -162,6 +163,33 @@ fn main() {
     let rounds = env_or("MG_ROUNDS", 41).max(1);
     // Warm-up: parses the embedded domain knowledge once.
     let _ = prepare_with(house(&House::new(2, 1)), "warm-up", CompileOptions::default());
+    if let Some(n) = std::env::var("MG_PROFILE_INC")
+        .ok()
+        .and_then(|x| x.parse::<usize>().ok())
+    {
+        let spec = House::new(rooms, 1);
+        let (goal_room, other_room) = (spec.goal_rooms[0], (spec.goal_rooms[0] + rooms / 2) % rooms);
+        let opts = CompileOptions {
+            stand: vec![node_id(goal_room, "sofa")],
+            ..CompileOptions::default()
+        };
+        let mut preparer = Preparer::new();
+        let mut g = preparer
+            .prepare(house(&spec), "house", opts.clone(), &Delta::Unknown)
+            .expect("prepares")
+            .graph;
+        let t = Instant::now();
+        for k in 0..n {
+            let id = apply_update(&mut g, goal_room, other_room, k);
+            let mut p = preparer
+                .prepare(g, "house", opts.clone(), &Delta::States(vec![id]))
+                .expect("prepares");
+            solve(&mut p);
+            g = p.graph;
+        }
+        println!("{n} incremental re-plans: {:.3} ms each", ms(t.elapsed()) / n as f64);
+        return;
+    }
     let mut rows = Vec::new();
     for r in [(rooms / 4).max(2), rooms] {
         let row = measure(r, rounds);

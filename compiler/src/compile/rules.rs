@@ -211,12 +211,14 @@ pub(crate) fn build_in(
     if let Some(r) = focus_report.as_ref().filter(|r| r.left_out_anything()) {
         notes.push(r.line());
     }
+    // The omitted nodes are the nodes that are no objects, in node order
+    // (ids are unique).
     let mut omitted = objs.omitted;
-    for o in &mut omitted {
-        if let Some(&i) = cx.index.get(o.node.as_str()) {
-            if whole_object[i] && !relevant[i] {
-                o.reason = focus::LEFT_OUT_NODE.into();
-            }
+    let no_objects = (0..graph.nodes.len()).filter(|&i| !objs.is_object[i]);
+    for (o, i) in omitted.iter_mut().zip(no_objects) {
+        debug_assert_eq!(o.node, graph.nodes[i].id);
+        if whole_object[i] && !relevant[i] {
+            o.reason = focus::LEFT_OUT_NODE.into();
         }
     }
     for u in &edges.uses {

@@ -194,19 +194,23 @@ pub(crate) fn travel(
     memo: &mut PlaceMemo,
 ) -> Travel {
     let part = &placement.part;
-    let mut index: rustc_hash::FxHashMap<usize, usize> = rustc_hash::FxHashMap::default();
+    // The whole task's place of each component (`usize::MAX`: none).
+    let mut index = vec![usize::MAX; part.position.len()];
     let mut pos = vec![Some([0.0; 3])];
     for (i, &w) in whole.iter().enumerate() {
         let c = part.component[i];
-        if w && !index.contains_key(&c) {
-            index.insert(c, pos.len());
+        if w && index[c] == usize::MAX {
+            index[c] = pos.len();
             pos.push(part.position[c]);
         }
     }
     let mut of_task = vec![0];
     for c in placement.place_of_comp.keys() {
         let next = pos.len();
-        let k = *index.entry(*c).or_insert(next);
+        if index[*c] == usize::MAX {
+            index[*c] = next;
+        }
+        let k = index[*c];
         if k == next {
             // A place the whole task lacks (never: every object of the task
             // is one of the whole task's), kept reachable all the same.

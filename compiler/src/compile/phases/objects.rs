@@ -18,14 +18,15 @@ pub(crate) struct Objects {
     pub names: NameTable,
     /// The nodes that are no objects, with the reason, in node order.
     pub omitted: Vec<OmittedNode>,
-    /// The PDDL name of each node (`?` for a node that is no object).
-    pub pnames: Vec<String>,
+    /// The PDDL name of each node (`None` for a node that is no object:
+    /// a whole house has many, and a re-plan names only the objects).
+    pub pnames: Vec<Option<String>>,
 }
 
 impl Objects {
-    /// The PDDL name of node `i`.
+    /// The PDDL name of node `i` (`?` for a node that is no object).
     pub fn pn(&self, i: usize) -> String {
-        self.pnames[i].clone()
+        self.pnames[i].clone().unwrap_or_else(|| "?".to_string())
     }
 
     /// The object nodes' indices, in node order.
@@ -87,10 +88,16 @@ pub(crate) fn select_with(
             },
         })
         .collect();
+    // Only objects have names in the table.
     let pnames = graph
         .nodes
         .iter()
-        .map(|node| names.pddl(&node.id).unwrap_or("?").to_string())
+        .enumerate()
+        .map(|(i, node)| {
+            is_object[i]
+                .then(|| names.pddl(&node.id).map(str::to_string))
+                .flatten()
+        })
         .collect();
     Objects {
         is_object,
@@ -124,7 +131,8 @@ mod tests {
         let goal = testing::goal_of(Vec::new(), GoalSource::Derived);
         let o = select(&g, &e.uses, &goal);
         assert_eq!(o.is_object, [true, true, false, false]);
-        assert_eq!(o.pnames, ["tv-1", "remote", "?", "?"]);
+        let pnames: Vec<String> = (0..4).map(|i| o.pn(i)).collect();
+        assert_eq!(pnames, ["tv-1", "remote", "?", "?"]);
         assert_eq!(o.nodes().collect::<Vec<_>>(), [0, 1]);
         let omitted: Vec<(&str, &str)> = o
             .omitted
