@@ -162,13 +162,18 @@ fn main() {
     let rooms = env_or("MG_ROOMS", 400);
     let rounds = env_or("MG_ROUNDS", 41).max(1);
     // Warm-up: parses the embedded domain knowledge once.
-    let _ = prepare_with(house(&House::new(2, 1)), "warm-up", CompileOptions::default());
+    let _ = prepare_with(
+        house(&House::new(2, 1)),
+        "warm-up",
+        CompileOptions::default(),
+    );
     if let Some(n) = std::env::var("MG_PROFILE_INC")
         .ok()
         .and_then(|x| x.parse::<usize>().ok())
     {
         let spec = House::new(rooms, 1);
-        let (goal_room, other_room) = (spec.goal_rooms[0], (spec.goal_rooms[0] + rooms / 2) % rooms);
+        let (goal_room, other_room) =
+            (spec.goal_rooms[0], (spec.goal_rooms[0] + rooms / 2) % rooms);
         let opts = CompileOptions {
             stand: vec![node_id(goal_room, "sofa")],
             ..CompileOptions::default()
@@ -187,7 +192,10 @@ fn main() {
             solve(&mut p);
             g = p.graph;
         }
-        println!("{n} incremental re-plans: {:.3} ms each", ms(t.elapsed()) / n as f64);
+        println!(
+            "{n} incremental re-plans: {:.3} ms each",
+            ms(t.elapsed()) / n as f64
+        );
         return;
     }
     let mut rows = Vec::new();

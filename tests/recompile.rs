@@ -163,7 +163,9 @@ fn same(a: &Result<Prepared, PipelineError>, b: &Result<Prepared, PipelineError>
                 && a.options == b.options
         }
         (Err(a), Err(b)) => {
-            a.code() == b.code() && a.to_string() == b.to_string() && a.diagnostics() == b.diagnostics()
+            a.code() == b.code()
+                && a.to_string() == b.to_string()
+                && a.diagnostics() == b.diagnostics()
         }
         _ => false,
     }
@@ -172,12 +174,17 @@ fn same(a: &Result<Prepared, PipelineError>, b: &Result<Prepared, PipelineError>
 fn describe(r: &Result<Prepared, PipelineError>) -> String {
     match r {
         Ok(p) => format!(
-            "ok: {} objects, {} init facts, goal {}",
+            "ok: {} objects, {} init facts, {} warnings, goal {}",
             p.compiled.problem.objects.len(),
             p.compiled.problem.init.len(),
+            p.warnings.len(),
             p.compiled.trace.goal.facts.join(" ")
         ),
-        Err(e) => format!("error {}: {e}: {:?}", e.code(), std::error::Error::source(e).map(ToString::to_string)),
+        Err(e) => format!(
+            "error {}: {e}: {:?}",
+            e.code(),
+            std::error::Error::source(e).map(ToString::to_string)
+        ),
     }
 }
 
@@ -265,6 +272,9 @@ fn a_moved_box_is_a_structural_change() {
     // A state change reuses it.
     let mut on = moved.clone();
     on.nodes[i].state.power = Some(OnOff::On);
-    assert_eq!(r.compile(&on, &opts).unwrap(), compile_with(&on, &opts).unwrap());
+    assert_eq!(
+        r.compile(&on, &opts).unwrap(),
+        compile_with(&on, &opts).unwrap()
+    );
     assert_eq!(r.stats().reused, 1);
 }

@@ -491,9 +491,9 @@ impl Loop<'_> {
             // validated again, and the compiler keeps the structure-only
             // work while the structure stays (`Preparer`).
             let delta = std::mem::replace(&mut self.delta, Delta::none());
-            let prepared =
-                self.preparer
-                    .prepare(self.belief.clone(), source_name, options, &delta);
+            let prepared = self
+                .preparer
+                .prepare(self.belief.clone(), source_name, options, &delta);
             let mut prepared = match prepared {
                 Ok(p) => p,
                 Err(e) => {

@@ -7,13 +7,13 @@ use std::sync::Arc;
 use indexmap::IndexSet;
 use momagraph_graph::TaskGraph;
 
+use super::cache::Structure;
 use super::focus::{self, FocusReport};
 use super::goal::{self, GoalInput};
 use super::phases::{
     Cx, costs, declare, filling, fluents, init, levels, objects, pairings, placement, power,
     schemas,
 };
-use super::cache::Structure;
 use super::trace::{GoalTrace, NameEntry, Trace};
 use super::{CompileError, CompileOptions};
 use crate::pddl::{
@@ -74,8 +74,8 @@ pub(crate) fn build_in(
     let (keep, stand) = (ids(&opts.keep), ids(&opts.stand));
     let seeds: Vec<usize> = keep.iter().chain(&stand).copied().collect();
     let (edges, whole_object, relevant, focus_report) = if opts.focus {
-        let ix = focus_index
-            .get_or_insert_with(|| focus::FocusIndex::new(graph, cx.index, all_edges));
+        let ix =
+            focus_index.get_or_insert_with(|| focus::FocusIndex::new(graph, cx.index, all_edges));
         let f = focus::focus_on(graph, ix, all_edges, &goal, &fills, &seeds);
         (f.edges, f.whole_object, f.relevant, Some(f.report))
     } else {

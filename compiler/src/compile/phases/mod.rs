@@ -216,11 +216,11 @@ pub(crate) mod testing {
         let fl = super::fluents::collect(&e.uses);
         super::super::goal::derive(&super::super::goal::GoalInput {
             graph: cx.graph,
-            cats: &cx.cats,
+            cats: cx.cats,
             table: &cx.k.categories,
             fluents: &fl.of,
             pairs: &super::fluents::pairs(&e.uses),
-            index: &cx.index,
+            index: cx.index,
         })
         .expect("test goal derives")
     }
