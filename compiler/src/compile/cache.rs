@@ -4,7 +4,7 @@
 //! A closed loop compiles its belief graph again after every update, and a
 //! typical update sets a few node states. Much of a compilation reads only
 //! the graph's *structure*: its nodes' ids, labels, kinds, `part_of` links
-//! and boxes, and its edges. That is [`Structure`]:
+//! and boxes, and its edges. That is `Structure`:
 //!
 //! | kept | phase | reads |
 //! |---|---|---|
@@ -22,7 +22,7 @@
 //! their names, the schemas, the init facts, the travel costs between the
 //! task's places (read from the kept searches), the trace, and
 //! verification. The compiled output is the one-shot compiler's
-//! ([`super::compile_with`] runs the same code over a fresh [`Structure`]):
+//! ([`super::compile_with`] runs the same code over a fresh `Structure`):
 //! `tests/recompile.rs` checks that on generated houses under random state
 //! and structure updates.
 //!

@@ -116,13 +116,13 @@
 //! `compile::cache::Recompiler` for the whole run (by way of the
 //! pipeline's `Preparer`), which keeps what depends only on the graph's
 //! structure: the node index and categories, the edge classification,
-//! this focus's index of the used edges by target ([`FocusIndex`], with
+//! this focus's index of the used edges by target (`FocusIndex`, with
 //! each use's left-out entry), the place partition, and the whole task's
 //! place graph with the shortest ways already searched on it. After an
 //! update that only set node states (the graph update's record says so,
 //! or the recompiler compares the structure itself) the focus is
 //! recomputed from the new goal and seeds by the worklist alone, over the
-//! kept index ([`focus_on`]): the goal may change with the states (a
+//! kept index (`focus_on`): the goal may change with the states (a
 //! derived goal, an undone side effect), so the focus is not patched but
 //! re-run, at the cost of the goal's closure plus one pass that keeps or
 //! leaves out each use. Validation likewise checks only the changed nodes'
