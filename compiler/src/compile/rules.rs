@@ -87,22 +87,20 @@ pub(crate) fn build_in(
     let levels = levels::levels(graph, &goal);
     let part = Arc::clone(part);
     let objs = {
-        let kept = objects::select_with(graph, &edges.uses, &goal, &keep);
+        let kept = objects::chosen(graph, &edges.uses, &goal, &keep);
         // Where the robot stands keeps its place: the first such node of a
         // component without an object becomes one.
         let mut extra = keep.clone();
-        let mut has_object: rustc_hash::FxHashSet<usize> =
-            kept.nodes().map(|i| part.component[i]).collect();
+        let mut has_object: rustc_hash::FxHashSet<usize> = (0..kept.len())
+            .filter(|&i| kept[i])
+            .map(|i| part.component[i])
+            .collect();
         for &i in &stand {
             if has_object.insert(part.component[i]) {
                 extra.push(i);
             }
         }
-        if extra.len() > keep.len() {
-            objects::select_with(graph, &edges.uses, &goal, &extra)
-        } else {
-            kept
-        }
+        objects::select_with(graph, &edges.uses, &goal, &extra)
     };
     let placement = placement::place_with(&cx, &objs, &levels, part);
     // The whole task's places: its objects, what the options keep and where

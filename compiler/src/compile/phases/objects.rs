@@ -41,16 +41,15 @@ pub(crate) fn select(graph: &TaskGraph, uses: &[Use], goal: &GoalPlan) -> Object
     select_with(graph, uses, goal, &[])
 }
 
-/// Picks and names the objects, `extra` among them (what the robot holds,
-/// where it stands).
-pub(crate) fn select_with(
+/// Whether each node is an object: an end of a use, a goal node or one of
+/// `extra` ([`select_with`] without the names).
+pub(crate) fn chosen(
     graph: &TaskGraph,
     uses: &[Use],
     goal: &GoalPlan,
     extra: &[usize],
-) -> Objects {
-    let n = graph.nodes.len();
-    let mut is_object = vec![false; n];
+) -> Vec<bool> {
+    let mut is_object = vec![false; graph.nodes.len()];
     for &i in extra {
         is_object[i] = true;
     }
@@ -64,6 +63,19 @@ pub(crate) fn select_with(
             is_object[i] = true;
         }
     }
+    is_object
+}
+
+/// Picks and names the objects, `extra` among them (what the robot holds,
+/// where it stands).
+pub(crate) fn select_with(
+    graph: &TaskGraph,
+    uses: &[Use],
+    goal: &GoalPlan,
+    extra: &[usize],
+) -> Objects {
+    let n = graph.nodes.len();
+    let is_object = chosen(graph, uses, goal, extra);
     let mut names = NameTable::new();
     for (i, node) in graph.nodes.iter().enumerate() {
         if is_object[i] {
