@@ -6,21 +6,23 @@
 //! of another room, in turn) and re-plans, the way the executor's loop
 //! does, through two paths in the same run:
 //!
-//! - incremental: `Preparer::prepare` told the update
-//!   (`Delta::States`): validation checks only the changed node, the
+//! - incremental: `Preparer::prepare` told the update (the update
+//!   record's `Delta::States`): validation checks only the changed node, the
 //!   compiler reuses the kept structure (node index, categories, edge
 //!   classification, focus index, place partition, place graph and its
 //!   searches);
 //! - from scratch: `prepare_with`, as every re-plan did before.
 //!
-//! Both then solve the task (`Prepared::solve`, default search). Both take
-//! the graph back from the last prepared task, so neither copies it.
+//! Both then solve the task (`Prepared::solve`, default search). Both
+//! update the graph of the last prepared task.
 //! Prints medians over `MG_ROUNDS` rounds (default 41) of the prepare step
 //! (validate, compile, verify) and of the whole re-plan (update, prepare,
 //! solve), the ratio incremental / from scratch, and the same on a house
 //! of a quarter of the size (`MG_ROOMS`, default 400, and `MG_ROOMS / 4`):
 //! the incremental re-plan should stay roughly flat as the house grows.
-//! Every round checks that both paths give the same compiled task.
+//! Every round checks that both paths give the same compiled task. The
+//! update is the graph update U(G, a, s) (`graph::update::update`, which
+//! copies the graph), the same on both paths; its median is printed too.
 //!
 //! Run: `cargo bench --bench loop_house`. `MG_PROFILE_INC=N` runs only
 //! `N` incremental rounds on the big house (for a profiler).
@@ -31,7 +33,8 @@ use std::time::{Duration, Instant};
 
 use momagraph::compiler::compile::CompileOptions;
 use momagraph::graph::generate::{House, house, node_id};
-use momagraph::graph::{Delta, OnOff, OpenClosed, TaskGraph};
+use momagraph::graph::update::{Executed, Observation, update};
+use momagraph::graph::{Delta, NodeState, OnOff, OpenClosed, TaskGraph};
 use momagraph::pipeline::{Prepared, Preparer, Solution, prepare_with};
 use momagraph::planner::{Limits, default_search};
 
@@ -51,29 +54,44 @@ fn median(mut v: Vec<Duration>) -> Duration {
     v[v.len() / 2]
 }
 
-/// The update of round `k`: one state field of one node, alternating
-/// between the goal room and a room far from it. Returns the node's id.
-fn apply_update(g: &mut TaskGraph, goal_room: usize, other_room: usize, k: usize) -> String {
+/// The update of round `k` through the graph update U(G, a, s)
+/// (`graph::update::update`): one observed state field of one node,
+/// alternating between the goal room and a room far from it. Returns the
+/// updated graph and what changed (the update record's delta).
+fn apply_update(
+    g: &TaskGraph,
+    goal_room: usize,
+    other_room: usize,
+    k: usize,
+) -> (TaskGraph, Delta) {
     let room = if k % 2 == 0 { goal_room } else { other_room };
     let what = ["ceiling_lamp", "window", "tv", "floor_lamp"][(k / 2) % 4];
     let id = node_id(room, what);
-    let n = g
-        .nodes
-        .iter_mut()
-        .find(|n| n.id == id)
-        .expect("the house has the node");
     let flip = (k / 8) % 2 == 0;
-    match what {
-        "window" => {
-            n.state.door = Some(if flip {
+    let state = match what {
+        "window" => NodeState {
+            door: Some(if flip {
                 OpenClosed::Open
             } else {
                 OpenClosed::Closed
-            })
-        }
-        _ => n.state.power = Some(if flip { OnOff::On } else { OnOff::Off }),
-    }
-    id
+            }),
+            ..NodeState::default()
+        },
+        _ => NodeState {
+            power: Some(if flip { OnOff::On } else { OnOff::Off }),
+            ..NodeState::default()
+        },
+    };
+    let ex = Executed {
+        skill: "observe".into(),
+        nodes: vec![id.clone()],
+        succeeded: true,
+        ..Executed::default()
+    };
+    let mut obs = Observation::default();
+    obs.states.insert(id, state);
+    let (after, rec) = update(g, &ex, &obs);
+    (after, rec.delta())
 }
 
 fn solve(p: &mut Prepared) -> usize {
@@ -96,6 +114,8 @@ struct Row {
     replan_inc: Duration,
     replan_scratch: Duration,
     reused: usize,
+    /// Median of the graph update U(G, a, s) alone.
+    graph_update: Duration,
 }
 
 fn measure(rooms: usize, rounds: usize) -> Row {
@@ -110,20 +130,22 @@ fn measure(rooms: usize, rounds: usize) -> Row {
         ..CompileOptions::default()
     };
     let mut preparer = Preparer::new();
-    let mut inc_graph = preparer
+    let mut inc_graph: TaskGraph = preparer
         .prepare(g.clone(), "house", opts.clone(), &Delta::Unknown)
         .expect("prepares")
         .graph;
     let mut scratch_graph = g;
-    let (mut prep_inc, mut prep_scratch, mut replan_inc, mut replan_scratch) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut prep_inc, mut prep_scratch, mut replan_inc, mut replan_scratch, mut updates) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for k in 0..rounds {
-        // Incremental.
+        // Incremental: the update record's delta goes to the preparer.
         let t = Instant::now();
-        let id = apply_update(&mut inc_graph, goal_room, other_room, k);
+        let (g, delta) = apply_update(&inc_graph, goal_room, other_room, k);
+        updates.push(t.elapsed());
+        assert!(matches!(delta, Delta::States(_)), "a state update");
         let t_prep = Instant::now();
         let mut p = preparer
-            .prepare(inc_graph, "house", opts.clone(), &Delta::States(vec![id]))
+            .prepare(g, "house", opts.clone(), &delta)
             .expect("prepares");
         prep_inc.push(t_prep.elapsed());
         let steps_inc = solve(&mut p);
@@ -132,9 +154,9 @@ fn measure(rooms: usize, rounds: usize) -> Row {
 
         // From scratch.
         let t = Instant::now();
-        apply_update(&mut scratch_graph, goal_room, other_room, k);
+        let (g, _) = apply_update(&scratch_graph, goal_room, other_room, k);
         let t_prep = Instant::now();
-        let mut p = prepare_with(scratch_graph, "house", opts.clone()).expect("prepares");
+        let mut p = prepare_with(g, "house", opts.clone()).expect("prepares");
         prep_scratch.push(t_prep.elapsed());
         let steps_scratch = solve(&mut p);
         replan_scratch.push(t.elapsed());
@@ -147,9 +169,11 @@ fn measure(rooms: usize, rounds: usize) -> Row {
         inc_graph = inc.graph;
         scratch_graph = p.graph;
     }
+    let graph_update = median(updates);
     Row {
         rooms,
         nodes,
+        graph_update,
         prep_inc: median(prep_inc),
         prep_scratch: median(prep_scratch),
         replan_inc: median(replan_inc),
@@ -185,9 +209,9 @@ fn main() {
             .graph;
         let t = Instant::now();
         for k in 0..n {
-            let id = apply_update(&mut g, goal_room, other_room, k);
+            let (after, delta) = apply_update(&g, goal_room, other_room, k);
             let mut p = preparer
-                .prepare(g, "house", opts.clone(), &Delta::States(vec![id]))
+                .prepare(after, "house", opts.clone(), &delta)
                 .expect("prepares");
             solve(&mut p);
             g = p.graph;
@@ -212,11 +236,15 @@ fn main() {
             row.prep_inc.as_secs_f64() / row.prep_scratch.as_secs_f64()
         );
         println!(
-            "  update + re-plan (prepare+solve): incremental {:.3} ms, from scratch {:.3} ms: incremental / from scratch = {:.3} ({} of {rounds} compilations reused the kept structure)",
+            "  update + re-plan (graph::update+prepare+solve): incremental {:.3} ms, from scratch {:.3} ms: incremental / from scratch = {:.3} ({} of {rounds} compilations reused the kept structure)",
             ms(row.replan_inc),
             ms(row.replan_scratch),
             row.replan_inc.as_secs_f64() / row.replan_scratch.as_secs_f64(),
             row.reused
+        );
+        println!(
+            "  (of which the graph update U(G, a, s), graph::update, a copy of the graph: {:.3} ms, the same on both paths)",
+            ms(row.graph_update)
         );
         rows.push(row);
     }

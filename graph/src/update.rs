@@ -331,6 +331,11 @@ fn valid_box(b: &BBox) -> bool {
 }
 
 fn add_nodes(g: &mut TaskGraph, obs: &Observation, rec: &mut UpdateRecord) {
+    if obs.new_nodes.is_empty() {
+        // Nothing to add, and no added part to check: no pass over the
+        // graph's ids (a state observation on a big graph).
+        return;
+    }
     let seen_missing: IndexSet<&str> = obs.missing.iter().map(String::as_str).collect();
     let mut ids: IndexSet<String> = g.nodes.iter().map(|n| n.id.clone()).collect();
     let mut added: IndexSet<String> = IndexSet::new();
