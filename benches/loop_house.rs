@@ -14,15 +14,16 @@
 //! - from scratch: `prepare_with`, as every re-plan did before.
 //!
 //! Both then solve the task (`Prepared::solve`, default search). Both
-//! update the graph of the last prepared task.
+//! update the graph of the last prepared task, so neither copies it.
 //! Prints medians over `MG_ROUNDS` rounds (default 41) of the prepare step
 //! (validate, compile, verify) and of the whole re-plan (update, prepare,
 //! solve), the ratio incremental / from scratch, and the same on a house
 //! of a quarter of the size (`MG_ROOMS`, default 400, and `MG_ROOMS / 4`):
 //! the incremental re-plan should stay roughly flat as the house grows.
 //! Every round checks that both paths give the same compiled task. The
-//! update is the graph update U(G, a, s) (`graph::update::update`, which
-//! copies the graph), the same on both paths; its median is printed too.
+//! update is the graph update U(G, a, s) on the graph itself
+//! (`graph::update::update_in_place`), the same on both paths; its median
+//! is printed too.
 //!
 //! Run: `cargo bench --bench loop_house`. `MG_PROFILE_INC=N` runs only
 //! `N` incremental rounds on the big house (for a profiler).
@@ -33,7 +34,7 @@ use std::time::{Duration, Instant};
 
 use momagraph::compiler::compile::CompileOptions;
 use momagraph::graph::generate::{House, house, node_id};
-use momagraph::graph::update::{Executed, Observation, update};
+use momagraph::graph::update::{Executed, Observation, update_in_place};
 use momagraph::graph::{Delta, NodeState, OnOff, OpenClosed, TaskGraph};
 use momagraph::pipeline::{Prepared, Preparer, Solution, prepare_with};
 use momagraph::planner::{Limits, default_search};
@@ -58,12 +59,7 @@ fn median(mut v: Vec<Duration>) -> Duration {
 /// (`graph::update::update`): one observed state field of one node,
 /// alternating between the goal room and a room far from it. Returns the
 /// updated graph and what changed (the update record's delta).
-fn apply_update(
-    g: &TaskGraph,
-    goal_room: usize,
-    other_room: usize,
-    k: usize,
-) -> (TaskGraph, Delta) {
+fn apply_update(g: &mut TaskGraph, goal_room: usize, other_room: usize, k: usize) -> Delta {
     let room = if k % 2 == 0 { goal_room } else { other_room };
     let what = ["ceiling_lamp", "window", "tv", "floor_lamp"][(k / 2) % 4];
     let id = node_id(room, what);
@@ -90,8 +86,7 @@ fn apply_update(
     };
     let mut obs = Observation::default();
     obs.states.insert(id, state);
-    let (after, rec) = update(g, &ex, &obs);
-    (after, rec.delta())
+    update_in_place(g, &ex, &obs).delta()
 }
 
 fn solve(p: &mut Prepared) -> usize {
@@ -140,12 +135,12 @@ fn measure(rooms: usize, rounds: usize) -> Row {
     for k in 0..rounds {
         // Incremental: the update record's delta goes to the preparer.
         let t = Instant::now();
-        let (g, delta) = apply_update(&inc_graph, goal_room, other_room, k);
+        let delta = apply_update(&mut inc_graph, goal_room, other_room, k);
         updates.push(t.elapsed());
         assert!(matches!(delta, Delta::States(_)), "a state update");
         let t_prep = Instant::now();
         let mut p = preparer
-            .prepare(g, "house", opts.clone(), &delta)
+            .prepare(inc_graph, "house", opts.clone(), &delta)
             .expect("prepares");
         prep_inc.push(t_prep.elapsed());
         let steps_inc = solve(&mut p);
@@ -154,9 +149,9 @@ fn measure(rooms: usize, rounds: usize) -> Row {
 
         // From scratch.
         let t = Instant::now();
-        let (g, _) = apply_update(&scratch_graph, goal_room, other_room, k);
+        apply_update(&mut scratch_graph, goal_room, other_room, k);
         let t_prep = Instant::now();
-        let mut p = prepare_with(g, "house", opts.clone()).expect("prepares");
+        let mut p = prepare_with(scratch_graph, "house", opts.clone()).expect("prepares");
         prep_scratch.push(t_prep.elapsed());
         let steps_scratch = solve(&mut p);
         replan_scratch.push(t.elapsed());
@@ -209,9 +204,9 @@ fn main() {
             .graph;
         let t = Instant::now();
         for k in 0..n {
-            let (after, delta) = apply_update(&g, goal_room, other_room, k);
+            let delta = apply_update(&mut g, goal_room, other_room, k);
             let mut p = preparer
-                .prepare(after, "house", opts.clone(), &delta)
+                .prepare(g, "house", opts.clone(), &delta)
                 .expect("prepares");
             solve(&mut p);
             g = p.graph;
@@ -236,14 +231,14 @@ fn main() {
             row.prep_inc.as_secs_f64() / row.prep_scratch.as_secs_f64()
         );
         println!(
-            "  update + re-plan (graph::update+prepare+solve): incremental {:.3} ms, from scratch {:.3} ms: incremental / from scratch = {:.3} ({} of {rounds} compilations reused the kept structure)",
+            "  update + re-plan (graph update+prepare+solve): incremental {:.3} ms, from scratch {:.3} ms: incremental / from scratch = {:.3} ({} of {rounds} compilations reused the kept structure)",
             ms(row.replan_inc),
             ms(row.replan_scratch),
             row.replan_inc.as_secs_f64() / row.replan_scratch.as_secs_f64(),
             row.reused
         );
         println!(
-            "  (of which the graph update U(G, a, s), graph::update, a copy of the graph: {:.3} ms, the same on both paths)",
+            "  (of which the graph update U(G, a, s), graph::update_in_place: {:.3} ms, the same on both paths)",
             ms(row.graph_update)
         );
         rows.push(row);

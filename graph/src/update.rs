@@ -260,16 +260,23 @@ pub fn failed_attempts(edge: &Edge) -> Vec<u32> {
 /// Applies the action and observation to the graph (see the module docs).
 pub fn update(g: &TaskGraph, a: &Executed, obs: &Observation) -> (TaskGraph, UpdateRecord) {
     let mut g = g.clone();
-    let mut rec = UpdateRecord::default();
-    mark_missing(&mut g, obs, &mut rec);
-    add_nodes(&mut g, obs, &mut rec);
-    set_states(&mut g, obs, &mut rec);
-    let confirmed_by_edges = add_edges(&mut g, obs, &mut rec);
-    for (edge, reason) in confirmed_by_edges {
-        confirm(&mut g, &edge, &reason, &mut rec);
-    }
-    judge_hypothesis(&mut g, a, obs, &mut rec);
+    let rec = update_in_place(&mut g, a, obs);
     (g, rec)
+}
+
+/// [`update`] on the graph itself, without a copy (a closed loop on a big
+/// graph that keeps no earlier version).
+pub fn update_in_place(g: &mut TaskGraph, a: &Executed, obs: &Observation) -> UpdateRecord {
+    let mut rec = UpdateRecord::default();
+    mark_missing(g, obs, &mut rec);
+    add_nodes(g, obs, &mut rec);
+    set_states(g, obs, &mut rec);
+    let confirmed_by_edges = add_edges(g, obs, &mut rec);
+    for (edge, reason) in confirmed_by_edges {
+        confirm(g, &edge, &reason, &mut rec);
+    }
+    judge_hypothesis(g, a, obs, &mut rec);
+    rec
 }
 
 fn present(g: &TaskGraph, id: &str) -> bool {

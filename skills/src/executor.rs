@@ -35,7 +35,9 @@ use indexmap::IndexMap;
 use momagraph_compiler::compile::CompileOptions;
 use momagraph_compiler::compile::{ObjectType, Trace};
 use momagraph_compiler::pddl::{Atom, InitElem, Name, Term};
-use momagraph_graph::update::{Change, Executed, Observation, is_missing, state_fields, update};
+use momagraph_graph::update::{
+    Change, Executed, Observation, is_missing, state_fields, update_in_place,
+};
 use momagraph_graph::{Delta, GoalSpec, NodeState, OnOff, OpenClosed, TaskGraph};
 use momagraph_pipeline::{
     PipelineError, Prepared, Preparer, Solution, Solved, explain_plan, prepare,
@@ -642,9 +644,8 @@ impl Loop<'_> {
         let before = self.belief.clone();
         let obs = &outcome.observation;
         let t0 = Instant::now();
-        let (after, rec) = update(&before, &ex, obs);
+        let rec = update_in_place(&mut self.belief, &ex, obs);
         self.last_update = t0.elapsed();
-        self.belief = after;
         self.delta = std::mem::take(&mut self.delta).then(rec.delta());
         self.updates += rec.changes.len();
         let mut divergence = Vec::new();
