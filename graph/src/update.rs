@@ -317,6 +317,10 @@ fn mark_missing(g: &mut TaskGraph, obs: &Observation, rec: &mut UpdateRecord) {
         .filter(|n| is_missing(n))
         .map(|n| n.id.clone())
         .collect();
+    if missing.is_empty() {
+        // No edge to drop: the edges stay as they are.
+        return;
+    }
     retain_edges(g, |e| {
         let m = [&e.object1.id, &e.object2.id]
             .into_iter()
@@ -967,6 +971,42 @@ mod tests {
         assert!(g.nodes[1].state.extra.is_empty());
         assert_eq!(rec.changes.len(), 1);
         assert!(!rec.structural());
+    }
+
+    #[test]
+    fn a_state_observation_is_a_state_delta_that_revalidates_like_validate() {
+        // The raw power value is a reader's problem that the observed state
+        // removes: the incremental validation must drop it too.
+        let text = KNOBS.replacen(
+            r#""state": {"power": "off", "setting": "off"}"#,
+            r#""state": {"power": "blinking"}"#,
+            1,
+        );
+        let g = parse_graph(&text).unwrap();
+        let mut revalidator = crate::validate::Revalidator::new();
+        let before = revalidator.validate(&g, &crate::Delta::Unknown);
+        assert_eq!(before, validate(&g));
+        assert!(!before.is_empty());
+        let obs = seen("burner_front_left", unlit());
+        let (copy, rec) = update(&g, &Executed::default(), &obs);
+        let mut g2 = g.clone();
+        assert_eq!(update_in_place(&mut g2, &Executed::default(), &obs), rec);
+        assert_eq!(g2, copy);
+        let delta = rec.delta();
+        assert_eq!(
+            delta,
+            crate::Delta::States(vec!["burner_front_left".into()])
+        );
+        let after = revalidator.validate(&g2, &delta);
+        assert_eq!(after, validate(&g2));
+        assert_ne!(after, before);
+        // A missing node is no state change.
+        let gone = Observation {
+            missing: vec!["knob1".into()],
+            ..Observation::default()
+        };
+        let (_, rec) = update(&g2, &Executed::default(), &gone);
+        assert_eq!(rec.delta(), crate::Delta::Unknown);
     }
 
     #[test]
