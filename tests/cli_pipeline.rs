@@ -121,3 +121,38 @@ fn demo_compiles_plans_and_validates_every_builtin_graph() {
     assert!(s[2].starts_with("(remote-on remote tv"), "{tv}");
     assert!(tv.contains("goal: (on tv)"), "{tv}");
 }
+
+#[test]
+fn an_optimal_plan_that_needs_a_place_outside_the_focus_is_the_whole_graphs() {
+    // Every way between the remote, the lamps and the TV runs past a fan
+    // the goal does not need; the whole graph's optimal plan sets the
+    // remote down at the fan (issue 20's depot case).
+    let g = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/graphs/focus_depot_crossing.json");
+    let g = g.to_str().unwrap();
+    let (code, out, err) = run(&["plan", g, "--search", "astar-lmcut"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains(
+            "note: the optimal plan sets a portable down at a place outside the task focus"
+        ),
+        "{err}"
+    );
+    assert!(steps(&out).contains(&"(put-down remote near-fan)"), "{out}");
+    let cost = |out: &str| -> f64 {
+        let line = out.lines().find(|l| l.starts_with("; cost = ")).unwrap();
+        line["; cost = ".len()..]
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    // The satisficing default plans for the focused task, which has no fan
+    // place: no note, no depot, and a plan no cheaper than the optimum.
+    let (code, out2, err2) = run(&["plan", g]);
+    assert_eq!(code, 0, "{err2}");
+    assert!(!err2.contains("note:"), "{err2}");
+    assert!(!out2.contains("near-fan"), "{out2}");
+    assert!(cost(&out2) >= cost(&out), "{out2}\n{out}");
+}

@@ -1,18 +1,20 @@
 //! The task focus (issue 20) on generated houses small enough for the whole
-//! task: the focused task's optimal cost (the planner's `astar-lmcut`) is
-//! the whole task's, solvability is the same, and rooms far from the goal
-//! change neither the focused task nor its plan.
+//! task: the pipeline's optimal plan for the focused task (the planner's
+//! `astar-lmcut`, through the depot relaxation) costs what the whole task's
+//! does, solvability is the same, and rooms far from the goal change
+//! neither the focused task nor its plan.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod compile_common;
 
 use compile_common::{optimal_plan, replay};
+use momagraph::compiler::compile::depots;
 use momagraph::compiler::compile::{CompileOptions, Compiled, compile_with};
 use momagraph::graph::generate::{House, house, node_id};
 use momagraph::graph::{GoalSpec, NodeState, OnOff, OpenClosed, TaskGraph};
 use momagraph::pipeline::{Solution, prepare};
-use momagraph::planner::{Limits, default_search};
+use momagraph::planner::{Limits, default_search, find_search};
 use proptest::prelude::*;
 
 /// The goal states a test can ask of a room's things.
@@ -102,6 +104,43 @@ fn optimum(c: &Result<Compiled, String>) -> Result<Option<f64>, String> {
     }
 }
 
+/// The pipeline's optimal cost for graph `g` (focused, with the depot
+/// relaxation and its fallbacks), `None` when unsolvable, `Err` when the
+/// compiler refuses the task; and whether the pipeline ended on the whole
+/// graph.
+fn pipeline_optimum(g: &TaskGraph) -> (Result<Option<f64>, String>, bool) {
+    let mut p = match prepare(g.clone(), "house") {
+        Ok(p) => p,
+        Err(e) => return (Err(e.to_string()), false),
+    };
+    let config = find_search("astar-lmcut").unwrap();
+    let s = p.solve(config, Limits::default()).unwrap();
+    let whole = !p.is_focused();
+    match s {
+        Solution::Solved(s) => {
+            let c = &p.compiled;
+            let steps: Vec<(String, Vec<String>)> = s
+                .plan
+                .steps
+                .iter()
+                .map(|st| {
+                    (
+                        st.action.as_str().to_string(),
+                        st.args.iter().map(|a| a.as_str().to_string()).collect(),
+                    )
+                })
+                .collect();
+            // Replayed on the task the pipeline ended with, by the
+            // independent lifted replay.
+            let cost = replay(&c.domain, &c.problem, &steps).expect("the plan replays");
+            assert_eq!(cost, s.cost, "replayed cost equals the pipeline's");
+            (Ok(Some(s.cost)), whole)
+        }
+        Solution::Unsolvable { .. } => (Ok(None), whole),
+        Solution::LimitReached { which, .. } => panic!("limit {which:?} on a small task"),
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
@@ -122,12 +161,37 @@ proptest! {
                 prop_assert!(f.problem.init.len() <= w.problem.init.len());
             }
         }
-        let (a, b) = (optimum(&focused), optimum(&full));
+        let (a, b) = (pipeline_optimum(&g).0, optimum(&full));
         match (&a, &b) {
             (Ok(x), Ok(y)) => prop_assert_eq!(x, y, "focused vs whole optimal cost"),
             (Err(_), Err(_)) => {}
             _ => prop_assert!(false, "focused {a:?}, whole {b:?}"),
         }
+    }
+
+    #[test]
+    fn depots_on_the_way_never_make_the_pipelines_optimal_plan_dearer(
+        remote in (-5i32..=5, 10i32..=25),
+        tv in (-5i32..=5, 175i32..=190),
+        lamps in prop::collection::vec((20i32..=40, 95i32..=105), 2..=3),
+        fans in prop::collection::vec((-5i32..=5, 95i32..=105), 1..=2),
+    ) {
+        // A remote, its TV 16-18 m north, lamps to switch on with a free
+        // hand 2-4 m east and west of the middle, and fans the goal does
+        // not need in the middle (positions in decimetres). The place
+        // graph links places within 8 m, so the ways from the remote to
+        // the lamps and from the lamps to the TV run past the fans, whose
+        // places are depots only the whole task has: in about two cases
+        // of five the focused task alone costs more than the whole one.
+        let lamps: Vec<(i32, i32)> = lamps
+            .iter()
+            .enumerate()
+            .map(|(k, &(x, y))| (if k % 2 == 0 { x } else { -x }, y))
+            .collect();
+        let g = scattered_house(remote, tv, &lamps, &fans);
+        let whole_cost = optimum(&compile_with(&g, &whole()).map_err(|e| e.to_string()));
+        let (focused, _) = pipeline_optimum(&g);
+        prop_assert_eq!(focused, whole_cost);
     }
 
     #[test]
@@ -256,68 +320,26 @@ fn an_unsolvable_focused_task_is_proven_unsolvable_on_the_whole_graph() {
 /// the fan, sets it down there to switch both lamps on, and fetches it on
 /// the way to the TV; the focused task has no such place and sets the
 /// remote down at each lamp instead: the same travel, two steps more.
+/// (`tests/data/graphs/focus_depot_crossing.json`; `unit` drops the boxes.)
 fn depot_house(unit: bool) -> TaskGraph {
-    let node = |id: &str, label: &str, at: [f64; 2], power: bool| {
-        format!(
-            r#"{{"id": "{id}", "label": "{label}", "state": {}, "bbox": {{"center": [{}, {}, 0.5], "size": [0.3, 0.3, 0.3]}}}}"#,
-            if power { r#"{"power": "off"}"# } else { "{}" },
-            at[0],
-            at[1]
-        )
-    };
-    let edge = |id: &str, a: &str, b: &str, spatial: &str| {
-        format!(
-            r#"{{"relation_id": "{id}", "functional_relationship": "control", "object1": {{"id": "{a}", "label": "{a}"}}, "object2": {{"id": "{b}", "label": "{b}"}}, "spatial_relations": [{spatial}], "is_touching": false}}"#
-        )
-    };
-    let nodes = [
-        node("remote", "remote", [0.0, 2.1], false),
-        node("tv", "tv", [0.0, 17.9], true),
-        node("lamp_e", "lamp", [3.0, 10.0], true),
-        node("switch_e", "switch", [3.2, 10.0], false),
-        node("lamp_w", "lamp", [-3.0, 10.0], true),
-        node("switch_w", "switch", [-3.2, 10.0], false),
-        node("fan", "fan", [0.0, 10.0], true),
-        node("switch_f", "switch", [0.2, 10.0], false),
-    ];
-    let edges = [
-        edge("e1", "remote", "tv", r#""far""#),
-        edge("e2", "switch_e", "lamp_e", r#""close""#),
-        edge("e3", "switch_w", "lamp_w", r#""close""#),
-        edge("e4", "switch_f", "fan", r#""close""#),
-    ];
-    let json = format!(
-        r#"{{"task_instruction": "Turn on the TV and both lamps.", "nodes": [{}], "edges": [{}]}}"#,
-        nodes.join(","),
-        edges.join(",")
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/graphs/focus_depot_crossing.json"
     );
-    let mut g = momagraph::graph::json::parse_graph(&json).unwrap();
+    let mut g = momagraph::graph::load_graph(std::path::Path::new(path)).unwrap();
     if unit {
         for n in &mut g.nodes {
             n.bbox = None;
         }
     }
-    let on = NodeState {
-        power: Some(OnOff::On),
-        ..NodeState::default()
-    };
-    g.goal = Some(
-        ["tv", "lamp_e", "lamp_w"]
-            .iter()
-            .map(|n| GoalSpec {
-                node: (*n).into(),
-                state: on.clone(),
-            })
-            .collect(),
-    );
     g
 }
 
 #[test]
-fn a_portable_set_down_outside_the_focus_is_the_proofs_one_gap() {
+fn a_portable_set_down_outside_the_focus_costs_the_focused_task_two_steps_but_not_the_pipeline() {
     // With unit navigation costs a place outside the focus is never a
-    // better depot than the place the robot goes to next (the module
-    // docs' proof): the costs are equal.
+    // better depot than the place the robot goes to next: the costs are
+    // equal even without the relaxation.
     let g = depot_house(true);
     let f = compile_with(&g, &CompileOptions::default()).unwrap();
     let w = compile_with(&g, &whole()).unwrap();
@@ -325,6 +347,7 @@ fn a_portable_set_down_outside_the_focus_is_the_proofs_one_gap() {
     let (a, b) = (optimum(&Ok(f)), optimum(&Ok(w)));
     assert_eq!(a, b);
     assert!(a.unwrap().is_some());
+    assert_eq!(pipeline_optimum(&g).0, b);
 
     // With travel costs the whole task sets the remote down at the fan.
     let g = depot_house(false);
@@ -337,16 +360,109 @@ fn a_portable_set_down_outside_the_focus_is_the_proofs_one_gap() {
         .find(|(a, _)| a == "put-down")
         .map(|(_, args)| args[1].clone());
     assert_eq!(fan_place.as_deref(), Some("near-fan"), "{:?}", pw.steps);
+    // The depot relaxation of the focused task sets it down at a depot.
+    let r = depots::relax(&f.domain).unwrap();
+    let relaxed = Compiled {
+        domain: r.domain.clone(),
+        ..f.clone()
+    };
+    let pr = optimal_plan(&relaxed).unwrap();
+    assert!(
+        pr.steps.iter().any(|(a, _)| a == "put-down-at-depot"),
+        "{:?}",
+        pr.steps
+    );
     let (a, b) = (
         optimum(&Ok(f)).unwrap().unwrap(),
         optimum(&Ok(w)).unwrap().unwrap(),
     );
-    // Solvability is the same and the focused cost is an upper bound;
-    // here it is strictly higher (the gap the module docs name).
-    assert!(b < a, "focused {a}, whole {b}");
-    // The bound of the module docs: one portable, two free-hand steps
-    // while it lies at the depot: at most 2 x (2 - 1) more.
-    assert_eq!(a - b, 2.0);
+    // The focused task alone costs 2 more: one portable, two free-hand
+    // steps while it lies at the depot.
+    assert_eq!(a - b, 2.0, "focused {a}, whole {b}");
+    // The relaxation's optimum is the whole task's, and the pipeline's
+    // optimal plan is the whole graph's.
+    assert_eq!(pr.cost, b);
+    let (p, on_whole) = pipeline_optimum(&g);
+    assert_eq!(p, Ok(Some(b)));
+    assert!(
+        on_whole,
+        "the relaxed plan needs the fan, so the whole graph is planned"
+    );
+    // A satisficing search plans for the focused task itself.
+    let mut prepared = prepare(g, "depot").unwrap();
+    let s = prepared.solve(default_search(), Limits::default()).unwrap();
+    assert!(matches!(s, Solution::Solved(_)));
+    assert!(prepared.is_focused());
+}
+
+/// A remote, its TV, lamps with switches and fans (not in the goal) with
+/// switches at the given spots (x, y in decimetres): the goal is the TV
+/// and every lamp on.
+fn scattered_house(
+    remote: (i32, i32),
+    tv: (i32, i32),
+    lamps: &[(i32, i32)],
+    fans: &[(i32, i32)],
+) -> TaskGraph {
+    let node = |id: &str, label: &str, at: (i32, i32), power: bool| {
+        format!(
+            r#"{{"id": "{id}", "label": "{label}", "state": {}, "bbox": {{"center": [{}, {}, 0.5], "size": [0.3, 0.3, 0.3]}}}}"#,
+            if power { r#"{"power": "off"}"# } else { "{}" },
+            f64::from(at.0) / 10.0,
+            f64::from(at.1) / 10.0
+        )
+    };
+    let edge = |id: &str, a: &str, b: &str, spatial: &str| {
+        format!(
+            r#"{{"relation_id": "{id}", "functional_relationship": "control", "object1": {{"id": "{a}", "label": "{a}"}}, "object2": {{"id": "{b}", "label": "{b}"}}, "spatial_relations": [{spatial}], "is_touching": false}}"#
+        )
+    };
+    let mut nodes = vec![
+        node("remote", "remote", remote, false),
+        node("tv", "tv", tv, true),
+    ];
+    let mut edges = vec![edge("e0", "remote", "tv", r#""far""#)];
+    let mut goal = vec!["tv".to_string()];
+    for (k, &at) in lamps.iter().enumerate() {
+        nodes.push(node(&format!("lamp{k}"), "lamp", at, true));
+        nodes.push(node(&format!("switch{k}"), "switch", at, false));
+        edges.push(edge(
+            &format!("el{k}"),
+            &format!("switch{k}"),
+            &format!("lamp{k}"),
+            r#""close""#,
+        ));
+        goal.push(format!("lamp{k}"));
+    }
+    for (k, &at) in fans.iter().enumerate() {
+        nodes.push(node(&format!("fan{k}"), "fan", at, true));
+        nodes.push(node(&format!("fswitch{k}"), "switch", at, false));
+        edges.push(edge(
+            &format!("ef{k}"),
+            &format!("fswitch{k}"),
+            &format!("fan{k}"),
+            r#""close""#,
+        ));
+    }
+    let json = format!(
+        r#"{{"task_instruction": "Turn on the TV and the lamps.", "nodes": [{}], "edges": [{}]}}"#,
+        nodes.join(","),
+        edges.join(",")
+    );
+    let mut g = momagraph::graph::json::parse_graph(&json).unwrap();
+    let on = NodeState {
+        power: Some(OnOff::On),
+        ..NodeState::default()
+    };
+    g.goal = Some(
+        goal.into_iter()
+            .map(|n| GoalSpec {
+                node: n,
+                state: on.clone(),
+            })
+            .collect(),
+    );
+    g
 }
 
 #[test]

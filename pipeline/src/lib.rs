@@ -9,6 +9,7 @@
 
 use std::path::Path;
 
+use momagraph_compiler::compile::depots::{self, DepotRelaxation};
 use momagraph_compiler::compile::{
     CompileOptions, Compiled, MapBackError, ObjectType, StepMeaning, compile_with, map_back,
 };
@@ -121,6 +122,9 @@ pub struct Prepared {
     pub compiled: Compiled,
     /// The options it was compiled with.
     pub options: CompileOptions,
+    /// What solving changed about the task, for people: a fallback to the
+    /// whole graph and why ([`Prepared::solve`]).
+    pub notes: Vec<String>,
 }
 
 /// Reads the graph file at `path` and prepares it.
@@ -176,6 +180,7 @@ pub fn prepare_with(
         warnings: diagnostics,
         compiled,
         options,
+        notes: Vec::new(),
     })
 }
 
@@ -256,18 +261,103 @@ impl Prepared {
     /// planned for, so an unsolvable verdict is always the whole graph's;
     /// `self.compiled` is then the whole graph's task, the one the
     /// solution is for. (By the focus's proof the verdict stays the same.)
+    ///
+    /// An optimal search (`config.admissible`) on a focused task searches
+    /// the task's depot relaxation (`momagraph_compiler::compile::depots`),
+    /// whose optimal cost is at most the whole graph's: a plan of it that
+    /// needs no place outside the focus is optimal for the whole graph;
+    /// one that does is replaced by the whole graph's optimal plan. So an
+    /// optimal search's plan is always optimal for the whole graph.
     pub fn solve(
         &mut self,
         config: &SearchConfig,
         limits: Limits,
     ) -> Result<Solution, PipelineError> {
-        let solution = self.solve_as_compiled(config, limits)?;
+        self.solve_observed(config, limits, None)
+    }
+
+    /// [`Prepared::solve`], with the planner writing live counters to
+    /// `progress` for a reporter.
+    pub fn solve_observed(
+        &mut self,
+        config: &SearchConfig,
+        limits: Limits,
+        progress: Option<&'static Progress>,
+    ) -> Result<Solution, PipelineError> {
+        if config.admissible && self.is_focused() {
+            match depots::relax(&self.compiled.domain) {
+                Ok(r) if !r.copies.is_empty() => {
+                    return self.solve_relaxed(&r, config, limits, progress);
+                }
+                Ok(_) => {}
+                Err(e) => self.notes.push(format!(
+                    "{e}; the focused task's optimal plan may cost more than the whole graph's"
+                )),
+            }
+        }
+        let solution = self.solve_as_compiled_observed(config, limits, progress)?;
         if matches!(solution, Solution::Unsolvable { .. }) && self.unfocus()? {
-            return self.solve_as_compiled(config, limits);
+            self.notes.push(
+                "the focused task is unsolvable: planned for the whole graph, whose verdict this is"
+                    .into(),
+            );
+            return self.solve_as_compiled_observed(config, limits, progress);
         }
         Ok(solution)
     }
 
+    /// An optimal search on the depot relaxation `r` of the focused task
+    /// (see [`Prepared::solve`]).
+    fn solve_relaxed(
+        &mut self,
+        r: &DepotRelaxation,
+        config: &SearchConfig,
+        limits: Limits,
+        progress: Option<&'static Progress>,
+    ) -> Result<Solution, PipelineError> {
+        let c = &self.compiled;
+        let outcome =
+            momagraph_planner::plan_observed(&r.domain, &c.problem, config, limits, progress)
+                .map_err(|error| PipelineError::Planner {
+                    source_name: self.source_name.clone(),
+                    error,
+                })?;
+        let whole = match outcome {
+            Outcome::Solved { plan, cost, stats } => {
+                let plan = if r.uses_depot(&plan) {
+                    // Set down at the robot's place instead, when that is a
+                    // plan of the focused task.
+                    r.realize(&r.domain, &c.problem, &plan)
+                        .filter(|p| validate_plan(&c.domain, &c.problem, p).is_ok())
+                } else {
+                    Some(plan)
+                };
+                match plan {
+                    Some(plan) => {
+                        // A plan of the focused task: validated on it.
+                        let outcome = Outcome::Solved { plan, cost, stats };
+                        let mut solution = finish(&c.domain, &c.problem, outcome)?;
+                        if let Solution::Solved(s) = &mut solution {
+                            s.steps = explain_plan(c, &s.plan)?;
+                        }
+                        return Ok(solution);
+                    }
+                    None => {
+                        "the optimal plan sets a portable down at a place outside the task focus and fetches it elsewhere"
+                    }
+                }
+            }
+            Outcome::Unsolvable { .. } => "the focused task is unsolvable",
+            Outcome::LimitReached { which, stats } => {
+                return Ok(Solution::LimitReached { which, stats });
+            }
+        };
+        self.unfocus()?;
+        self.notes.push(format!(
+            "{whole}: planned for the whole graph, whose optimal plan (or verdict) this is"
+        ));
+        self.solve_as_compiled_observed(config, limits, progress)
+    }
     /// Plans for the compiled task as it is (no fallback to the whole
     /// graph), validates the plan and explains each step on the graph.
     pub fn solve_as_compiled(
@@ -275,8 +365,25 @@ impl Prepared {
         config: &SearchConfig,
         limits: Limits,
     ) -> Result<Solution, PipelineError> {
+        self.solve_as_compiled_observed(config, limits, None)
+    }
+
+    /// [`Prepared::solve_as_compiled`] with live counters in `progress`.
+    pub fn solve_as_compiled_observed(
+        &self,
+        config: &SearchConfig,
+        limits: Limits,
+        progress: Option<&'static Progress>,
+    ) -> Result<Solution, PipelineError> {
         let c = &self.compiled;
-        let mut solution = solve_pddl(&c.domain, &c.problem, config, limits, &self.source_name)?;
+        let mut solution = solve_pddl_observed(
+            &c.domain,
+            &c.problem,
+            config,
+            limits,
+            &self.source_name,
+            progress,
+        )?;
         if let Solution::Solved(s) = &mut solution {
             s.steps = explain_plan(c, &s.plan)?;
         }
@@ -310,6 +417,12 @@ pub fn solve_pddl_observed(
             source_name: source_name.to_string(),
             error,
         })?;
+    finish(domain, problem, outcome)
+}
+
+/// Validates a planner outcome's plan on `domain` and `problem` with the
+/// lifted validator and checks its cost.
+fn finish(domain: &Domain, problem: &Problem, outcome: Outcome) -> Result<Solution, PipelineError> {
     Ok(match outcome {
         Outcome::Solved { plan, cost, stats } => {
             let valid =

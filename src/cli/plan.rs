@@ -211,10 +211,30 @@ fn execute(args: &PlanArgs) -> Result<u8, Failure> {
             .memory_limit
             .map(|mb| (mb as usize).saturating_mul(1 << 20)),
     };
-    let mut solution = if args.quiet {
-        solve_pddl(&input.domain, &input.problem, config, limits, &input.name)
-    } else {
-        with_progress_lines(start, |board| {
+    let solution = match &mut input.prepared {
+        // A graph: the pipeline's solve (a focused task proven unsolvable,
+        // or an optimal plan that needs a place outside the focus, is
+        // planned for on the whole graph).
+        Some(p) => {
+            let s = if args.quiet {
+                p.solve(config, limits)
+            } else {
+                with_progress_lines(start, |board| p.solve_observed(config, limits, Some(board)))
+            };
+            let s = s.map_err(|e| failure(&e))?;
+            if !args.quiet && !args.json {
+                for n in &p.notes {
+                    eprintln!("note: {n}");
+                }
+            }
+            input.domain = p.compiled.domain.clone();
+            input.problem = p.compiled.problem.clone();
+            Ok(s)
+        }
+        None if args.quiet => {
+            solve_pddl(&input.domain, &input.problem, config, limits, &input.name)
+        }
+        None => with_progress_lines(start, |board| {
             solve_pddl_observed(
                 &input.domain,
                 &input.problem,
@@ -223,18 +243,12 @@ fn execute(args: &PlanArgs) -> Result<u8, Failure> {
                 &input.name,
                 Some(board),
             )
-        })
-    }
-    .map_err(|e| failure(&e))?;
-    // A focused task proven unsolvable: the verdict is the whole graph's.
-    if let (Solution::Unsolvable { .. }, Some(p)) = (&solution, &mut input.prepared) {
-        if p.unfocus().map_err(|e| failure(&e))? {
-            input.domain = p.compiled.domain.clone();
-            input.problem = p.compiled.problem.clone();
-            solution = solve_pddl(&input.domain, &input.problem, config, limits, &input.name)
-                .map_err(|e| failure(&e))?;
-        }
-    }
+        }),
+    };
+    let mut solution = match solution {
+        Ok(s) => s,
+        Err(e) => return Err(failure(&e)),
+    };
     if let (Solution::Solved(s), Some(p)) = (&mut solution, &input.prepared) {
         s.steps =
             momagraph::pipeline::explain_plan(&p.compiled, &s.plan).map_err(|e| failure(&e))?;

@@ -27,7 +27,7 @@
 //! focused task has a `distance` for every pair of its places, the cost of
 //! the whole task's cheapest way between them.
 //!
-//! # Why nothing left out changes the optimal plan (one case aside)
+//! # Why nothing left out changes the optimal plan
 //!
 //! Let `T` be the whole task and `F` the focused one. Every fact of `F`
 //! is about the robot, a node in `R` or a place of `F`, and for a node
@@ -45,68 +45,51 @@
 //! applicable in `T` and the goal (over `R`) holds at the end. Hence
 //! `opt(T) <= opt(F)`, and `T` is solvable when `F` is.
 //!
-//! *An optimal plan `P` of `T` gives a plan of `F` that costs no more.*
-//! Drop from `P` every step that `F` lacks: steps of left-out edges, and
-//! the pick-up, put-down and use of portables outside `R`. A left-out
-//! edge's target is outside `R` (rule 2 read backwards), so its steps
-//! change only fluents of nodes outside `R`, which no kept precondition
-//! and no goal atom reads (a kept start needs only pairings kept by rule
-//! 3). The one shared resource is the hand: between the pick-up of a
-//! portable `x` outside `R` and its release the hand is not free and holds
-//! `x`, so no kept step that needs a free hand or a kept held object
-//! happens there; dropping the interval leaves the hand free, which no kept
-//! step forbids (preconditions are positive). Every run of consecutive
-//! navigations that is left is replaced by one navigation from its first
-//! place to its last place (nothing when they are equal); both are places
-//! of `F` (the robot starts at `start`, and every kept step stands at the
-//! place of a node in `R`), and the run costs at least the shortest way
-//! between them, which is `F`'s cost of that navigation. The result is a
-//! plan of `F` that costs at most `cost(P)`: `opt(F) <= opt(T)`, and `F`
-//! is solvable when `T` is.
+//! *A plan `P` of `T` gives a plan of `F` that costs no more, unless it
+//! sets a kept portable down outside `F`.* Drop from `P` every step that
+//! `F` lacks: steps of left-out edges, and the pick-up, put-down and use
+//! of portables outside `R`. A left-out edge's target is outside `R`
+//! (rule 2 read backwards), so its steps change only fluents of nodes
+//! outside `R`, which no kept precondition and no goal atom reads (a kept
+//! start needs only pairings kept by rule 3). The one shared resource is
+//! the hand: between the pick-up of a portable `x` outside `R` and its
+//! release the hand is not free and holds `x`, so no kept step that needs
+//! a free hand or a kept held object happens there; dropping the interval
+//! leaves the hand free, which no kept step forbids (preconditions are
+//! positive). Every run of consecutive navigations that is left is
+//! replaced by one navigation from its first place to its last place
+//! (nothing when they are equal); both are places of `F` (the robot
+//! starts at `start`, and every kept step of a fixed part or a device in
+//! view stands at the place of a node in `R`), and the run costs at least
+//! the shortest way between them, which is `F`'s cost of that navigation.
 //!
-//! *The one case this does not cover: a portable of `R` set down at a
-//! place outside `F`* (a *depot*). `put-down` works at any place, so `P`
-//! may carry a kept portable `x` (a remote, a cup to pair) to a place `q`
-//! that holds no kept object, leave it there to free the hand, and fetch
-//! it from `q` later, because `q` lies on the robot's way. `F` has no such
-//! `q`. (A portable left behind for good is no case: it is set down at
-//! the last place of `F` the robot stood at instead.) What holds:
+//! That leaves the steps on kept portables at a place `q` outside `F` (a
+//! *depot*): `put-down` works at any place, so `P` may carry a kept
+//! portable (a remote, a cup to pair) to a `q` that lies on the robot's
+//! way, leave it there to free the hand, and fetch it later. `F` has no
+//! such `q`, and `tests/focus.rs` builds a house where every way between
+//! the goal's objects crosses an unrelated fan: the whole task sets the
+//! remote down at the fan, and `F` costs exactly 2 more. Solvability is
+//! never affected (set the portable down at the next place of `F` the
+//! robot stands at instead, where it stays until fetched).
 //!
-//! - *Solvability is always the same* (both directions above need no
-//!   depot: a plan of `T` with depots becomes one of `F` by setting `x`
-//!   down at the next place of `F` the robot stands at, where it stays
-//!   until fetched), and `opt(T) <= opt(F)` always.
-//! - *Unit costs (no boxes), one portable in `R`: `opt(F) = opt(T)`.* Set
-//!   `x` down at `f`, the first place of `F` the robot stands at after
-//!   `q`, and fetch it there on leaving the last place of `F` before it
-//!   returns to `q`: the trips `p -> q -> ... -> f` and `g -> ... -> q ->
-//!   p'` (at least four navigations) become `p -> f` and `g -> f -> p'`
-//!   (at most three); the hand is free wherever `P`'s is.
-//! - *Travel costs, one portable in `R`: `opt(F) <= opt(T) + 2 (k - 1)`*
-//!   for a depot interval with `k` kept steps that need a free hand:
-//!   carry `x` along instead (skip the trips to `q`, which by the
-//!   triangle inequality costs no more travel) and set it down and pick it
-//!   up again around each of those `k` steps (two steps of cost 1 each,
-//!   against the two at `q`). The difference is in manipulation steps,
-//!   never in travel. `tests/focus.rs` builds exactly this case (ways
-//!   that all run through a depot at a crossing): the focused plan costs
-//!   2 more.
-//! - *Several portables in `R` with travel costs:* no bound is proven here
-//!   (carrying one portable along may block the hand for another).
-//!
-//! Making the depot case exact needs the places of `T` that an optimal
-//! plan could use as depots: any place `q` with `d(start, p_x) + d(p_x,
-//! q) + 2 < opt(F)` for a kept portable `x` at `p_x` could be one. Keeping
-//! them (a second, larger focused task after the first is solved) is not
-//! done: on a house they are the rooms around the goal's, and the second
-//! compile and search would double the time of every task with a remote.
-//! On every example and on the generated houses of `tests/focus.rs` the
-//! costs are equal.
+//! *The optimal plan is exact all the same.* The pipeline's optimal
+//! search does not search `F` but its depot relaxation `R` (`compile::depots`):
+//! `F` plus copies of the schemas that work on a portable at the robot's
+//! place, working on a portable `stashed` at a depot from anywhere. The
+//! construction above, with every step at a depot mapped to its copy,
+//! turns a plan of `T` into a plan of `R` that costs no more, so
+//! `opt(R) <= opt(T) <= opt(F)`. A plan of `R` that needs no depot (or
+//! whose depot steps all happen at one place of `F`, where the portable is
+//! then set down) is a plan of `F` of cost `opt(R)`: it is optimal for `T`.
+//! Otherwise a depot outside `F` is needed, and the pipeline plans for the
+//! whole graph. A satisficing search plans for `F` itself: its plans are
+//! plans of `T`, and it promises no cost.
 //!
 //! The compiler still falls back to the whole graph when the focused task
 //! fails verification, and the pipeline does when the planner proves the
-//! focused task unsolvable, so an unsolvable verdict is always the whole
-//! graph's.
+//! focused task (or its relaxation) unsolvable, so an unsolvable verdict is
+//! always the whole graph's.
 //!
 //! # Re-planning
 //!

@@ -19,6 +19,7 @@ mod strenum;
 
 mod adl;
 mod categories;
+pub mod depots;
 pub mod focus;
 pub mod goal;
 pub mod ground;
