@@ -19,7 +19,7 @@ mod compile_common;
 
 use std::path::{Path, PathBuf};
 
-use compile_common::replay;
+use compile_common::{plan_steps, replay};
 use momagraph::compiler::compile::{CompileOptions, Compiled, compile_with};
 use momagraph::graph::TaskGraph;
 use momagraph::graph::json::load_graph;
@@ -67,16 +67,7 @@ fn cost(c: &Compiled, search: &str) -> Option<f64> {
     let config = find_search(search).expect("registered");
     match plan(&c.domain, &c.problem, config, Limits::default()).expect("plans") {
         Outcome::Solved { plan, cost, .. } => {
-            let steps: Vec<(String, Vec<String>)> = plan
-                .steps
-                .iter()
-                .map(|s| {
-                    (
-                        s.action.as_str().to_string(),
-                        s.args.iter().map(|a| a.as_str().to_string()).collect(),
-                    )
-                })
-                .collect();
+            let steps = plan_steps(&plan);
             let replayed = replay(&c.domain, &c.problem, &steps)
                 .unwrap_or_else(|e| panic!("{search} plan does not replay: {e}"));
             assert_eq!(replayed, cost, "{search}: replayed cost");

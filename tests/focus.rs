@@ -8,7 +8,7 @@
 
 mod compile_common;
 
-use compile_common::{optimal_plan, replay};
+use compile_common::{optimal_plan, plan_steps, replay};
 use momagraph::compiler::compile::depots;
 use momagraph::compiler::compile::{CompileOptions, Compiled, compile_with};
 use momagraph::graph::generate::{House, house, node_id};
@@ -119,17 +119,7 @@ fn pipeline_optimum(g: &TaskGraph) -> (Result<Option<f64>, String>, bool) {
     match s {
         Solution::Solved(s) => {
             let c = &p.compiled;
-            let steps: Vec<(String, Vec<String>)> = s
-                .plan
-                .steps
-                .iter()
-                .map(|st| {
-                    (
-                        st.action.as_str().to_string(),
-                        st.args.iter().map(|a| a.as_str().to_string()).collect(),
-                    )
-                })
-                .collect();
+            let steps = plan_steps(&s.plan);
             // Replayed on the task the pipeline ended with, by the
             // independent lifted replay.
             let cost = replay(&c.domain, &c.problem, &steps).expect("the plan replays");
@@ -423,26 +413,17 @@ fn scattered_house(
     ];
     let mut edges = vec![edge("e0", "remote", "tv", r#""far""#)];
     let mut goal = vec!["tv".to_string()];
-    for (k, &at) in lamps.iter().enumerate() {
-        nodes.push(node(&format!("lamp{k}"), "lamp", at, true));
-        nodes.push(node(&format!("switch{k}"), "switch", at, false));
-        edges.push(edge(
-            &format!("el{k}"),
-            &format!("switch{k}"),
-            &format!("lamp{k}"),
-            r#""close""#,
-        ));
-        goal.push(format!("lamp{k}"));
-    }
-    for (k, &at) in fans.iter().enumerate() {
-        nodes.push(node(&format!("fan{k}"), "fan", at, true));
-        nodes.push(node(&format!("fswitch{k}"), "switch", at, false));
-        edges.push(edge(
-            &format!("ef{k}"),
-            &format!("fswitch{k}"),
-            &format!("fan{k}"),
-            r#""close""#,
-        ));
+    // Lamps (in the goal) and fans (not), each with its switch.
+    for (kind, spots, wanted) in [("lamp", lamps, true), ("fan", fans, false)] {
+        for (k, &at) in spots.iter().enumerate() {
+            let (thing, switch) = (format!("{kind}{k}"), format!("{kind}_switch{k}"));
+            nodes.push(node(&thing, kind, at, true));
+            nodes.push(node(&switch, "switch", at, false));
+            edges.push(edge(&format!("e_{thing}"), &switch, &thing, r#""close""#));
+            if wanted {
+                goal.push(thing);
+            }
+        }
     }
     let json = format!(
         r#"{{"task_instruction": "Turn on the TV and the lamps.", "nodes": [{}], "edges": [{}]}}"#,

@@ -5,12 +5,25 @@
 #![allow(dead_code, unused_imports, clippy::unwrap_used, clippy::expect_used)]
 
 use momagraph::compiler::compile::Compiled;
-use momagraph::planner::{Limits, Outcome, find_search, plan};
+use momagraph::planner::{Limits, Outcome, Plan, find_search, plan};
 
 #[path = "../lifted/mod.rs"]
 mod lifted;
 
 pub use lifted::{optimal_cost, replay, show, steps};
+
+/// A plan's steps as (action, args) strings, for the lifted replay.
+pub fn plan_steps(plan: &Plan) -> Vec<(String, Vec<String>)> {
+    plan.steps
+        .iter()
+        .map(|s| {
+            (
+                s.action.as_str().to_string(),
+                s.args.iter().map(|a| a.as_str().to_string()).collect(),
+            )
+        })
+        .collect()
+}
 
 /// An optimal plan as (action, args) steps plus its cost.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,16 +38,7 @@ pub fn optimal_plan(c: &Compiled) -> Option<Found> {
     let config = find_search("astar-lmcut").expect("astar-lmcut is registered");
     match plan(&c.domain, &c.problem, config, Limits::default()).expect("plans") {
         Outcome::Solved { plan, cost, .. } => Some(Found {
-            steps: plan
-                .steps
-                .iter()
-                .map(|s| {
-                    (
-                        s.action.as_str().to_string(),
-                        s.args.iter().map(|a| a.as_str().to_string()).collect(),
-                    )
-                })
-                .collect(),
+            steps: plan_steps(&plan),
             cost,
         }),
         Outcome::Unsolvable { .. } => None,
