@@ -112,6 +112,14 @@ pub fn relax(domain: &Domain) -> Result<DepotRelaxation, NotRelaxable> {
     let mut actions = Vec::new();
     for a in &domain.actions {
         if moves_robot(a) {
+            // The proof replaces runs of navigations by one; another schema
+            // that moves the robot is not covered.
+            if !a.name.is("navigate") {
+                return Err(NotRelaxable(format!(
+                    "{} moves the robot and is no navigation",
+                    a.name
+                )));
+            }
             continue;
         }
         let place_params: Vec<usize> = (0..a.params.len())
