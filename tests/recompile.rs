@@ -161,6 +161,7 @@ fn same(a: &Result<Prepared, PipelineError>, b: &Result<Prepared, PipelineError>
                 && a.warnings == b.warnings
                 && a.graph == b.graph
                 && a.options == b.options
+                && a.notes == b.notes
         }
         (Err(a), Err(b)) => {
             a.code() == b.code()

@@ -65,6 +65,7 @@ impl Preparer {
             warnings: diagnostics,
             compiled,
             options,
+            notes: Vec::new(),
         })
     }
 

@@ -21,6 +21,7 @@ mod strenum;
 mod adl;
 pub mod cache;
 mod categories;
+pub mod depots;
 pub mod focus;
 pub mod goal;
 pub mod ground;
