@@ -106,6 +106,9 @@ struct Timed {
     /// on a shared machine).
     cpu: Option<Duration>,
     prepare: Duration,
+    /// Median of the rounds' plan steps (search, plan validation,
+    /// explanations): the part that sees only the focused task.
+    plan: Duration,
     cost: f64,
     steps: usize,
     prepared: Prepared,
@@ -115,12 +118,15 @@ fn timed(g: &TaskGraph, opts: &CompileOptions, rounds: usize) -> Timed {
     let mut total = Vec::new();
     let mut cpu = Vec::new();
     let mut prep = Vec::new();
+    let mut plan = Vec::new();
     let mut last = None;
     for _ in 0..rounds {
         let g = g.clone();
         let (t, c) = (Instant::now(), thread_cpu());
         let (p, cost, steps, t_prep) = end_to_end(g, opts);
-        total.push(t.elapsed());
+        let elapsed = t.elapsed();
+        total.push(elapsed);
+        plan.push(elapsed.saturating_sub(t_prep));
         if let (Some(a), Some(b)) = (c, thread_cpu()) {
             cpu.push(b.saturating_sub(a));
         }
@@ -132,6 +138,7 @@ fn timed(g: &TaskGraph, opts: &CompileOptions, rounds: usize) -> Timed {
         cpu: (cpu.len() == rounds).then(|| median(cpu)),
         total: median(total),
         prepare: median(prep),
+        plan: median(plan),
         cost,
         steps,
         prepared,
@@ -228,12 +235,17 @@ fn main() {
                 t.total.as_secs_f64() / t3.total.as_secs_f64()
             ),
         };
+        // The plan step sees only the focused task; the rest reads the
+        // whole graph.
+        let plan_ms = |t: &Timed| ms(t.plan);
         println!(
-            "growth: {} rooms ({} nodes, {:.2}x): end to end {:.1} ms wall ({ratio} the {rooms}-room house's), {} places, plan cost {}",
+            "growth: {} rooms ({} nodes, {:.2}x): end to end {:.1} ms wall ({ratio} the {rooms}-room house's), of which plan+validate+explain {:.1} ms (the {rooms}-room house's: {:.1} ms), {} places, plan cost {}",
             spec.rooms,
             g.nodes.len(),
             g.nodes.len() as f64 / g3.nodes.len() as f64,
             ms(t.total),
+            plan_ms(&t),
+            plan_ms(&t3),
             t.prepared
                 .compiled
                 .trace
