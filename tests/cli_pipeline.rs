@@ -139,6 +139,18 @@ fn an_optimal_plan_that_needs_a_place_outside_the_focus_is_the_whole_graphs() {
         "{err}"
     );
     assert!(steps(&out).contains(&"(put-down remote near-fan)"), "{out}");
+    // The --json report carries the note too.
+    let (code, json, err) = run(&["plan", g, "--search", "astar-lmcut", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(json.trim()).unwrap();
+    let notes = v["notes"].as_array().unwrap();
+    assert!(
+        notes[0]
+            .as_str()
+            .unwrap()
+            .contains("planned for the whole graph"),
+        "{v}"
+    );
     let cost = |out: &str| -> f64 {
         let line = out.lines().find(|l| l.starts_with("; cost = ")).unwrap();
         line["; cost = ".len()..]

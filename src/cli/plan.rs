@@ -277,6 +277,7 @@ fn execute(args: &PlanArgs) -> Result<u8, Failure> {
             None => (input.domain.to_string(), input.problem.to_string()),
         })
     };
+    let notes: &[String] = input.prepared.as_ref().map_or(&[], |p| &p.notes);
     match &solution {
         Solution::Solved(s) => {
             if s.plan.steps.is_empty() && !args.quiet {
@@ -291,7 +292,7 @@ fn execute(args: &PlanArgs) -> Result<u8, Failure> {
                         v["goal"] =
                             serde_json::to_value(&p.compiled.trace.goal).unwrap_or(Value::Null);
                     }
-                    with_pddl(v, pddl())
+                    with_pddl(v, pddl(), notes)
                 },
                 || {
                     let mut text = s.plan.to_ipc(s.cost, s.unit_cost);
@@ -312,6 +313,7 @@ fn execute(args: &PlanArgs) -> Result<u8, Failure> {
                 let v = with_pddl(
                     json_report("unsolvable", None, stats.clone(), &timings, is_graph),
                     pddl(),
+                    notes,
                 );
                 let _ = emit(true, || v, String::new);
             } else {
@@ -325,6 +327,7 @@ fn execute(args: &PlanArgs) -> Result<u8, Failure> {
                 let v = with_pddl(
                     json_report(&status, None, stats.clone(), &timings, is_graph),
                     pddl(),
+                    notes,
                 );
                 let _ = emit(true, || v, String::new);
             } else {
@@ -435,7 +438,12 @@ fn json_report(status: &str, solved: Option<&Solved>, s: Stats, t: &Timings, gra
     v
 }
 
-fn with_pddl(mut v: Value, pddl: Option<(String, String)>) -> Value {
+/// The report with the PDDL texts (`--show-pddl`) and the pipeline's notes
+/// (a fallback to the whole graph and why), where there are any.
+fn with_pddl(mut v: Value, pddl: Option<(String, String)>, notes: &[String]) -> Value {
+    if !notes.is_empty() {
+        v["notes"] = json!(notes);
+    }
     if let Some((d, p)) = pddl {
         v["domain_pddl"] = json!(d);
         v["problem_pddl"] = json!(p);
