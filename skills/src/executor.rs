@@ -641,8 +641,18 @@ impl Loop<'_> {
             expected: expected.clone(),
             succeeded: outcome.succeeded(),
         };
-        let before = self.belief.clone();
         let obs = &outcome.observation;
+        let goal_before = self.belief.goal.clone();
+        // The states before the update of the nodes a side effect may have
+        // changed (to turn them back); not a copy of the whole belief.
+        let before: Vec<(String, NodeState)> = obs
+            .new_edges
+            .iter()
+            .filter_map(|e| {
+                let y = &e.object2.id;
+                self.belief.node(y).map(|n| (y.clone(), n.state.clone()))
+            })
+            .collect();
         let t0 = Instant::now();
         let rec = update_in_place(&mut self.belief, &ex, obs);
         self.last_update = t0.elapsed();
@@ -686,7 +696,11 @@ impl Loop<'_> {
             let y = &e.object2.id;
             divergence.push(format!("unexpected: {} also changed {y}", e.object1.id));
             if let (true, Some(st)) = (self.pinned, &intended) {
-                let prior = before.node(y).map(|n| n.state.clone()).unwrap_or_default();
+                let prior = before
+                    .iter()
+                    .find(|(n, _)| n == y)
+                    .map(|(_, st)| st.clone())
+                    .unwrap_or_default();
                 let restore = effects::undo(st, &prior);
                 let goal = self.belief.goal.get_or_insert_with(Vec::new);
                 if !goal.iter().any(|g| &g.node == y) {
@@ -728,7 +742,7 @@ impl Loop<'_> {
                 _ => {}
             }
         }
-        let goal_changed = before.goal != self.belief.goal;
+        let goal_changed = goal_before != self.belief.goal;
         self.structural = rec.structural() || goal_changed;
         let mut stop = None;
         if failed {
