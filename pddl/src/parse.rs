@@ -386,18 +386,15 @@ impl<'a> Cx<'a> {
 
     /// Line and column of a byte offset; amortized linear for increasing offsets.
     fn line_col(&self, off: usize) -> (u32, u32) {
-        let (mut o, mut line, mut col) = self.cursor.get();
-        if off < o {
-            (o, line, col) = (0, 1, 1);
-        }
-        for &b in &self.src.as_bytes()[o..off] {
-            if b == b'\n' {
-                line += 1;
-                col = 1;
-            } else if b & 0xC0 != 0x80 {
-                col += 1;
-            }
-        }
+        let (o, line, col) = self.cursor.get();
+        let (line, col) = if off < o {
+            // Backwards (a backtracking parser, or a span computed after
+            // an inner one): from the cursor, not from the start of the
+            // file, which made every variable's span a scan of the file.
+            line_col_back(self.src.as_bytes(), (o, line, col), off)
+        } else {
+            line_col_forward(self.src.as_bytes(), (o, line, col), off)
+        };
         self.cursor.set((off, line, col));
         (line, col)
     }
@@ -1243,4 +1240,71 @@ fn unsupported_requirement(w: &str) -> Option<&'static str> {
         .iter()
         .find(|(k, _)| k.eq_ignore_ascii_case(w))
         .map(|(_, f)| *f)
+}
+
+/// Line and column (1-based, in characters) of byte offset `off`, from a
+/// known `(offset, line, column)` at or before it.
+fn line_col_forward(
+    src: &[u8],
+    (o, mut line, mut col): (usize, u32, u32),
+    off: usize,
+) -> (u32, u32) {
+    for &b in &src[o..off] {
+        if b == b'\n' {
+            line += 1;
+            col = 1;
+        } else if b & 0xC0 != 0x80 {
+            col += 1;
+        }
+    }
+    (line, col)
+}
+
+/// Line and column of byte offset `off`, from a known `(offset, line,
+/// column)` after it: the lines between are counted back, and the column
+/// is counted from the start of `off`'s line.
+fn line_col_back(src: &[u8], (o, line, col): (usize, u32, u32), off: usize) -> (u32, u32) {
+    let between = &src[off..o];
+    let newlines = between.iter().filter(|&&b| b == b'\n').count();
+    let back = |n: usize, from: u32| from.saturating_sub(u32::try_from(n).unwrap_or(u32::MAX));
+    if newlines == 0 {
+        let chars = between.iter().filter(|&&b| b & 0xC0 != 0x80).count();
+        return (line, back(chars, col));
+    }
+    let line_start = src[..off]
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |k| k + 1);
+    let (_, c) = line_col_forward(src, (line_start, 1, 1), off);
+    (back(newlines, line), c)
+}
+
+#[cfg(test)]
+mod line_col_tests {
+    use super::{line_col_back, line_col_forward};
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn positions_found_in_any_order_are_those_counted_from_the_start(
+            text in "[a-z ()?\n\u{e9}\u{4e2d}]{0,200}",
+            picks in prop::collection::vec(0usize..=200, 1..20),
+        ) {
+            let src = text.as_bytes();
+            // Offsets at character boundaries, visited in the given order.
+            let bounds: Vec<usize> = (0..=src.len()).filter(|&k| text.is_char_boundary(k)).collect();
+            let mut cursor = (0usize, 1u32, 1u32);
+            for p in picks {
+                let off = bounds[p % bounds.len()];
+                let want = line_col_forward(src, (0, 1, 1), off);
+                let got = if off < cursor.0 {
+                    line_col_back(src, cursor, off)
+                } else {
+                    line_col_forward(src, cursor, off)
+                };
+                prop_assert_eq!(got, want, "offset {} from cursor {:?}", off, cursor);
+                cursor = (off, got.0, got.1);
+            }
+        }
+    }
 }
