@@ -41,21 +41,9 @@ use momagraph::graph::generate::{House, house};
 use momagraph::pipeline::{Prepared, Solution, prepare_with};
 use momagraph::planner::{Limits, default_search};
 
-fn env_or(name: &str, default: usize) -> usize {
-    std::env::var(name)
-        .ok()
-        .and_then(|x| x.parse().ok())
-        .unwrap_or(default)
-}
-
-fn ms(d: Duration) -> f64 {
-    d.as_secs_f64() * 1000.0
-}
-
-fn median(mut v: Vec<Duration>) -> Duration {
-    v.sort();
-    v[v.len() / 2]
-}
+#[path = "common/mod.rs"]
+mod common;
+use common::{env_or, median, ms};
 
 /// CPU time of the calling thread (Linux: `/proc/thread-self/schedstat`).
 fn thread_cpu() -> Option<Duration> {

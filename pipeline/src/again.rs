@@ -52,21 +52,8 @@ impl Preparer {
             });
         }
         let pending = std::mem::replace(&mut self.pending, Delta::none());
-        let compiled = self
-            .compiler
-            .compile_after(&graph, &options, &pending)
-            .map_err(|error| PipelineError::Compile {
-                source_name: source_name.to_string(),
-                error,
-            })?;
-        Ok(Prepared {
-            source_name: source_name.to_string(),
-            graph,
-            warnings: diagnostics,
-            compiled,
-            options,
-            notes: Vec::new(),
-        })
+        let compiled = self.compiler.compile_after(&graph, &options, &pending);
+        Prepared::of(source_name, graph, diagnostics, compiled, options)
     }
 
     /// How often the compiler used its kept structure.

@@ -177,18 +177,8 @@ pub fn prepare_with(
             diagnostics,
         });
     }
-    let compiled = compile_with(&graph, &options).map_err(|error| PipelineError::Compile {
-        source_name: source_name.to_string(),
-        error,
-    })?;
-    Ok(Prepared {
-        source_name: source_name.to_string(),
-        graph,
-        warnings: diagnostics,
-        compiled,
-        options,
-        notes: Vec::new(),
-    })
+    let compiled = compile_with(&graph, &options);
+    Prepared::of(source_name, graph, diagnostics, compiled, options)
 }
 
 /// A plan that passed the independent validator.
@@ -237,6 +227,29 @@ impl Solution {
 }
 
 impl Prepared {
+    /// A prepared graph from what validation and compilation gave (the
+    /// compiler's error named with `source_name`).
+    pub(crate) fn of(
+        source_name: &str,
+        graph: TaskGraph,
+        warnings: Vec<Diagnostic>,
+        compiled: Result<Compiled, momagraph_compiler::compile::CompileError>,
+        options: CompileOptions,
+    ) -> Result<Prepared, PipelineError> {
+        let compiled = compiled.map_err(|error| PipelineError::Compile {
+            source_name: source_name.to_string(),
+            error,
+        })?;
+        Ok(Prepared {
+            source_name: source_name.to_string(),
+            graph,
+            warnings,
+            compiled,
+            options,
+            notes: Vec::new(),
+        })
+    }
+
     /// Whether the compiled task leaves out part of the graph (the task
     /// focus, `momagraph_compiler::compile::focus`).
     pub fn is_focused(&self) -> bool {
