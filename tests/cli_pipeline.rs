@@ -134,7 +134,7 @@ fn an_optimal_plan_that_needs_a_place_outside_the_focus_is_the_whole_graphs() {
     assert_eq!(code, 0, "{err}");
     assert!(
         err.contains(
-            "note: the optimal plan sets a portable down at a place outside the task focus"
+            "note: the focused task's optimal plan costs more than its depot relaxation's"
         ),
         "{err}"
     );

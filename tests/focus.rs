@@ -484,3 +484,48 @@ fn a_whole_house_drives_over_the_place_graph_at_the_focused_tasks_optimal_cost()
     assert_eq!(a, b);
     assert!(a.unwrap().is_some());
 }
+
+#[test]
+fn on_a_graph_too_big_for_a_whole_optimal_search_the_focused_optimum_comes_with_its_bounds() {
+    // The crossing of `depot_house` plus furniture in no edge, so that the
+    // graph has more nodes than the pipeline searches whole optimally.
+    let mut g = depot_house(false);
+    let chair = g.nodes.iter().find(|n| n.id == "remote").unwrap().clone();
+    for k in 0..momagraph::pipeline::WHOLE_OPTIMAL_MAX_NODES {
+        let mut c = chair.clone();
+        c.id = format!("chair{k}");
+        c.label = "chair".into();
+        if let Some(b) = &mut c.bbox {
+            b.center[0] = 40.0 + (k % 25) as f64;
+            b.center[1] = 40.0 + (k / 25) as f64;
+        }
+        g.nodes.push(c);
+    }
+    assert!(g.nodes.len() > momagraph::pipeline::WHOLE_OPTIMAL_MAX_NODES);
+    let f = compile_with(&g, &CompileOptions::default()).unwrap();
+    let r = depots::relax(&f.domain).unwrap();
+    let lower = optimal_plan(&Compiled {
+        domain: r.domain.clone(),
+        ..f.clone()
+    })
+    .unwrap()
+    .cost;
+    let upper = optimal_plan(&f).unwrap().cost;
+    assert!(lower < upper, "{lower} {upper}");
+    let mut p = prepare(g, "crossing").unwrap();
+    let Solution::Solved(s) = p
+        .solve(find_search("astar-lmcut").unwrap(), Limits::default())
+        .unwrap()
+    else {
+        panic!("solved")
+    };
+    assert!(p.is_focused(), "the whole graph is not searched");
+    assert_eq!(s.cost, upper);
+    let note = p.notes.join("\n");
+    let bounds = format!(
+        "between {} and {}",
+        momagraph::planner::plan::format_cost(lower),
+        momagraph::planner::plan::format_cost(upper)
+    );
+    assert!(note.contains(&bounds), "{note}");
+}

@@ -31,6 +31,12 @@ use momagraph_planner::{
     validate_plan,
 };
 
+/// The largest graph (in nodes) whose whole task an optimal search is asked
+/// to plan for when the focused task's optimum is not certified equal to
+/// the whole graph's ([`Prepared::solve`]); above it the focused optimum is
+/// returned with the certified bounds in a note.
+pub const WHOLE_OPTIMAL_MAX_NODES: usize = 500;
+
 /// Why the pipeline stopped before a plan could be searched for or trusted.
 #[derive(Debug, thiserror::Error)]
 pub enum PipelineError {
@@ -284,10 +290,13 @@ impl Prepared {
     ///
     /// An optimal search (`config.admissible`) on a focused task searches
     /// the task's depot relaxation (`momagraph_compiler::compile::depots`),
-    /// whose optimal cost is at most the whole graph's: a plan of it that
-    /// needs no place outside the focus is optimal for the whole graph;
-    /// one that does is replaced by the whole graph's optimal plan. So an
-    /// optimal search's plan is always optimal for the whole graph.
+    /// whose optimal cost `L` is at most the whole graph's: a plan of it
+    /// that needs no place outside the focus is optimal for the whole
+    /// graph. Otherwise the focused task is searched too: a plan of cost
+    /// `L` is optimal for the whole graph; a dearer one is replaced by the
+    /// whole graph's optimal plan, unless the graph has more than
+    /// [`WHOLE_OPTIMAL_MAX_NODES`] nodes, where the focused plan is kept
+    /// and [`Prepared::notes`] gives the whole graph's optimum's bounds.
     pub fn solve(
         &mut self,
         config: &SearchConfig,
@@ -342,7 +351,7 @@ impl Prepared {
                     source_name: self.source_name.clone(),
                     error,
                 })?;
-        let whole = match outcome {
+        let why = match outcome {
             Outcome::Solved { plan, cost, stats } => {
                 let plan = if r.uses_depot(&plan) {
                     // Set down at the robot's place instead, when that is a
@@ -352,19 +361,35 @@ impl Prepared {
                 } else {
                     Some(plan)
                 };
-                match plan {
-                    Some(plan) => {
-                        // A plan of the focused task: validated on it.
-                        let outcome = Outcome::Solved { plan, cost, stats };
-                        let mut solution = finish(&c.domain, &c.problem, outcome)?;
-                        if let Solution::Solved(s) = &mut solution {
-                            s.steps = explain_plan(c, &s.plan)?;
-                        }
-                        return Ok(solution);
+                if let Some(plan) = plan {
+                    // A plan of the focused task: validated on it.
+                    let outcome = Outcome::Solved { plan, cost, stats };
+                    let mut solution = finish(&c.domain, &c.problem, outcome)?;
+                    if let Solution::Solved(s) = &mut solution {
+                        s.steps = explain_plan(c, &s.plan)?;
                     }
-                    None => {
-                        "the optimal plan sets a portable down at a place outside the task focus and fetches it elsewhere"
+                    return Ok(solution);
+                }
+                // The relaxed plan fetches a portable from a depot it
+                // could not have passed; the focused task's own optimum
+                // may still meet the bound.
+                let focused = self.solve_as_compiled_observed(config, limits, progress)?;
+                match &focused {
+                    Solution::Solved(s) if s.cost <= cost + 1e-9 => return Ok(focused),
+                    Solution::Solved(s) if self.graph.nodes.len() > WHOLE_OPTIMAL_MAX_NODES => {
+                        self.notes.push(format!(
+                            "the plan is optimal for the task focus; the whole graph's optimum lies between {} and {} (a portable might be set down at a place outside the focus), and the whole graph ({} nodes, more than {WHOLE_OPTIMAL_MAX_NODES}) is not searched optimally",
+                            format_cost(cost),
+                            format_cost(s.cost),
+                            self.graph.nodes.len()
+                        ));
+                        return Ok(focused);
                     }
+                    Solution::Solved(_) => {
+                        "the focused task's optimal plan costs more than its depot relaxation's (a portable might be set down at a place outside the task focus)"
+                    }
+                    Solution::LimitReached { .. } => return Ok(focused),
+                    Solution::Unsolvable { .. } => "the focused task is unsolvable",
                 }
             }
             Outcome::Unsolvable { .. } => "the focused task is unsolvable",
@@ -374,10 +399,11 @@ impl Prepared {
         };
         self.unfocus()?;
         self.notes.push(format!(
-            "{whole}: planned for the whole graph, whose optimal plan (or verdict) this is"
+            "{why}: planned for the whole graph, whose optimal plan (or verdict) this is"
         ));
         self.solve_as_compiled_observed(config, limits, progress)
     }
+
     /// Plans for the compiled task as it is (no fallback to the whole
     /// graph), validates the plan and explains each step on the graph.
     pub fn solve_as_compiled(

@@ -34,21 +34,25 @@
 //! (over kept nodes, no robot place, no depot) holds at the end. Hence
 //! `opt(R) <= opt(T)`, and `R` is solvable when `T` is.
 //!
-//! # Why the pipeline's optimal plans are the whole task's
+//! # How the pipeline uses it
 //!
 //! `F` is `R` without the copies, so a plan of `R` that uses none of them
 //! is a plan of `F`, hence of `T`; and a plan of `R` whose every depot step
 //! for an object happens at one robot place `p` becomes a plan of `F` by
 //! setting the object down at `p` instead ([`DepotRelaxation::realize`];
-//! the same costs). An optimal search on `R` therefore gives, with
-//! `opt(T) <= opt(F)` from `compile::focus`:
+//! the same costs). With `opt(T) <= opt(F)` from `compile::focus`, an
+//! optimal search on `R` therefore gives:
 //!
 //! - a plan without depots, or one realized at the robot's places: a plan
 //!   of `T` of cost `opt(R) <= opt(T)`, so it is optimal for `T` (and
 //!   `opt(F) = opt(T)`);
-//! - a plan that needs a depot no place of `F` can stand in for: the
-//!   pipeline plans for the whole graph instead, whose plan is optimal by
-//!   definition.
+//! - otherwise a lower bound: `R` may fetch a portable from a depot the
+//!   robot never passed (a copy works from anywhere), so `opt(R)` can be
+//!   below `opt(T)`. The pipeline then searches `F` too: an optimum of `F`
+//!   equal to `opt(R)` is optimal for `T`; a dearer one leaves the gap
+//!   open, and the pipeline plans for the whole graph (small graphs), or
+//!   keeps `F`'s plan and reports `opt(R) <= opt(T) <= opt(F)` (graphs
+//!   too big for an optimal search of the whole task).
 //!
 //! A relaxation that [`relax`] cannot build (a schema reads the robot's
 //! place or a portable's place in a way the copies do not cover) is

@@ -73,18 +73,21 @@
 //! never affected (set the portable down at the next place of `F` the
 //! robot stands at instead, where it stays until fetched).
 //!
-//! *The optimal plan is exact all the same.* The pipeline's optimal
-//! search does not search `F` but its depot relaxation `R` (`compile::depots`):
-//! `F` plus copies of the schemas that work on a portable at the robot's
+//! *Certified optimal plans.* The pipeline's optimal search does not
+//! search `F` first but its depot relaxation `R` (`compile::depots`): `F`
+//! plus copies of the schemas that work on a portable at the robot's
 //! place, working on a portable `stashed` at a depot from anywhere. The
 //! construction above, with every step at a depot mapped to its copy,
 //! turns a plan of `T` into a plan of `R` that costs no more, so
 //! `opt(R) <= opt(T) <= opt(F)`. A plan of `R` that needs no depot (or
 //! whose depot steps all happen at one place of `F`, where the portable is
-//! then set down) is a plan of `F` of cost `opt(R)`: it is optimal for `T`.
-//! Otherwise a depot outside `F` is needed, and the pipeline plans for the
-//! whole graph. A satisficing search plans for `F` itself: its plans are
-//! plans of `T`, and it promises no cost.
+//! then set down) is a plan of `F` of cost `opt(R)`: it is optimal for `T`;
+//! so is an optimal plan of `F` that costs `opt(R)`. Otherwise the gap may
+//! be real (the crossing of `tests/focus.rs`), and the pipeline plans for
+//! the whole graph, or, on a graph too big for an optimal search of the
+//! whole task, keeps `F`'s plan and reports both bounds. A satisficing
+//! search plans for `F` itself: its plans are plans of `T`, and it promises
+//! no cost.
 //!
 //! The compiler still falls back to the whole graph when the focused task
 //! fails verification, and the pipeline does when the planner proves the
