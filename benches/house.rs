@@ -201,6 +201,31 @@ fn main() {
         ),
         _ => println!("  peak resident memory: not measurable here"),
     }
+    // Plan quality: the optimal search on the same focused task (through
+    // the pipeline, so the plan is certified for the whole graph or says
+    // why not), against the default search's plan.
+    {
+        let mut p = t3.prepared.clone();
+        let config = momagraph::planner::find_search("astar-lmcut").expect("registered");
+        let t = Instant::now();
+        let out = p.solve(config, Limits::default()).expect("solves");
+        let took = t.elapsed();
+        match out {
+            Solution::Solved(s) => println!(
+                "  optimal (astar-lmcut through the pipeline): cost {} in {:.1} ms, {} steps; the default search's plan costs {:.2}x that{}",
+                s.cost,
+                ms(took),
+                s.plan.steps.len(),
+                t3.cost / s.cost,
+                if p.notes.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", p.notes.join("; "))
+                }
+            ),
+            _ => println!("  optimal (astar-lmcut): no plan in {:.1} ms", ms(took)),
+        }
+    }
     if let Some(dir) = std::env::var_os("MG_WRITE") {
         t3.prepared
             .compiled
