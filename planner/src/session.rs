@@ -481,19 +481,7 @@ impl Session {
                     .next()
             })
             .flatten();
-        let keep: Vec<bool> = self
-            .task
-            .ops
-            .iter()
-            .zip(&self.op_objects)
-            .map(|(o, objs)| {
-                level
-                    .as_ref()
-                    .is_none_or(|a| objs.iter().all(|&x| a[x as usize]))
-                    && (self.disabled.is_empty() || !self.disabled.contains(&o.step))
-            })
-            .collect();
-        let keep = reachable_ops(&self.task, &keep, &init);
+        let keep = reachable_ops(&self.task, &self.allowed_ops(level.as_deref()), &init);
         let (mut cut, old_of, relevance) = prune_subset(&self.task, Some(&keep), &init);
         // The cut task's steps as kept-task operators.
         let in_kept: rustc_hash::FxHashMap<&PlanStep, OpId> = self
@@ -598,23 +586,27 @@ impl Session {
         None
     }
 
+    /// The kept task's operators that are not removed and whose objects
+    /// are all in `objects` (every object when `None`): a focus level.
+    fn allowed_ops(&self, objects: Option<&[bool]>) -> Vec<bool> {
+        self.task
+            .ops
+            .iter()
+            .zip(&self.op_objects)
+            .map(|(o, objs)| {
+                objects.is_none_or(|a| objs.iter().all(|&x| a[x as usize]))
+                    && (self.disabled.is_empty() || !self.disabled.contains(&o.step))
+            })
+            .collect()
+    }
+
     /// The configuration's whole search from the current state.
     fn search(&self, budget: &Budget) -> Outcome {
         let init = self.init_ids();
         let now = (self.config.focus && !self.universal_conditions).then(|| self.current_problem());
         let focus = now.as_ref().map(|p| (&self.domain, p));
         let outcome = drive(self.config, focus, budget, |allowed| {
-            let keep: Vec<bool> = self
-                .task
-                .ops
-                .iter()
-                .zip(&self.op_objects)
-                .map(|(o, objs)| {
-                    allowed.is_none_or(|a| objs.iter().all(|&x| a[x as usize]))
-                        && (self.disabled.is_empty() || !self.disabled.contains(&o.step))
-                })
-                .collect();
-            let keep = reachable_ops(&self.task, &keep, &init);
+            let keep = reachable_ops(&self.task, &self.allowed_ops(allowed), &init);
             let (task, _, relevance) = prune_subset(&self.task, Some(&keep), &init);
             Ok::<_, std::convert::Infallible>(Some(PreparedTask {
                 task,
