@@ -133,15 +133,19 @@ fn timed(g: &TaskGraph, opts: &CompileOptions, rounds: usize) -> Timed {
     }
 }
 
-fn describe(what: &str, g: &TaskGraph, t: &Timed, rounds: usize, target: &str) {
-    let p = &t.prepared;
-    let places = p
-        .compiled
+/// The places of a prepared task.
+fn place_count(p: &Prepared) -> usize {
+    p.compiled
         .trace
         .objects
         .iter()
         .filter(|o| o.pddl_type == momagraph::compiler::compile::ObjectType::Place)
-        .count();
+        .count()
+}
+
+fn describe(what: &str, g: &TaskGraph, t: &Timed, rounds: usize, target: &str) {
+    let p = &t.prepared;
+    let places = place_count(p);
     println!(
         "{what}: {} nodes; task {} objects ({places} places), {} init facts; plan {} steps, cost {}",
         g.nodes.len(),
@@ -259,13 +263,7 @@ fn main() {
             ms(t.total),
             plan_ms(&t),
             plan_ms(&t3),
-            t.prepared
-                .compiled
-                .trace
-                .objects
-                .iter()
-                .filter(|o| o.pddl_type == momagraph::compiler::compile::ObjectType::Place)
-                .count(),
+            place_count(&t.prepared),
             t.cost
         );
     }
@@ -302,13 +300,7 @@ fn main() {
             .filter(|f| f.fact.starts_with(pred))
             .count()
     };
-    let places = pw
-        .compiled
-        .trace
-        .objects
-        .iter()
-        .filter(|o| o.pddl_type == momagraph::compiler::compile::ObjectType::Place)
-        .count();
+    let places = place_count(&pw);
     let (links, distances) = (count("(adjacent "), count("(= (distance "));
     println!(
         "whole graph, {rooms} rooms (focus off): validate+compile+verify {:.1} ms, {places} places, {} init facts: {distances} distances over {links} place-graph links ({:.1} a place), against {} for every pair of places ({:.0}x fewer)",
