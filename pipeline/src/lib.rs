@@ -356,7 +356,7 @@ impl Prepared {
                 let plan = if r.uses_depot(&plan) {
                     // Set down at the robot's place instead, when that is a
                     // plan of the focused task.
-                    r.realize(&r.domain, &c.problem, &plan)
+                    r.realize(&c.problem, &plan)
                         .filter(|p| validate_plan(&c.domain, &c.problem, p).is_ok())
                 } else {
                     Some(plan)

@@ -69,8 +69,6 @@ pub struct DepotRelaxation {
     /// Each copy: its name, the original schema's name and the index of the
     /// original's place parameter.
     pub copies: Vec<DepotCopy>,
-    /// The predicate a portable at a depot has (`stashed`).
-    pub stashed: Name,
 }
 
 /// One `-at-depot` copy of a manipulation schema.
@@ -163,7 +161,6 @@ pub fn relax(domain: &Domain) -> Result<DepotRelaxation, NotRelaxable> {
     Ok(DepotRelaxation {
         domain: out,
         copies,
-        stashed,
     })
 }
 
@@ -181,7 +178,7 @@ impl DepotRelaxation {
     /// the robot's place, when each object's depot steps all happen at one
     /// place; `None` otherwise. The result is meant for the focused task
     /// and still has to be validated on it.
-    pub fn realize(&self, domain: &Domain, problem: &Problem, plan: &Plan) -> Option<Plan> {
+    pub fn realize(&self, problem: &Problem, plan: &Plan) -> Option<Plan> {
         let mut at = problem.init.iter().find_map(|e| match e {
             InitElem::Atom(a) if a.predicate.is("at") && a.args.len() == 2 => match &a.args[..] {
                 [Term::Const(r), Term::Const(p)] if r.is("robot") => Some(p.clone()),
@@ -204,7 +201,7 @@ impl DepotRelaxation {
                         None => depot_of.push((o.clone(), at.clone())),
                     }
                 }
-            } else if let Some(to) = robot_destination(domain, s) {
+            } else if let Some(to) = robot_destination(&self.domain, s) {
                 at = to;
             }
         }
@@ -638,7 +635,7 @@ mod tests {
             "pick-up-at-depot remote",
         ]);
         assert!(r.uses_depot(&same));
-        let done = r.realize(&r.domain, &p, &same).unwrap();
+        let done = r.realize(&p, &same).unwrap();
         let text: Vec<String> = done.steps.iter().map(ToString::to_string).collect();
         assert_eq!(
             text[3..],
@@ -652,6 +649,6 @@ mod tests {
             "navigate near-a near-b",
             "pick-up-at-depot remote",
         ]);
-        assert_eq!(r.realize(&r.domain, &p, &apart), None);
+        assert_eq!(r.realize(&p, &apart), None);
     }
 }
