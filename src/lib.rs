@@ -10,11 +10,10 @@
 //! compiled, verified task → validated, explained plan) that the command
 //! line, executors and benchmark harnesses call; [`skills`] closes the
 //! loop (skill adapters, the household simulator, the executor that
-//! observes, updates the graph and re-plans); [`bench`](mod@bench) runs bench items
+//! observes, updates the graph and re-plans); [`bench`] runs bench items
 //! through a VLM backend.
 
-pub mod bench;
-
+pub use momagraph_bench as bench;
 pub use momagraph_compiler as compiler;
 pub use momagraph_graph as graph;
 pub use momagraph_pddl as pddl;

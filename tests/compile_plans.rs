@@ -419,8 +419,7 @@ fn a_pairing_goal_is_explicit_or_derived_from_the_instruction() {
     g.task_instruction = "Cover the pot and light the burner.".into();
     let c = compile(&g).unwrap();
     assert!(
-        c.trace.goal.facts.contains(&"(paired lid pot)".to_string())
-            && c.trace.goal.facts.len() == 2,
+        c.trace.goal.facts.iter().any(|f| f == "(paired lid pot)") && c.trace.goal.facts.len() == 2,
         "{:?}",
         c.trace.goal.facts
     );
@@ -472,7 +471,7 @@ fn plan_steps_map_back_to_graph_nodes_and_q5_skills() {
     for (a, args) in &found.steps {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let m = map_back(&c.trace, a, &args).unwrap();
-        skills.push(m.skill.clone());
+        skills.push(m.skill);
         if m.skill == "press" {
             assert_eq!(m.target.as_deref(), Some("air_conditioner"));
             assert_eq!(m.part.as_deref(), Some("ac_remote"));

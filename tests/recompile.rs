@@ -179,7 +179,7 @@ fn describe(r: &Result<Prepared, PipelineError>) -> String {
             p.compiled.problem.objects.len(),
             p.compiled.problem.init.len(),
             p.warnings.len(),
-            p.compiled.trace.goal.facts.join(" ")
+            p.compiled.trace.goal.text()
         ),
         Err(e) => format!(
             "error {}: {e}: {:?}",

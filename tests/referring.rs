@@ -341,7 +341,7 @@ fn issue_13_every_clause_counts_and_charging_plugs_in_the_charger() {
     ] {
         g.task_instruction = text.into();
         let c = compile(&g).unwrap_or_else(|e| panic!("{text}: {e}"));
-        let mut facts = c.trace.goal.facts.clone();
+        let mut facts: Vec<String> = c.trace.goal.facts.iter().map(|f| f.fact.clone()).collect();
         facts.sort();
         assert_eq!(
             facts,

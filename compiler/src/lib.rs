@@ -5,5 +5,8 @@
 //!
 //! The public API is the [`compile`] module.
 
+#[macro_use]
+extern crate momagraph_household;
+
 pub mod compile;
 pub use momagraph_pddl as pddl;

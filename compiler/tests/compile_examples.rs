@@ -117,13 +117,20 @@ fn derived_goals_equal_the_explicit_ones_on_95_percent_of_the_examples() {
         total += 1;
         let name = f.file_stem().unwrap().to_string_lossy().to_string();
         let explicit = compile(&g).unwrap();
-        let mut want: Vec<String> = explicit.trace.goal.facts.clone();
+        let mut want: Vec<String> = explicit
+            .trace
+            .goal
+            .facts
+            .iter()
+            .map(|f| f.fact.clone())
+            .collect();
         want.sort();
         let mut d = g.clone();
         d.goal = None;
         let got = match compile(&d) {
             Ok(c) => {
-                let mut v = c.trace.goal.facts.clone();
+                let mut v: Vec<String> =
+                    c.trace.goal.facts.iter().map(|f| f.fact.clone()).collect();
                 v.sort();
                 Ok(v)
             }

@@ -177,38 +177,30 @@ fn limits(cfg: &RunConfig) -> Limits {
     }
 }
 
-fn parse_fact(s: &str) -> Option<Vec<&str>> {
-    let inner = s.trim().strip_prefix('(')?.strip_suffix(')')?;
-    let parts: Vec<&str> = inner.split_whitespace().collect();
-    (!parts.is_empty()).then_some(parts)
-}
-
 /// The compiled goal as explicit node states, when every atom is one.
 fn goal_specs(trace: &Trace) -> Option<Vec<GoalSpec>> {
+    use momagraph_compiler::compile::Predicate as P;
     let mut out: Vec<GoalSpec> = Vec::new();
     for f in &trace.goal.facts {
-        let p = parse_fact(f)?;
-        let node = trace.node_of(p.get(1)?)?.to_string();
+        let [node] = f.nodes.as_slice() else {
+            return None;
+        };
         let mut st = NodeState::default();
-        match p[0].to_ascii_lowercase().as_str() {
-            "on" | "lit" => st.power = Some(OnOff::On),
-            "off" | "unlit" => st.power = Some(OnOff::Off),
-            "open" => st.door = Some(OpenClosed::Open),
-            "closed" => st.door = Some(OpenClosed::Closed),
-            "water-on" | "drain-open" => st.water = Some(OnOff::On),
-            "water-off" | "drain-closed" => st.water = Some(OnOff::Off),
-            "plugged" => st.plugged = Some(true),
-            "setting" => {
-                let o = trace.object(p.get(2)?)?;
-                (o.pddl_type == ObjectType::Level).then_some(())?;
-                st.setting = Some(o.label.clone().unwrap_or_else(|| o.name.clone()));
-            }
+        match f.predicate {
+            P::On | P::Lit => st.power = Some(OnOff::On),
+            P::Off | P::Unlit => st.power = Some(OnOff::Off),
+            P::Open => st.door = Some(OpenClosed::Open),
+            P::Closed => st.door = Some(OpenClosed::Closed),
+            P::WaterOn | P::DrainOpen => st.water = Some(OnOff::On),
+            P::WaterOff | P::DrainClosed => st.water = Some(OnOff::Off),
+            P::Plugged => st.plugged = Some(true),
+            P::Setting => st.setting = Some(f.level.clone()?),
             _ => return None,
         }
-        if p.len() != if st.setting.is_some() { 3 } else { 2 } {
-            return None;
-        }
-        out.push(GoalSpec { node, state: st });
+        out.push(GoalSpec {
+            node: node.clone(),
+            state: st,
+        });
     }
     (!out.is_empty()).then_some(out)
 }

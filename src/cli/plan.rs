@@ -299,7 +299,7 @@ fn execute(args: &PlanArgs) -> Result<u8, Failure> {
                     text.push_str(&meanings_as_comments(&s.steps));
                     if let Some(p) = &input.prepared {
                         let g = &p.compiled.trace.goal;
-                        text.push_str(&format!("; goal: {}\n", g.facts.join(" ")));
+                        text.push_str(&format!("; goal: {}\n", g.text()));
                         for line in &g.groundings {
                             text.push_str(&format!("; grounded {}\n", line.line()));
                         }

@@ -9,70 +9,27 @@ use super::knowledge::CategoryTable;
 use super::refer::{self, Grounding, Phrase, Prep, Scene};
 use super::trace::GoalSource;
 
-/// A state variable the compiler gives a node because of its edges.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Fluent {
-    /// `(on X)` / `(off X)`: a device switched by control or activate.
-    OnOff,
-    /// `(open X)` / `(closed X)`: opened by open_or_close.
-    Door,
-    /// `(water-on X)` / `(water-off X)`: a water outlet activated.
-    Water,
-    /// `(drain-open X)` / `(drain-closed X)`.
-    Drain,
-    /// `(lit X)` / `(unlit X)`: a burner adjusted by a knob.
-    Burner,
-    /// `(adjusted X)`, or `(setting X L)` with levels: anything a knob adjusts.
-    Setting,
-    /// `(plugged X)` / `(powered X)`: a device with a power_by edge.
-    Power,
-}
+pub use momagraph_household::{Fluent, Intent, Predicate};
 
-str_enum! {
-    /// What the task asks for (`trace.json`, `goal.intent`, in words).
-    #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-    pub enum Intent {
-        /// Switch on, start, light, turn water on.
-        On = "switch on",
-        /// Switch off, stop, put out, turn water off.
-        Off = "switch off",
-        /// Open (a container, door, window; a tap; a drain).
-        Open = "open",
-        /// Close or shut.
-        Close = "close",
-        /// Fill: water on, drains closed.
-        Fill = "fill",
-        /// Set or change a parameter.
-        Adjust = "adjust",
-        /// Plug in, connect, charge.
-        Plug = "plug in",
-        /// Put A on or into B.
-        Pair = "put together",
-    }
-}
-
-impl Intent {
-    fn missing(self) -> &'static str {
-        match self {
-            Intent::On => {
-                "no node can be switched on: no control, activate or power_by edge ends at a device"
-            }
-            Intent::Off => {
-                "no node can be switched off: no control, activate or adjust edge ends at a device"
-            }
-            Intent::Open => {
-                "no node can be opened: no open_or_close edge ends at a container, door or window"
-            }
-            Intent::Close => {
-                "no node can be closed: no open_or_close edge ends at a container, door or window"
-            }
-            Intent::Fill => "nothing can be filled: no activate edge ends at a water outlet",
-            Intent::Adjust => "nothing can be adjusted: no adjust edge ends at a node",
-            Intent::Plug => "nothing can be plugged in: no power_by edge ends at a device",
-            Intent::Pair => {
-                "nothing can be put together: no pair_with edge starts at a portable node"
-            }
+/// Why nothing in the graph can be given an intent.
+fn missing(intent: Intent) -> &'static str {
+    match intent {
+        Intent::On => {
+            "no node can be switched on: no control, activate or power_by edge ends at a device"
         }
+        Intent::Off => {
+            "no node can be switched off: no control, activate or adjust edge ends at a device"
+        }
+        Intent::Open => {
+            "no node can be opened: no open_or_close edge ends at a container, door or window"
+        }
+        Intent::Close => {
+            "no node can be closed: no open_or_close edge ends at a container, door or window"
+        }
+        Intent::Fill => "nothing can be filled: no activate edge ends at a water outlet",
+        Intent::Adjust => "nothing can be adjusted: no adjust edge ends at a node",
+        Intent::Plug => "nothing can be plugged in: no power_by edge ends at a device",
+        Intent::Pair => "nothing can be put together: no pair_with edge starts at a portable node",
     }
 }
 
@@ -80,7 +37,7 @@ impl Intent {
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct GoalAtom {
     /// The predicate.
-    pub predicate: &'static str,
+    pub predicate: Predicate,
     /// Node indices.
     pub args: Vec<usize>,
     /// A setting level, the last argument after the nodes.
@@ -245,10 +202,10 @@ fn explicit(
         let drain = has(inp, node, Fluent::Drain);
         if let Some(p) = g.state.power {
             let pred = match (p, burner) {
-                (OnOff::On, true) => "lit",
-                (OnOff::Off, true) => "unlit",
-                (OnOff::On, false) => "on",
-                (OnOff::Off, false) => "off",
+                (OnOff::On, true) => Predicate::Lit,
+                (OnOff::Off, true) => Predicate::Unlit,
+                (OnOff::On, false) => Predicate::On,
+                (OnOff::Off, false) => Predicate::Off,
             };
             atoms.push(GoalAtom {
                 level: None,
@@ -258,10 +215,10 @@ fn explicit(
         }
         if let Some(d) = g.state.door {
             let pred = match (d, drain) {
-                (OpenClosed::Open, false) => "open",
-                (OpenClosed::Closed, false) => "closed",
-                (OpenClosed::Open, true) => "drain-open",
-                (OpenClosed::Closed, true) => "drain-closed",
+                (OpenClosed::Open, false) => Predicate::Open,
+                (OpenClosed::Closed, false) => Predicate::Closed,
+                (OpenClosed::Open, true) => Predicate::DrainOpen,
+                (OpenClosed::Closed, true) => Predicate::DrainClosed,
             };
             atoms.push(GoalAtom {
                 level: None,
@@ -271,11 +228,11 @@ fn explicit(
         }
         if let Some(w) = g.state.water {
             let pred = match (w, drain) {
-                (OnOff::On, false) => "water-on",
-                (OnOff::Off, false) => "water-off",
+                (OnOff::On, false) => Predicate::WaterOn,
+                (OnOff::Off, false) => Predicate::WaterOff,
                 // A drain "water on" lets water through: open.
-                (OnOff::On, true) => "drain-open",
-                (OnOff::Off, true) => "drain-closed",
+                (OnOff::On, true) => Predicate::DrainOpen,
+                (OnOff::Off, true) => Predicate::DrainClosed,
             };
             atoms.push(GoalAtom {
                 level: None,
@@ -288,7 +245,11 @@ fn explicit(
             if burner {
                 atoms.push(GoalAtom {
                     level: None,
-                    predicate: if off { "unlit" } else { "lit" },
+                    predicate: if off {
+                        Predicate::Unlit
+                    } else {
+                        Predicate::Lit
+                    },
                     args: vec![node],
                 });
             }
@@ -297,7 +258,7 @@ fn explicit(
             if !(burner && off) {
                 atoms.push(GoalAtom {
                     level: Some(level_key(s)),
-                    predicate: "setting",
+                    predicate: Predicate::Setting,
                     args: vec![node],
                 });
             }
@@ -305,7 +266,7 @@ fn explicit(
         match g.state.plugged {
             Some(true) => atoms.push(GoalAtom {
                 level: None,
-                predicate: "plugged",
+                predicate: Predicate::Plugged,
                 args: vec![node],
             }),
             Some(false) => {
@@ -332,7 +293,7 @@ fn explicit(
                     };
                     atoms.push(GoalAtom {
                         level: None,
-                        predicate: "paired",
+                        predicate: Predicate::Paired,
                         args,
                     });
                 }
@@ -526,7 +487,7 @@ fn intent_from_types(graph: &TaskGraph) -> Option<(Intent, String)> {
 /// The goal atoms an intent gives for a node, primary ones first.
 fn atoms_for(inp: &GoalInput<'_>, intent: Intent, node: usize) -> Vec<(GoalAtom, bool)> {
     let mut v = Vec::new();
-    let mut push = |p: &'static str, primary: bool| {
+    let mut push = |p: Predicate, primary: bool| {
         v.push((
             GoalAtom {
                 level: None,
@@ -540,66 +501,66 @@ fn atoms_for(inp: &GoalInput<'_>, intent: Intent, node: usize) -> Vec<(GoalAtom,
     match intent {
         Intent::On => {
             if f(Fluent::OnOff) {
-                push("on", true);
+                push(Predicate::On, true);
             } else if f(Fluent::Power) {
-                push("plugged", true);
+                push(Predicate::Plugged, true);
             }
             if f(Fluent::Water) {
-                push("water-on", false);
+                push(Predicate::WaterOn, false);
             }
             if f(Fluent::Burner) {
-                push("lit", false);
+                push(Predicate::Lit, false);
             }
         }
         Intent::Off => {
             if f(Fluent::OnOff) {
-                push("off", true);
+                push(Predicate::Off, true);
             }
             if f(Fluent::Water) {
-                push("water-off", false);
+                push(Predicate::WaterOff, false);
             }
             if f(Fluent::Burner) {
-                push("unlit", false);
+                push(Predicate::Unlit, false);
             }
         }
         Intent::Open => {
             if f(Fluent::Door) {
-                push("open", true);
+                push(Predicate::Open, true);
             }
             if f(Fluent::Water) {
-                push("water-on", false);
+                push(Predicate::WaterOn, false);
             }
             if f(Fluent::Drain) {
-                push("drain-open", false);
+                push(Predicate::DrainOpen, false);
             }
         }
         Intent::Close => {
             if f(Fluent::Door) {
-                push("closed", true);
+                push(Predicate::Closed, true);
             }
             if f(Fluent::Drain) {
-                push("drain-closed", false);
+                push(Predicate::DrainClosed, false);
             }
             if f(Fluent::Water) {
-                push("water-off", false);
+                push(Predicate::WaterOff, false);
             }
         }
         Intent::Fill => {
             if f(Fluent::Water) {
-                push("water-on", true);
+                push(Predicate::WaterOn, true);
             }
         }
         Intent::Adjust => {
             if f(Fluent::Burner) {
-                push("lit", true);
+                push(Predicate::Lit, true);
             }
             if f(Fluent::Setting) {
-                push("adjusted", true);
+                push(Predicate::Adjusted, true);
             }
         }
         Intent::Plug => {
             if f(Fluent::Power) {
-                push("plugged", true);
+                push(Predicate::Plugged, true);
             }
         }
         Intent::Pair => {}
@@ -1032,7 +993,7 @@ fn ground_clause(
             }
             for (d, why) in found {
                 let a = GoalAtom {
-                    predicate: "drain-closed",
+                    predicate: Predicate::DrainClosed,
                     args: vec![d],
                     level: None,
                 };
@@ -1343,7 +1304,7 @@ fn fill_basin(
                     evidence.push(format!("water: {why}"));
                     picked.push(o);
                     atoms.push(GoalAtom {
-                        predicate: "water-on",
+                        predicate: Predicate::WaterOn,
                         args: vec![o],
                         level: None,
                     });
@@ -1359,7 +1320,7 @@ fn fill_basin(
                 ));
                 picked.push(o);
                 atoms.push(GoalAtom {
-                    predicate: "water-on",
+                    predicate: Predicate::WaterOn,
                     args: vec![o],
                     level: None,
                 });
@@ -1387,7 +1348,7 @@ fn fill_basin(
                 evidence.push(format!("drain: {why}"));
                 picked.push(d);
                 atoms.push(GoalAtom {
-                    predicate: "drain-closed",
+                    predicate: Predicate::DrainClosed,
                     args: vec![d],
                     level: None,
                 });
@@ -1503,7 +1464,7 @@ fn fill_drains(
 /// or that no edge fills it.
 fn boil(inp: &GoalInput<'_>, out: &mut ClauseGoal) -> Vec<String> {
     let cat = |n: usize, c: &str| inp.cats[n].categories.iter().any(|x| x == c);
-    let atom = |p: &'static str, args: Vec<usize>| GoalAtom {
+    let atom = |p: Predicate, args: Vec<usize>| GoalAtom {
         predicate: p,
         args,
         level: None,
@@ -1514,13 +1475,13 @@ fn boil(inp: &GoalInput<'_>, out: &mut ClauseGoal) -> Vec<String> {
     for n in out.picked.clone() {
         if cat(n, "kettle") {
             for &(k, b) in inp.pairs.iter().filter(|p| p.0 == n && cat(p.1, "base")) {
-                let a = atom("paired", vec![k, b]);
+                let a = atom(Predicate::Paired, vec![k, b]);
                 if !out.atoms.contains(&a) {
                     out.atoms.push(a);
                     also.push(b);
                     notes.push(format!("boil: {} on its base {}", id(k), id(b)));
                 }
-                let p = atom("plugged", vec![b]);
+                let p = atom(Predicate::Plugged, vec![b]);
                 if has(inp, b, Fluent::Power) && !out.atoms.contains(&p) {
                     out.atoms.push(p);
                     notes.push(format!("boil: the base {} plugged in", id(b)));
@@ -1544,7 +1505,7 @@ fn boil(inp: &GoalInput<'_>, out: &mut ClauseGoal) -> Vec<String> {
         }
         if cat(n, "burner") {
             for &(pot, b) in inp.pairs.iter().filter(|p| p.1 == n) {
-                let a = atom("paired", vec![pot, b]);
+                let a = atom(Predicate::Paired, vec![pot, b]);
                 if !out.atoms.contains(&a) {
                     out.atoms.insert(0, a);
                     also.push(pot);
@@ -1625,7 +1586,7 @@ fn task_semantics(
 ) -> Vec<String> {
     let mut notes = Vec::new();
     let level = clause_level(cw);
-    let atom = |p: &'static str, n: usize, level: Option<String>| GoalAtom {
+    let atom = |p: Predicate, n: usize, level: Option<String>| GoalAtom {
         predicate: p,
         args: vec![n],
         level,
@@ -1637,7 +1598,7 @@ fn task_semantics(
             if has(inp, n, Fluent::Setting) {
                 out.atoms
                     .retain(|a| !(a.predicate == "adjusted" && a.args == [n]));
-                let a = atom("setting", n, Some(level_key(l)));
+                let a = atom(Predicate::Setting, n, Some(level_key(l)));
                 if !out.atoms.contains(&a) {
                     out.atoms.push(a);
                     notes.push(format!("level '{l}' named: {id} set to it"));
@@ -1645,14 +1606,14 @@ fn task_semantics(
             }
         }
         if intent == Intent::On && has(inp, n, Fluent::Door) && has(inp, n, Fluent::OnOff) {
-            let a = atom("closed", n, None);
+            let a = atom(Predicate::Closed, n, None);
             if !out.atoms.contains(&a) {
                 out.atoms.insert(0, a);
                 notes.push(format!("{id} runs with its door closed"));
             }
         }
         if intent == Intent::On && verb.contains("'power") && has(inp, n, Fluent::Power) {
-            let a = atom("plugged", n, None);
+            let a = atom(Predicate::Plugged, n, None);
             if !out.atoms.contains(&a) {
                 out.atoms.push(a);
                 notes.push(format!("'power on': {id} plugged in"));
@@ -1685,7 +1646,7 @@ fn task_semantics(
                 let Some(&p) = inp.index.get(e.object1.id.as_str()) else {
                     continue;
                 };
-                let b = atom("plugged", p, None);
+                let b = atom(Predicate::Plugged, p, None);
                 if has(inp, p, Fluent::Power) && !out.atoms.contains(&b) {
                     notes.push(format!(
                         "{dev} is powered by {} (edge {}), which needs power itself: plugged in too",
@@ -1732,7 +1693,7 @@ fn ground_targets(
         .and_then(|v| cw.iter().position(|x| x == v));
     if intent == Intent::Pair {
         if inp.pairs.is_empty() {
-            return Err(ungrounded(intent.missing().into()));
+            return Err(ungrounded(missing(intent).into()));
         }
         let chosen: Vec<(usize, usize)> = inp
             .pairs
@@ -1759,7 +1720,7 @@ fn ground_targets(
         for (a, b) in chosen {
             out.atoms.push(GoalAtom {
                 level: None,
-                predicate: "paired",
+                predicate: Predicate::Paired,
                 args: vec![a, b],
             });
             out.picked.extend([a, b]);
@@ -1955,7 +1916,7 @@ fn ground_targets(
             return Err(GoalError::Ungroundable {
                 instruction: instruction.to_string(),
                 intent: intent.as_str().into(),
-                missing: intent.missing().into(),
+                missing: missing(intent).into(),
             });
         }
         return Err(names_nothing(
@@ -2022,24 +1983,26 @@ fn conflicts(a: &GoalAtom, b: &GoalAtom) -> bool {
     if a.args != b.args {
         return false;
     }
-    let pair = |x: &str, y: &str| {
+    use Predicate as P;
+    let pair = |x: P, y: P| {
         (a.predicate == x && b.predicate == y) || (a.predicate == y && b.predicate == x)
     };
-    pair("open", "closed")
-        || pair("on", "off")
-        || pair("water-on", "water-off")
-        || pair("drain-open", "drain-closed")
-        || pair("lit", "unlit")
-        || (a.predicate == "setting" && b.predicate == "setting" && a.level != b.level)
+    pair(P::Open, P::Closed)
+        || pair(P::On, P::Off)
+        || pair(P::WaterOn, P::WaterOff)
+        || pair(P::DrainOpen, P::DrainClosed)
+        || pair(P::Lit, P::Unlit)
+        || (a.predicate == P::Setting && b.predicate == P::Setting && a.level != b.level)
 }
 
 /// Whether every action that makes `later` true needs `earlier` (same
 /// node, first argument) in its precondition: the order is then implied.
 pub(crate) fn implied_by_preconditions(
     actions: &[crate::pddl::Action],
-    later: &'static str,
-    earlier: &'static str,
+    later: Predicate,
+    earlier: Predicate,
 ) -> bool {
+    let (later, earlier) = (later.as_str(), earlier.as_str());
     use crate::pddl::{Effect, Formula, Term};
     fn adds<'e>(e: &'e Effect, p: &str, out: &mut Vec<&'e crate::pddl::Atom>) {
         match e {

@@ -10,30 +10,7 @@ use serde::Deserialize;
 use super::trace::ObjectType;
 use crate::pddl::{self, Action, Domain};
 
-str_enum! {
-    /// A Q5 primitive skill (`domains/skills.json`, `skills`). Not `Copy`, so
-    /// that code written for the string it replaced (`m.skill.clone()`)
-    /// stays clippy-clean.
-    #[derive(Debug, Clone, PartialEq, Eq, Hash, serde::Serialize, Deserialize)]
-    pub enum Skill {
-        /// Move the base to a place.
-        Navigate = "navigate",
-        /// Grasp and lift a portable object.
-        Grasp = "grasp",
-        /// Press a button, switch or remote key.
-        Press = "press",
-        /// Rotate a knob or faucet handle.
-        Rotate = "rotate",
-        /// Pull a handle.
-        Pull = "pull",
-        /// Push a handle or door.
-        Push = "push",
-        /// Insert a plug into an outlet.
-        Insert = "insert",
-        /// Put the held object down or onto another.
-        Place = "place",
-    }
-}
+pub use momagraph_household::Skill;
 
 /// A template file: its name (the file stem) and its text.
 const TEMPLATES: &[(&str, &str)] = &[

@@ -15,9 +15,6 @@
 //! other crates use. The phases, the rules driver, the knowledge tables,
 //! categories, places and the ADL view are internal.
 
-#[macro_use]
-mod strenum;
-
 mod adl;
 pub mod cache;
 mod categories;
@@ -45,10 +42,11 @@ use crate::pddl::{Domain, Problem};
 pub use cache::{RecompileStats, Recompiler};
 pub use focus::FocusReport;
 pub use goal::GoalError;
-pub use knowledge::{KnowledgeError, Skill};
+pub use knowledge::KnowledgeError;
+pub use momagraph_household::{Fluent, Intent, Predicate, Skill};
 pub use rules::DOMAIN_NAME;
 pub use trace::{
-    FactSource, GoalSource, MapBackError, ObjectType, Rule, StepMeaning, Trace, map_back,
+    FactSource, GoalFact, GoalSource, MapBackError, ObjectType, Rule, StepMeaning, Trace, map_back,
 };
 pub use verify::{VerifyError, VerifyReport, verify};
 
@@ -207,7 +205,7 @@ impl Compiled {
                 "action costs (distances in dm)"
             }
         ));
-        s.push_str(&format!("goal: {}\n", t.goal.facts.join(" ")));
+        s.push_str(&format!("goal: {}\n", t.goal.text()));
         s.push_str(&format!(
             "  {} goal: {}\n",
             t.goal.source, t.goal.derivation

@@ -14,7 +14,7 @@ use super::phases::{
     Cx, costs, declare, filling, fluents, init, levels, objects, pairings, placement, power,
     schemas,
 };
-use super::trace::{GoalTrace, NameEntry, Trace};
+use super::trace::{GoalFact, GoalTrace, NameEntry, Trace};
 use super::{CompileError, CompileOptions};
 use crate::pddl::{
     Domain, FunctionTerm, Metric, Name, NumExpr, Optimization, Problem, Type, Typed,
@@ -245,7 +245,17 @@ pub(crate) fn build_in(
         actions: schemas.trace,
         init: init.trace,
         goal: GoalTrace {
-            facts: goal_atoms.iter().map(ToString::to_string).collect(),
+            facts: goal
+                .atoms
+                .iter()
+                .zip(&goal_atoms)
+                .map(|(g, a)| GoalFact {
+                    fact: a.to_string(),
+                    predicate: g.predicate,
+                    nodes: g.args.iter().map(|&n| cx.id(n)).collect(),
+                    level: g.level.clone(),
+                })
+                .collect(),
             source: goal.source,
             intent: goal.intent,
             derivation: goal.derivation,

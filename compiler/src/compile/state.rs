@@ -28,16 +28,16 @@
 
 use momagraph_graph::{NodeState, OnOff, OpenClosed};
 
-pub use super::goal::Fluent;
 use super::goal::level_key;
 use super::trace::{FactSource, ObjectType, Trace};
 use crate::pddl::{Atom, Name, Term};
+pub use momagraph_household::{Fluent, Predicate};
 
 /// One init fact about a node, before its PDDL name is known.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct StateFact {
     /// The predicate; the node is its first argument.
-    pub predicate: &'static str,
+    pub predicate: Predicate,
     /// For `setting`: the level key (lowercase, as [`level_key`] gives it),
     /// the second argument.
     pub level: Option<String>,
@@ -54,7 +54,7 @@ impl StateFact {
         let mut args = vec![Term::Const(Name::new(node))];
         args.extend(level.map(|l| Term::Const(Name::new(l))));
         Atom {
-            predicate: Name::new(self.predicate),
+            predicate: Name::new(self.predicate.as_str()),
             args,
         }
     }
@@ -78,7 +78,7 @@ impl StateFact {
         Some(self.atom(n, level))
     }
 
-    fn new(predicate: &'static str, source: FactSource, detail: impl Into<String>) -> StateFact {
+    fn new(predicate: Predicate, source: FactSource, detail: impl Into<String>) -> StateFact {
         StateFact {
             predicate,
             level: None,
@@ -87,7 +87,7 @@ impl StateFact {
         }
     }
 
-    fn known(predicate: &'static str, field: &str, value: &str) -> StateFact {
+    fn known(predicate: Predicate, field: &str, value: &str) -> StateFact {
         StateFact::new(
             predicate,
             FactSource::NodeState,
@@ -95,22 +95,14 @@ impl StateFact {
         )
     }
 
-    fn assumed(predicate: &'static str, detail: &str) -> StateFact {
+    fn assumed(predicate: Predicate, detail: &str) -> StateFact {
         StateFact::new(predicate, FactSource::Assumption, detail)
     }
 }
 
 /// The predicates the facts of a fluent can use.
-pub fn predicates(fluent: Fluent) -> &'static [&'static str] {
-    match fluent {
-        Fluent::OnOff => &["on", "off"],
-        Fluent::Door => &["open", "closed"],
-        Fluent::Water => &["water-on", "water-off"],
-        Fluent::Drain => &["drain-open", "drain-closed"],
-        Fluent::Burner => &["lit", "unlit"],
-        Fluent::Setting => &["setting"],
-        Fluent::Power => &["plugged", "powered"],
-    }
+pub fn predicates(fluent: Fluent) -> &'static [Predicate] {
+    fluent.predicates()
 }
 
 /// The fact of one two-valued fluent (`OnOff`, `Door`, `Water`, `Drain`,
@@ -119,37 +111,39 @@ pub fn predicates(fluent: Fluent) -> &'static [&'static str] {
 pub fn fluent_fact(fluent: Fluent, st: &NodeState) -> Option<StateFact> {
     Some(match fluent {
         Fluent::OnOff => match st.power {
-            Some(OnOff::On) => StateFact::known("on", "power", "on"),
-            Some(OnOff::Off) => StateFact::known("off", "power", "off"),
-            None => StateFact::assumed("off", "power unknown: assumed off"),
+            Some(OnOff::On) => StateFact::known(Predicate::On, "power", "on"),
+            Some(OnOff::Off) => StateFact::known(Predicate::Off, "power", "off"),
+            None => StateFact::assumed(Predicate::Off, "power unknown: assumed off"),
         },
         Fluent::Door => match st.door {
-            Some(OpenClosed::Open) => StateFact::known("open", "door", "open"),
-            Some(OpenClosed::Closed) => StateFact::known("closed", "door", "closed"),
-            None => StateFact::assumed("closed", "door unknown: assumed closed"),
+            Some(OpenClosed::Open) => StateFact::known(Predicate::Open, "door", "open"),
+            Some(OpenClosed::Closed) => StateFact::known(Predicate::Closed, "door", "closed"),
+            None => StateFact::assumed(Predicate::Closed, "door unknown: assumed closed"),
         },
         Fluent::Water => match st.water {
-            Some(OnOff::On) => StateFact::known("water-on", "water", "on"),
-            Some(OnOff::Off) => StateFact::known("water-off", "water", "off"),
-            None => StateFact::assumed("water-off", "water unknown: assumed off"),
+            Some(OnOff::On) => StateFact::known(Predicate::WaterOn, "water", "on"),
+            Some(OnOff::Off) => StateFact::known(Predicate::WaterOff, "water", "off"),
+            None => StateFact::assumed(Predicate::WaterOff, "water unknown: assumed off"),
         },
         Fluent::Drain => match (st.water, st.door) {
             (Some(OnOff::Off), _) | (None, Some(OpenClosed::Closed)) => StateFact::new(
-                "drain-closed",
+                Predicate::DrainClosed,
                 FactSource::NodeState,
                 "the drain holds the water (state.water = off)",
             ),
             (Some(OnOff::On), _) | (None, Some(OpenClosed::Open)) => StateFact::new(
-                "drain-open",
+                Predicate::DrainOpen,
                 FactSource::NodeState,
                 "the drain lets water out (state.water = on)",
             ),
-            (None, None) => StateFact::assumed("drain-open", "drain state unknown: assumed open"),
+            (None, None) => {
+                StateFact::assumed(Predicate::DrainOpen, "drain state unknown: assumed open")
+            }
         },
         Fluent::Burner => match st.power {
-            Some(OnOff::On) => StateFact::known("lit", "power", "on"),
-            Some(OnOff::Off) => StateFact::known("unlit", "power", "off"),
-            None => StateFact::assumed("unlit", "burner state unknown: assumed unlit"),
+            Some(OnOff::On) => StateFact::known(Predicate::Lit, "power", "on"),
+            Some(OnOff::Off) => StateFact::known(Predicate::Unlit, "power", "off"),
+            None => StateFact::assumed(Predicate::Unlit, "burner state unknown: assumed unlit"),
         },
         Fluent::Setting | Fluent::Power => return None,
     })
@@ -194,25 +188,32 @@ pub fn power_facts(fluents: &[Fluent], st: &NodeState, links: &PowerLinks) -> Ve
         } else {
             "its power_by edge is touching: plugged"
         };
-        out.push(StateFact::new("plugged", FactSource::NodeState, why));
+        out.push(StateFact::new(
+            Predicate::Plugged,
+            FactSource::NodeState,
+            why,
+        ));
     }
     // Powered: no power_by edge (on mains), or plugged into an outlet that
     // has power from the start.
     let needs_powered = fluents.contains(&Fluent::OnOff) || links.outlet;
     if !has_power_edge && needs_powered {
         out.push(StateFact::assumed(
-            "powered",
+            Predicate::Powered,
             "no power_by edge: assumed to have power",
         ));
     } else if has_power_edge && is_plugged && links.upstream_live {
         out.push(StateFact::new(
-            "powered",
+            Predicate::Powered,
             FactSource::NodeState,
             "plugged into an outlet that has power",
         ));
     }
     if links.outlet && !fluents.contains(&Fluent::OnOff) {
-        out.push(StateFact::assumed("on", "an outlet without a switch is on"));
+        out.push(StateFact::assumed(
+            Predicate::On,
+            "an outlet without a switch is on",
+        ));
     }
     out
 }
@@ -248,7 +249,7 @@ pub fn setting_fact(st: &NodeState) -> StateFact {
         ),
     };
     StateFact {
-        predicate: "setting",
+        predicate: Predicate::Setting,
         level: Some(current_level(st)),
         source,
         detail,
@@ -260,7 +261,7 @@ mod tests {
     use super::*;
 
     fn preds(v: &[StateFact]) -> Vec<(&str, FactSource)> {
-        v.iter().map(|f| (f.predicate, f.source)).collect()
+        v.iter().map(|f| (f.predicate.as_str(), f.source)).collect()
     }
 
     #[test]
@@ -295,7 +296,7 @@ mod tests {
                 door,
                 ..NodeState::default()
             };
-            fluent_fact(Fluent::Drain, &st).map(|f| f.predicate)
+            fluent_fact(Fluent::Drain, &st).map(|f| f.predicate.as_str())
         };
         assert_eq!(
             drain(Some(OnOff::Off), Some(OpenClosed::Open)),
@@ -309,7 +310,7 @@ mod tests {
             ..NodeState::default()
         };
         assert_eq!(
-            fluent_fact(Fluent::Burner, &lit).map(|f| f.predicate),
+            fluent_fact(Fluent::Burner, &lit).map(|f| f.predicate.as_str()),
             Some("lit")
         );
         assert_eq!(fluent_fact(Fluent::Power, &lit), None);
@@ -321,8 +322,11 @@ mod tests {
             Fluent::Burner,
         ] {
             for st in [NodeState::default(), lit.clone()] {
-                let p = fluent_fact(f, &st).map(|x| x.predicate).unwrap_or_default();
-                assert!(predicates(f).contains(&p), "{f:?} gave {p}");
+                let p = fluent_fact(f, &st).map(|x| x.predicate);
+                assert!(
+                    p.is_some_and(|p| predicates(f).contains(&p)),
+                    "{f:?} gave {p:?}"
+                );
             }
         }
     }

@@ -4,8 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::goal::Intent;
-use super::knowledge::{Skill, SkillSpec};
+use super::knowledge::SkillSpec;
+use momagraph_household::{Intent, Predicate, Skill};
 
 str_enum! {
     /// Where an init fact comes from (`trace.json`, `init[].source`).
@@ -207,8 +207,8 @@ pub struct TraceFact {
 /// The goal of the task.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GoalTrace {
-    /// The goal atoms as PDDL text.
-    pub facts: Vec<String>,
+    /// The goal atoms, typed, in the problem's order.
+    pub facts: Vec<GoalFact>,
     /// `explicit` (the graph's `goal`) or `derived`.
     pub source: GoalSource,
     /// The intent (`switch on`, `open`, ...) for derived goals.
@@ -220,6 +220,53 @@ pub struct GoalTrace {
     /// How each noun phrase of the instruction was grounded (derived goals).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub groundings: Vec<super::refer::Grounding>,
+}
+
+impl GoalTrace {
+    /// The goal atoms as PDDL text, separated by spaces.
+    pub fn text(&self) -> String {
+        let v: Vec<&str> = self.facts.iter().map(|f| f.fact.as_str()).collect();
+        v.join(" ")
+    }
+}
+
+/// One goal atom of a compiled task: its predicate, the graph nodes it is
+/// about and, for a setting, the level; compares equal to its PDDL text.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GoalFact {
+    /// The atom as PDDL text, as `problem.pddl` has it (`(on tv)`).
+    pub fact: String,
+    /// The predicate.
+    pub predicate: Predicate,
+    /// The graph ids of its node arguments, in order.
+    pub nodes: Vec<String>,
+    /// A `setting` atom's level key, its last argument.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub level: Option<String>,
+}
+
+impl std::fmt::Display for GoalFact {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.fact)
+    }
+}
+
+impl PartialEq<str> for GoalFact {
+    fn eq(&self, other: &str) -> bool {
+        self.fact == other
+    }
+}
+
+impl PartialEq<&str> for GoalFact {
+    fn eq(&self, other: &&str) -> bool {
+        self.fact == *other
+    }
+}
+
+impl PartialEq<String> for GoalFact {
+    fn eq(&self, other: &String) -> bool {
+        &self.fact == other
+    }
 }
 
 /// A hypothesis edge and the fact it became.
@@ -410,7 +457,7 @@ pub fn map_back(trace: &Trace, action: &str, args: &[&str]) -> Result<StepMeanin
     };
     Ok(StepMeaning {
         action: a.name.clone(),
-        skill: a.skill.skill.clone(),
+        skill: a.skill.skill,
         target,
         part,
         pose,

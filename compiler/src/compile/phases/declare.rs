@@ -122,7 +122,7 @@ pub(crate) fn goal_atoms(goal: &GoalPlan, objs: &Objects, placement: &Placement)
                 let mut names: Vec<String> = args.iter().map(|&i| objs.pn(i)).collect();
                 names.extend(level.iter().map(|l| placement.level_names[l].clone()));
                 let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-                atom(predicate, &refs)
+                atom(predicate.as_str(), &refs)
             },
         )
         .collect()

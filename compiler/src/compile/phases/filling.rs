@@ -4,19 +4,19 @@
 //! `(drain-closed D)` and adds `(filled D)`, and the goal asks for
 //! `(filled D)`.
 
-use super::super::goal::{GoalAtom, GoalPlan};
+use super::super::goal::{GoalAtom, GoalPlan, Predicate};
 
 /// The (water outlet, drain) pairs the goal fills; adds `(filled D)` to the
 /// goal for each drain, in node order.
 pub(crate) fn fills(goal: &mut GoalPlan) -> Vec<(usize, usize)> {
-    let of = |p: &str| -> Vec<usize> {
+    let of = |p: Predicate| -> Vec<usize> {
         goal.atoms
             .iter()
             .filter(|a| a.predicate == p)
             .filter_map(|a| a.args.first().copied())
             .collect()
     };
-    let (waters, drains) = (of("water-on"), of("drain-closed"));
+    let (waters, drains) = (of(Predicate::WaterOn), of(Predicate::DrainClosed));
     let fills: Vec<(usize, usize)> = waters
         .iter()
         .flat_map(|&w| drains.iter().map(move |&d| (w, d)))
@@ -27,7 +27,7 @@ pub(crate) fn fills(goal: &mut GoalPlan) -> Vec<(usize, usize)> {
     for d in filled_drains {
         goal.atoms.push(GoalAtom {
             level: None,
-            predicate: "filled",
+            predicate: Predicate::Filled,
             args: vec![d],
         });
     }
@@ -40,7 +40,7 @@ mod tests {
     use super::super::testing;
     use super::*;
 
-    fn atom(predicate: &'static str, n: usize) -> GoalAtom {
+    fn atom(predicate: Predicate, n: usize) -> GoalAtom {
         GoalAtom {
             predicate,
             args: vec![n],
@@ -52,19 +52,22 @@ mod tests {
     fn water_on_and_drains_closed_fill_each_drain_once() {
         let mut goal = testing::goal_of(
             vec![
-                atom("water-on", 3),
-                atom("drain-closed", 5),
-                atom("water-on", 1),
-                atom("drain-closed", 2),
+                atom(Predicate::WaterOn, 3),
+                atom(Predicate::DrainClosed, 5),
+                atom(Predicate::WaterOn, 1),
+                atom(Predicate::DrainClosed, 2),
             ],
             GoalSource::Explicit,
         );
         assert_eq!(fills(&mut goal), [(3, 5), (3, 2), (1, 5), (1, 2)]);
         let added: Vec<&GoalAtom> = goal.atoms[4..].iter().collect();
-        assert_eq!(added, [&atom("filled", 2), &atom("filled", 5)]);
+        assert_eq!(
+            added,
+            [&atom(Predicate::Filled, 2), &atom(Predicate::Filled, 5)]
+        );
 
         let mut dry = GoalPlan {
-            atoms: vec![atom("water-on", 3)],
+            atoms: vec![atom(Predicate::WaterOn, 3)],
             ..goal
         };
         assert!(fills(&mut dry).is_empty());

@@ -69,9 +69,17 @@ mod tests {
         };
         let mut goal = testing::goal_of(
             vec![
-                atom("setting", 0, Some("low")),
-                atom("adjusted", 1, None),
-                atom("setting", 0, Some("high")),
+                atom(
+                    super::super::super::goal::Predicate::Setting,
+                    0,
+                    Some("low"),
+                ),
+                atom(super::super::super::goal::Predicate::Adjusted, 1, None),
+                atom(
+                    super::super::super::goal::Predicate::Setting,
+                    0,
+                    Some("high"),
+                ),
             ],
             GoalSource::Explicit,
         );

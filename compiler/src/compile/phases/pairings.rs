@@ -95,7 +95,7 @@ mod tests {
     fn goal_on(n: usize) -> GoalPlan {
         testing::goal_of(
             vec![GoalAtom {
-                predicate: "on",
+                predicate: super::super::super::goal::Predicate::On,
                 args: vec![n],
                 level: None,
             }],
